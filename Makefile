@@ -1,0 +1,56 @@
+# jointdep: `make setup` builds the workspace, `make test` runs every test, `make demo` explores.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+
+VENV := .venv
+PACKAGES := jointdep_msgs jointdep_core jointdep_sim jointdep_ros
+SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
+# Everything below runs with the venv active and the workspace sourced.
+WITH_WS := source $(VENV)/bin/activate && source install/setup.bash
+ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 ))
+
+.PHONY: help setup test demo bench clean freeze python-check
+
+help:
+	@echo "make setup   create .venv with the pinned dependencies and colcon build the four packages"
+	@echo "make test    setup, then pytest over tests/ (localhost DDS, random domain id)"
+	@echo "make demo    setup, then explore pr2_cabinet headless with MaxCE"
+	@echo "make bench   setup, then run the benchmarks in tests/bench (prints figures)"
+	@echo "make clean   remove build/, install/ and log/ (keeps .venv)"
+
+python-check:
+	@command -v python3.11 >/dev/null 2>&1 || { \
+	  echo "make setup: python3.11 was not found on PATH; jointdep needs Python 3.11 (Debian 12: apt install python3.11 python3.11-venv)." >&2; \
+	  exit 1; }
+
+setup: python-check install/.jointdep-built
+
+$(VENV)/.jointdep-installed: requirements.txt | python-check
+	@[ -x $(VENV)/bin/python ] || python3.11 -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
+	@touch $@
+
+install/.jointdep-built: $(VENV)/.jointdep-installed $(SOURCES)
+	source $(VENV)/bin/activate && \
+	  export AMENT_PREFIX_PATH=$$VIRTUAL_ENV CMAKE_PREFIX_PATH=$$VIRTUAL_ENV && \
+	  flock .colcon.lock colcon --log-base log build --symlink-install --base-paths $(PACKAGES) \
+	    --build-base build --install-base install \
+	    --cmake-args -DPython3_EXECUTABLE=$$VIRTUAL_ENV/bin/python -DBUILD_TESTING=OFF
+	@touch $@
+
+test: setup
+	$(WITH_WS) && export $(ROS_TEST_ENV) && echo "ROS_DOMAIN_ID=$$ROS_DOMAIN_ID" && python -m pytest tests
+
+demo: setup
+	$(WITH_WS) && export $(ROS_TEST_ENV) && jointdep explore --world pr2_cabinet --actions 8 --seed 0 --plot demo_fig6.png
+
+bench: setup
+	$(WITH_WS) && for b in tests/bench/bench_*.py; do echo "== $$b"; python "$$b"; done
+
+clean:
+	rm -rf build install log
+
+# Re-pin every installed package after changing a top-level pin in requirements.txt.
+freeze:
+	$(VENV)/bin/pip freeze --all --exclude pip --exclude-editable | python3.11 tools/filter_pins.py > requirements.txt

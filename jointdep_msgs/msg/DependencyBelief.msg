@@ -1,0 +1,5 @@
+# The belief over the dependency structure of every joint, published after every change.
+std_msgs/Header header          # stamp: when the belief was computed
+uint32 observations             # number of locking observations the belief is conditioned on
+JointDependency[] joints        # one posterior per joint
+float64 entropy_sum             # sum of the per-joint entropies [nat]

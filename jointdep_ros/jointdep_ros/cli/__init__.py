@@ -1,0 +1,1 @@
+"""The `jointdep` command: one module per verb, dispatched by `main`."""

@@ -1,0 +1,50 @@
+"""Entry point of the `jointdep` command: lists the verbs and hands over to the chosen one.
+
+Each verb lives in its own module of `jointdep_ros.cli` with `add_arguments(parser)` and
+`main(args) -> int`; modules are imported only when their verb runs, so `jointdep --help`
+and light verbs start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+# verb -> (module, one-line help). Keep sorted by verb.
+VERBS: dict[str, tuple[str, str]] = {
+    'run': ('jointdep_ros.cli.run', 'run an executable of a package (what `ros2 run` does)'),
+}
+
+
+def _usage() -> str:
+    width = max(len(verb) for verb in VERBS)
+    lines = ['usage: jointdep VERB [ARGS...]', '', 'verbs:']
+    lines += [f'  {verb:<{width}}  {text}' for verb, (_, text) in sorted(VERBS.items())]
+    lines += ['', 'Run `jointdep VERB --help` for the arguments of a verb.']
+    return '\n'.join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Dispatch `jointdep VERB ...` and return the verb's exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ('-h', '--help'):
+        print(_usage())
+        return 0 if args else 2
+    verb, rest = args[0], args[1:]
+    if verb not in VERBS:
+        print(f"jointdep: unknown verb '{verb}'; verbs: {', '.join(sorted(VERBS))}", file=sys.stderr)
+        return 2
+    module_name, text = VERBS[verb]
+    module = importlib.import_module(module_name)
+    parser = argparse.ArgumentParser(prog=f'jointdep {verb}', description=text)
+    module.add_arguments(parser)
+    try:
+        return int(module.main(parser.parse_args(rest)))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

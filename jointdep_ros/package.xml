@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>jointdep_ros</name>
+  <version>0.1.0</version>
+  <description>The jointdep node graph (change-point, belief, MaxCE, oracle and human mover nodes), the bag tools and the jointdep command.</description>
+  <maintainer email="jointdep-dev@example.org">jointdep developers</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>jointdep_core</exec_depend>
+  <exec_depend>jointdep_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
