@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from support import ProcessGroup
+from support import ProcessGroup, RosProbe
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -48,3 +48,13 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
     report = outcome.get_result()
     if report.when == 'call':
         item.rep_call = report  # type: ignore[attr-defined]
+
+
+@pytest.fixture
+def ros_probe(ros_env: dict[str, str], request: pytest.FixtureRequest) -> Iterator[RosProbe]:
+    """A node in the test process, on the same random domain as the processes the test starts."""
+    probe = RosProbe('probe_' + ''.join(c if c.isalnum() else '_' for c in request.node.name)[:40])
+    try:
+        yield probe
+    finally:
+        probe.close()

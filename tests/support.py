@@ -65,3 +65,38 @@ def wait_until(predicate: Any, timeout: float, interval: float = 0.05) -> bool:
             return True
         time.sleep(interval)
     return bool(predicate())
+
+
+class RosProbe:
+    """A node in the test process on the test's domain, with a private context and executor."""
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate: Any, timeout: float) -> bool:
+        """Process callbacks until `predicate()` is true or `timeout` seconds have passed."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def wait_future(self, future: Any, timeout: float) -> Any:
+        """Spin until an rclpy future is done and return its result; TimeoutError if it is not."""
+        if not self.spin_until(future.done, timeout):
+            raise TimeoutError(f'no answer within {timeout} s')
+        return future.result()
+
+    def close(self) -> None:
+        """Destroy the node and shut the private context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
