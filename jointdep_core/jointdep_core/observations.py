@@ -1,0 +1,127 @@
+"""Locking-state observations and their JSON-lines log (one observation per line, append-only)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from jointdep_core.errors import JointdepError
+
+__all__ = ['FAILED_MOTION', 'Observation', 'ObservationError', 'ObservationLog', 'append_observations',
+           'failed_motion_observation', 'read_observation_log']
+
+FAILED_MOTION = 'failed_motion'
+
+
+class ObservationError(JointdepError):
+    """An observation or a line of an observation log is malformed."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """Joint `joint` was found `locked` (or not) at the configuration `positions` [rad | m]."""
+
+    step: int
+    joint: str
+    locked: bool
+    positions: Mapping[str, float]
+    source: str = ''
+
+    def __post_init__(self) -> None:
+        """Check the fields so a stored observation can always be written and read back."""
+        if isinstance(self.step, bool) or not isinstance(self.step, int) or self.step < 0:
+            raise ObservationError(f'step: expected an integer >= 0, got {self.step!r}')
+        if not isinstance(self.joint, str) or not self.joint:
+            raise ObservationError(f'joint: expected a non-empty string, got {self.joint!r}')
+        if not isinstance(self.locked, bool):
+            raise ObservationError(f'locked: expected true or false, got {self.locked!r}')
+        if not isinstance(self.source, str):
+            raise ObservationError(f'source: expected a string, got {self.source!r}')
+        if not isinstance(self.positions, Mapping):
+            raise ObservationError(f'positions: expected a mapping of joint name to position, '
+                                   f'got {type(self.positions).__name__}')
+        positions: dict[str, float] = {}
+        for name, value in self.positions.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ObservationError(f'positions.{name}: expected a finite number, got {value!r}')
+            positions[str(name)] = float(value)
+        object.__setattr__(self, 'positions', positions)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of one log line."""
+        return {'step': self.step, 'joint': self.joint, 'locked': self.locked,
+                'positions': dict(self.positions), 'source': self.source}
+
+    def to_json(self) -> str:
+        """One log line (without the newline)."""
+        return json.dumps(self.to_dict(), allow_nan=False)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Observation:
+        """Parse the JSON object of one log line; a missing or wrong key raises ObservationError."""
+        if not isinstance(data, Mapping):
+            raise ObservationError(f'expected a JSON object, got {type(data).__name__}')
+        missing = [key for key in ('step', 'joint', 'locked', 'positions') if key not in data]
+        if missing:
+            raise ObservationError(f'missing key {missing[0]!r}')
+        unknown = sorted(set(data) - {'step', 'joint', 'locked', 'positions', 'source'})
+        if unknown:
+            raise ObservationError(f'unknown key {unknown[0]!r}')
+        return cls(data['step'], data['joint'], data['locked'], data['positions'], data.get('source', ''))
+
+    @classmethod
+    def from_json(cls, line: str) -> Observation:
+        """Parse one log line."""
+        try:
+            data = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ObservationError(f'not valid JSON: {exc}') from exc
+        return cls.from_dict(data)
+
+
+def failed_motion_observation(step: int, moved_joint: str, start: Mapping[str, float]) -> Observation:
+    """A motion whose moved joint did not move: that joint was locked at the configuration it started from."""
+    return Observation(step, moved_joint, True, start, FAILED_MOTION)
+
+
+@dataclass(frozen=True)
+class ObservationLog:
+    """What a log file held: every well-formed observation and one message per bad line."""
+
+    observations: tuple[Observation, ...]
+    problems: tuple[str, ...] = field(default=())
+
+
+def read_observation_log(path: str | Path) -> ObservationLog:
+    """Read a JSON-lines log; bad lines are reported as `path:LINE: problem` and skipped, blank lines ignored."""
+    try:
+        text = Path(path).read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ObservationError(f'{path}: cannot read: {exc}') from exc
+    observations: list[Observation] = []
+    problems: list[str] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            observations.append(Observation.from_json(line))
+        except ObservationError as exc:
+            problems.append(f'{path}:{number}: {exc}')
+    return ObservationLog(tuple(observations), tuple(problems))
+
+
+def append_observations(path: str | Path, observations: Iterable[Observation]) -> None:
+    """Append observations as lines, then flush and fsync so they survive a crash."""
+    lines = ''.join(observation.to_json() + '\n' for observation in observations)
+    try:
+        with open(path, 'a', encoding='utf-8') as stream:
+            stream.write(lines)
+            stream.flush()
+            os.fsync(stream.fileno())
+    except OSError as exc:
+        raise ObservationError(f'{path}: cannot append: {exc}') from exc

@@ -1,0 +1,157 @@
+"""MaxCE / expected-entropy / random action choice, the candidate set and failed motions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jointdep_core.belief import Belief, BeliefError
+from jointdep_core.candidates import candidate_configurations
+from jointdep_core.observations import FAILED_MOTION, Observation, failed_motion_observation
+from jointdep_core.segments import Segmentation
+from jointdep_core.strategies import Action, StrategyError, choose_action, score_candidates
+from jointdep_core.world import load_world
+from model_brute_force import brute_scores, random_observations, random_segmentations, small_joints
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_scores_equal_brute_force_augmented_posteriors(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    joints = small_joints()
+    segmentations = random_segmentations(rng)
+    observations = random_observations(rng, 7)
+    belief = Belief(joints, segmentations=segmentations)
+    belief.extend(observations)
+    borders = {name: list(s.border_probability) for name, s in segmentations.items()}
+    configs = rng.uniform(0.0, 1.0, (4, 3))
+    scores = {objective: score_candidates(belief, configs, objective=objective)
+              for objective in ('kl', 'cross_entropy', 'expected_entropy')}
+    for row, config in enumerate(configs):
+        for joint in range(3):
+            expected = brute_scores(joints, observations, borders,
+                                    {f'j{n}': float(config[n]) for n in range(3)}, joint)
+            for objective, value in expected.items():
+                assert scores[objective][row, joint] == pytest.approx(value, abs=1e-9), (objective, row, joint)
+
+
+def test_cross_entropy_is_kl_plus_the_current_entropy() -> None:
+    rng = np.random.default_rng(5)
+    belief = Belief(small_joints(), segmentations=random_segmentations(rng))
+    belief.extend(random_observations(rng, 6))
+    configs = rng.uniform(0.0, 1.0, (10, 3))
+    difference = (score_candidates(belief, configs, objective='cross_entropy')
+                  - score_candidates(belief, configs, objective='kl'))
+    np.testing.assert_allclose(difference, np.broadcast_to(belief.entropies(), (10, 3)), atol=1e-12)
+
+
+def test_candidates_start_at_the_current_configuration_and_move_one_joint_within_limits() -> None:
+    world = load_world('cupboard_with_lock')
+    belief = Belief(world)
+    current = np.array([0.2, 1.0])
+    configs = candidate_configurations(belief, current, count=2000, rng=np.random.default_rng(0))
+    assert configs.shape == (2000, 2)
+    np.testing.assert_array_equal(configs[0], current)
+    assert np.all((configs != current).sum(axis=1)[1:] <= 1)
+    assert np.all(configs >= world.lower) and np.all(configs <= world.upper)
+    key = configs[configs[:, 0] == 0.2, 1]
+    assert np.mean(key == 0.0) + np.mean(key == world.upper[1]) > 0.05        # exactly at the limits
+    np.testing.assert_array_equal(configs, candidate_configurations(belief, current, count=2000,
+                                                                    rng=np.random.default_rng(0)))
+
+
+def test_candidates_crowd_around_high_border_probability() -> None:
+    world = load_world('pr2_cabinet')
+    bins = Segmentation.constant('key', 0.0, 3.1416, np.radians(1.0), 0.0).bins
+    border = np.full(bins, 1e-4)
+    border[100] = 0.9
+    belief = Belief(world, segmentations={'key': Segmentation('key', 0.0, 3.1416, np.radians(1.0), border)})
+    configs = candidate_configurations(belief, np.zeros(2), count=4000, rng=np.random.default_rng(1))
+    key = configs[configs[:, 1] != 0.0, 1]
+    near = np.abs(key - np.radians(101.0)) < np.radians(3.0)
+    assert near.mean() > 0.2            # a 6 degree window out of 180 would hold ~3 % uniformly
+
+
+def test_maxce_picks_the_best_scored_pair() -> None:
+    world = load_world('pr2_cabinet')
+    belief = Belief(world)
+    belief.add(Observation(0, 'drawer', True, {'drawer': 0.0, 'key': 0.0}, 'sim'))
+    action = choose_action(belief, {'drawer': 0.0, 'key': 0.0}, strategy='maxce', rng=np.random.default_rng(2),
+                           candidates=500)
+    configs = candidate_configurations(belief, np.zeros(2), count=500, rng=np.random.default_rng(2))
+    scores = score_candidates(belief, configs, objective='kl')
+    assert isinstance(action, Action) and action.query_joint == 'drawer'
+    assert action.score == pytest.approx(scores.max(), abs=1e-15)
+    assert action.moved == ('key',)
+    assert action.target['key'] > 0.3 and action.target['drawer'] == 0.0
+
+
+def test_entropy_strategy_minimises_the_expected_entropy() -> None:
+    rng = np.random.default_rng(8)
+    belief = Belief(small_joints(), segmentations=random_segmentations(rng))
+    belief.extend(random_observations(rng, 6))
+    current = {'j0': 0.5, 'j1': 0.5, 'j2': 0.5}
+    action = choose_action(belief, current, strategy='entropy', rng=np.random.default_rng(3), candidates=300)
+    configs = candidate_configurations(belief, np.full(3, 0.5), count=300, rng=np.random.default_rng(3))
+    assert action.score == pytest.approx(score_candidates(belief, configs, objective='expected_entropy').min(),
+                                         abs=1e-15)
+
+
+def test_random_strategy_is_seeded_and_covers_every_joint() -> None:
+    belief = Belief(small_joints())
+    current = {'j0': 0.0, 'j1': 0.0, 'j2': 0.0}
+    first = [choose_action(belief, current, strategy='random', rng=np.random.default_rng(4), candidates=50)
+             for _ in range(2)]
+    assert first[0] == first[1]
+    rng = np.random.default_rng(5)
+    queried = {choose_action(belief, current, strategy='random', rng=rng, candidates=50).query_joint
+               for _ in range(40)}
+    assert queried == {'j0', 'j1', 'j2'}
+
+
+def test_ties_at_the_start_are_broken_by_the_generator() -> None:
+    belief = Belief(load_world('pr2_cabinet'))
+    current = {'drawer': 0.0, 'key': 0.0}
+    targets = {tuple(choose_action(belief, current, strategy='maxce', rng=np.random.default_rng(seed),
+                                   candidates=100).target.values()) for seed in range(5)}
+    assert len(targets) > 1
+
+
+def test_failed_motion_is_the_moved_joint_locked_where_it_started() -> None:
+    start = {'drawer': 0.0, 'key': 0.4}
+    observation = failed_motion_observation(7, 'drawer', start)
+    assert observation == Observation(7, 'drawer', True, start, FAILED_MOTION)
+    belief = Belief(load_world('pr2_cabinet'))
+    belief.add(observation)
+    assert belief.observations[0].source == 'failed_motion'
+
+
+@pytest.mark.parametrize(('settings', 'message'), [
+    ({'strategy': 'greedy'}, "strategy: 'greedy' is not one of maxce, entropy, random"),
+    ({'strategy': 'maxce', 'objective': 'entropy'}, "objective: 'entropy' is not one of kl, cross_entropy"),
+])
+def test_unknown_strategy_or_objective_raises(settings: dict[str, str], message: str) -> None:
+    belief = Belief(load_world('pr2_cabinet'))
+    with pytest.raises(StrategyError, match=message):
+        choose_action(belief, {'drawer': 0.0, 'key': 0.0}, rng=np.random.default_rng(0), **settings)
+
+
+def test_score_candidates_rejects_an_unknown_objective() -> None:
+    belief = Belief(load_world('pr2_cabinet'))
+    with pytest.raises(StrategyError, match="objective: 'mutual' is not one of kl, cross_entropy, expected_entropy"):
+        score_candidates(belief, np.zeros((1, 2)), objective='mutual')
+
+
+@pytest.mark.parametrize(('count', 'current', 'message'), [
+    (0, np.zeros(2), 'candidates: need a positive integer count, got 0'),
+    (10, np.zeros(3), r'current configuration: expected shape \(2,\), got \(3,\)'),
+])
+def test_candidates_reject_bad_requests(count: int, current: np.ndarray, message: str) -> None:
+    with pytest.raises(BeliefError, match=message):
+        candidate_configurations(Belief(load_world('pr2_cabinet')), current, count=count,
+                                 rng=np.random.default_rng(0))
+
+
+def test_choose_action_needs_every_joint_position() -> None:
+    with pytest.raises(BeliefError, match='configuration: lacks the position of key'):
+        choose_action(Belief(load_world('pr2_cabinet')), {'drawer': 0.0}, strategy='maxce',
+                      rng=np.random.default_rng(0))
