@@ -24,6 +24,7 @@ setup(
     license='MIT',
     entry_points={
         'console_scripts': [
+            'fake_pr2 = jointdep_sim.fake_pr2:main',
         ],
     },
 )
