@@ -54,7 +54,8 @@ class NormalGammaPrior:
                 raise ChangePointError(f'normal-gamma prior: {name} must be finite and > 0, got {value}')
 
     @classmethod
-    def empirical(cls, signal: NDArray[np.float64], *, alpha: float = 1.0) -> NormalGammaPrior:
+    def empirical(cls, signal: NDArray[np.float64], *, alpha: float = 1.0,
+                  relative_noise_floor: float = 0.0) -> NormalGammaPrior:
         """Empirical-Bayes prior scaled to the signal, so that newtons, millinewtons or radians all work untuned.
 
         The noise scale s is the robust spread of the first differences (median absolute deviation
@@ -63,13 +64,18 @@ class NormalGammaPrior:
         a prior standard deviation (sqrt(1/(kappa*precision))) equal to the largest deviation of
         the signal from its median, so every observed level is within one prior standard deviation.
         Multiplying the signal by a constant or adding one leaves the detected probabilities unchanged.
+        `relative_noise_floor` keeps s at least that fraction of |median|: for averaged, nearly
+        noise-free signals, where a slow drift of a few percent would otherwise count as a change.
         """
+        if not (math.isfinite(relative_noise_floor) and relative_noise_floor >= 0.0):
+            raise ChangePointError(f'relative_noise_floor must be finite and >= 0, got {relative_noise_floor}')
         values = _as_signal(signal)
         centre = float(np.median(values))
         diffs = np.abs(np.diff(values))
         noise = _MAD_TO_STD * float(np.median(diffs)) / math.sqrt(2.0)
         if noise == 0.0:  # quantised signals: more than half the differences are exactly zero
             noise = _MEAN_ABS_TO_STD * float(np.mean(diffs)) / math.sqrt(2.0)
+        noise = max(noise, relative_noise_floor * abs(centre))
         if noise == 0.0:  # a constant signal: any positive scale gives the same (no-change) answer
             noise = 1e-9 * max(1.0, abs(centre))
         spread = max(float(np.max(np.abs(values - centre))), noise)

@@ -1,0 +1,70 @@
+"""A joint's border profile learned motion by motion: what cpd_node and the batch experiment both run."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jointdep_core.belief import BASELINE_BORDER_PROBABILITY, PRISMATIC_BIN_WIDTH, REVOLUTE_BIN_WIDTH
+from jointdep_core.changepoint.bayesian import NormalGammaPrior
+from jointdep_core.changepoint.errors import ChangePointError
+from jointdep_core.changepoint.joint_space import SegmentationBuilder
+from jointdep_core.changepoint.motion import MotionChanges, detect_motion
+from jointdep_core.segments import Segmentation
+from jointdep_core.world_types import Joint
+
+# Expected segment length of the detector, in bin traversals (1 degree / 5 mm bins): a mechanism
+# has a handful of key points over its range.
+EXPECTED_BINS_PER_SEGMENT = 30.0
+
+
+def default_bin_width(joint: Joint) -> float:
+    """The belief's bin width for this kind of joint (1 degree or 5 mm)."""
+    return REVOLUTE_BIN_WIDTH if joint.type == 'revolute' else PRISMATIC_BIN_WIDTH
+
+
+class JointProfileLearner:
+    """Eq. 10 + Bayesian detection per bin traversal of every motion of one joint, merged by eq. 7."""
+
+    def __init__(self, joint: Joint, *, bin_width: float | None = None,
+                 prior: float = BASELINE_BORDER_PROBABILITY, mass: float = 0.0, min_speed: float = 1e-3,
+                 expected_length: float = EXPECTED_BINS_PER_SEGMENT,
+                 detector_prior: NormalGammaPrior | None = None, steady_fraction: float = 0.5,
+                 noise_floor: float = 0.1) -> None:
+        """Untraversed bins keep `prior`; the detector settings are those of `detect_motion`.
+
+        Samples slower than `steady_fraction` times the motion's median speed (starting and stopping)
+        are left out: there the applied force is mostly inertia, which would show as borders at the ends.
+        `noise_floor` (relative to the typical resistance): averaged per bin, the friction is almost
+        noise-free and a drift of a few percent would count as a change; key points change it several-fold.
+        """
+        if not 0.0 <= steady_fraction < 1.0:
+            raise ChangePointError(f'steady_fraction must lie in [0, 1), got {steady_fraction}')
+        self._steady_fraction, self._noise_floor = steady_fraction, noise_floor
+        self.joint = joint
+        self.bin_width = default_bin_width(joint) if bin_width is None else bin_width
+        self._builder = SegmentationBuilder(joint.name, joint.lower, joint.upper, bin_width=self.bin_width,
+                                            prior=prior)
+        self._mass, self._min_speed = mass, min_speed
+        self._expected_length, self._detector_prior = expected_length, detector_prior
+        self.motions = 0
+
+    def add_motion(self, t: NDArray[np.float64], position: NDArray[np.float64], velocity: NDArray[np.float64],
+                   force: NDArray[np.float64]) -> MotionChanges:
+        """Detect the change points of one motion and merge them into the profile; raises ProfileError."""
+        speed = np.abs(np.asarray(velocity, dtype=np.float64))
+        moving = speed[np.isfinite(speed) & (speed >= self._min_speed)]
+        if moving.size:
+            keep = ~(speed < self._steady_fraction * float(np.median(moving)))  # NaN rows stay for counting
+            t, position, velocity, force = (np.asarray(c, dtype=np.float64)[keep] for c in (t, position, velocity, force))
+        changes = detect_motion(t, position, velocity, force, bins=(self.joint.lower, self.bin_width),
+                                mass=self._mass, min_speed=self._min_speed,
+                                expected_length=self._expected_length, prior=self._detector_prior,
+                                noise_floor=self._noise_floor)
+        self._builder.add_motion(changes.position, changes.change_probability)
+        self.motions += 1
+        return changes
+
+    def segmentation(self) -> Segmentation:
+        """The border probabilities learned so far."""
+        return self._builder.segmentation()
