@@ -6,11 +6,11 @@ SHELL := /bin/bash
 VENV := .venv
 PACKAGES := jointdep_msgs jointdep_core jointdep_sim jointdep_ros
 SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
-# Everything below runs with the venv active and the workspace sourced.
-WITH_WS := source $(VENV)/bin/activate && source install/setup.bash
+# Everything below runs with the venv active and the workspace sourced (colcon's scripts need `set +u`).
+WITH_WS := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
 ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 ))
 
-.PHONY: help setup test demo bench clean freeze python-check
+.PHONY: help setup test demo bench bags clean freeze python-check
 
 help:
 	@echo "make setup   create .venv with the pinned dependencies and colcon build the four packages"
@@ -47,6 +47,10 @@ demo: setup
 
 bench: setup
 	$(WITH_WS) && for b in tests/bench/bench_*.py; do echo "== $$b"; python "$$b"; done
+
+# Regenerate the shipped bags in bags/ from the simulator (sweep and two explorations, ~2-3 min).
+bags: setup
+	$(WITH_WS) && python tools/make_bags.py --out bags
 
 clean:
 	rm -rf build install log

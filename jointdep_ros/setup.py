@@ -27,6 +27,11 @@ setup(
     entry_points={
         'console_scripts': [
             'jointdep = jointdep_ros.cli.main:main',
+            'oracle_node = jointdep_ros.oracle_node:main',
+            'human_mover = jointdep_ros.human_mover:main',
+            'belief_node = jointdep_ros.belief_node:main',
+            'cpd_node = jointdep_ros.cpd_node:main',
+            'maxce_node = jointdep_ros.maxce_node:main',
         ],
     },
 )

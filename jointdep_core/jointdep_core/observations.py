@@ -12,10 +12,11 @@ from typing import Any
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['FAILED_MOTION', 'Observation', 'ObservationError', 'ObservationLog', 'append_observations',
-           'failed_motion_observation', 'read_observation_log']
+__all__ = ['FAILED_MOTION', 'SWEEP', 'Observation', 'ObservationError', 'ObservationLog', 'append_observations',
+           'failed_motion_observation', 'read_observation_log', 'sweep_observation']
 
 FAILED_MOTION = 'failed_motion'
+SWEEP = 'sweep'
 
 
 class ObservationError(JointdepError):
@@ -87,6 +88,15 @@ class Observation:
 def failed_motion_observation(step: int, moved_joint: str, start: Mapping[str, float]) -> Observation:
     """A motion whose moved joint did not move: that joint was locked at the configuration it started from."""
     return Observation(step, moved_joint, True, start, FAILED_MOTION)
+
+
+def sweep_observation(joint: str, moved: bool, start: Mapping[str, float]) -> Observation:
+    """What the initial F/T sweep of `joint` showed: it moved (unlocked) or not (locked) where it started.
+
+    Without it the first query of a joint scores zero under MaxCE (with no observation every
+    hypothesis predicts the same), so a joint that never fails a motion would never be queried.
+    """
+    return Observation(0, joint, not moved, start, SWEEP)
 
 
 @dataclass(frozen=True)

@@ -83,6 +83,11 @@ class Segmentation:
             raise SegmentationError(f'segmentation of {joint}: {exc}') from exc
 
 
+# A remainder of less than this fraction of a bin at the upper limit joins the last bin instead of
+# making one of its own (pi over 1-degree bins is 180.0004 bins: 180, not 181 with a sliver).
+SLIVER = 0.05
+
+
 def bin_count(lower: float, upper: float, bin_width: float) -> int:
-    """Number of bins of width `bin_width` needed to cover [lower, upper]."""
-    return max(1, math.ceil((upper - lower) / bin_width - 1e-9))
+    """Number of bins of width `bin_width` covering [lower, upper]; the last may be up to 5 % wider."""
+    return max(1, math.ceil((upper - lower) / bin_width - SLIVER))

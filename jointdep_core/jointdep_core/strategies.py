@@ -13,7 +13,7 @@ from jointdep_core.candidates import candidate_configurations
 from jointdep_core.errors import JointdepError
 
 __all__ = ['DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError', 'choose_action',
-           'score_candidates']
+           'expect_motion_failures', 'score_candidates']
 
 STRATEGIES = ('maxce', 'entropy', 'random')
 OBJECTIVES = ('kl', 'cross_entropy')
@@ -63,6 +63,22 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
     return kl + prior_entropy if objective == 'cross_entropy' else kl
 
 
+def expect_motion_failures(belief: Belief, configs: NDArray[np.float64],
+                           scores: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Scores of one-joint moves weighted by whether the move can happen, as a (K, N) array.
+
+    Row 0 of `configs` is the current configuration. A candidate that moves joint m reaches its
+    target only if m is unlocked now; otherwise the query is answered where the robot stands, which
+    is worth row 0's score. So each row becomes (1 - P(m locked now)) * its score + P(m locked now) *
+    row 0's. Without this a planner keeps choosing targets behind a lock it already believes in.
+    """
+    current = configs[0]
+    moved = configs != current[None, :]
+    locked_now = np.einsum('jh,jh->j', belief.hypothesis_locked(current[None, :])[0], belief.posterior_matrix())
+    p_fail = np.where(moved.any(axis=1), locked_now[moved.argmax(axis=1)], 0.0)[:, None]
+    return (1.0 - p_fail) * scores + p_fail * scores[0][None, :]
+
+
 def choose_action(belief: Belief, current_config: Mapping[str, float], *, strategy: str,
                   rng: np.random.Generator, candidates: int = DEFAULT_CANDIDATES, objective: str = 'kl') -> Action:
     """The next action of `strategy` among `candidates` configurations; ties are broken with `rng`."""
@@ -76,7 +92,8 @@ def choose_action(belief: Belief, current_config: Mapping[str, float], *, strate
         row, column = int(rng.integers(configs.shape[0])), int(rng.integers(len(belief.names)))
         score = 0.0
     else:
-        scores = score_candidates(belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy')
+        scores = expect_motion_failures(belief, configs, score_candidates(
+            belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy'))
         gain = scores if strategy == 'maxce' else -scores
         best = gain.max()
         ties = np.flatnonzero(gain.ravel() >= best - _TIE * max(1.0, abs(best)))

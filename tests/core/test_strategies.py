@@ -9,7 +9,7 @@ from jointdep_core.belief import Belief, BeliefError
 from jointdep_core.candidates import candidate_configurations
 from jointdep_core.observations import FAILED_MOTION, Observation, failed_motion_observation
 from jointdep_core.segments import Segmentation
-from jointdep_core.strategies import Action, StrategyError, choose_action, score_candidates
+from jointdep_core.strategies import expect_motion_failures, Action, StrategyError, choose_action, score_candidates
 from jointdep_core.world import load_world
 from model_brute_force import brute_scores, random_observations, random_segmentations, small_joints
 
@@ -78,7 +78,7 @@ def test_maxce_picks_the_best_scored_pair() -> None:
     action = choose_action(belief, {'drawer': 0.0, 'key': 0.0}, strategy='maxce', rng=np.random.default_rng(2),
                            candidates=500)
     configs = candidate_configurations(belief, np.zeros(2), count=500, rng=np.random.default_rng(2))
-    scores = score_candidates(belief, configs, objective='kl')
+    scores = expect_motion_failures(belief, configs, score_candidates(belief, configs, objective='kl'))
     assert isinstance(action, Action) and action.query_joint == 'drawer'
     assert action.score == pytest.approx(scores.max(), abs=1e-15)
     assert action.moved == ('key',)
@@ -92,8 +92,24 @@ def test_entropy_strategy_minimises_the_expected_entropy() -> None:
     current = {'j0': 0.5, 'j1': 0.5, 'j2': 0.5}
     action = choose_action(belief, current, strategy='entropy', rng=np.random.default_rng(3), candidates=300)
     configs = candidate_configurations(belief, np.full(3, 0.5), count=300, rng=np.random.default_rng(3))
-    assert action.score == pytest.approx(score_candidates(belief, configs, objective='expected_entropy').min(),
-                                         abs=1e-15)
+    expected = expect_motion_failures(belief, configs, score_candidates(belief, configs, objective='expected_entropy'))
+    assert action.score == pytest.approx(expected.min(), abs=1e-15)
+
+
+def test_a_move_of_a_joint_believed_locked_is_worth_about_staying() -> None:
+    world = load_world('pr2_cabinet')
+    belief = Belief(world)
+    here = {'drawer': 0.0, 'key': 0.0}
+    belief.extend([Observation(i, 'drawer', True, here, 'sim') for i in range(5)])
+    configs = np.array([[0.0, 0.0], [0.3, 0.0], [0.0, 1.5]])       # stay, move the drawer, move the key
+    raw = score_candidates(belief, configs, objective='kl')
+    mixed = expect_motion_failures(belief, configs, raw)
+    p_drawer = float(belief.predict_locked('drawer', configs[:1])[0])
+    p_key = float(belief.predict_locked('key', configs[:1])[0])
+    assert p_drawer > 0.9 and p_key == pytest.approx(0.5)
+    np.testing.assert_allclose(mixed[0], raw[0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(mixed[1], (1 - p_drawer) * raw[1] + p_drawer * raw[0], rtol=1e-12)
+    np.testing.assert_allclose(mixed[2], (1 - p_key) * raw[2] + p_key * raw[0], rtol=1e-12)
 
 
 def test_random_strategy_is_seeded_and_covers_every_joint() -> None:

@@ -14,7 +14,16 @@ from collections.abc import Sequence
 
 # verb -> (module, one-line help). Keep sorted by verb.
 VERBS: dict[str, tuple[str, str]] = {
+    'bag': ('jointdep_ros.cli.bag', 'record, play and inspect rosbag2 bags (what `ros2 bag` does)'),
+    'belief': ('jointdep_ros.cli.belief', 'print the published dependency belief as a table (--watch: every change)'),
+    'cpd': ('jointdep_ros.cli.cpd', 'change points of a motion profile CSV, in time and joint space (SEG.json)'),
+    'experiment': ('jointdep_ros.cli.experiment', "the paper's simulation experiment (Fig. 5), resumable batch run"),
+    'explore': ('jointdep_ros.cli.explore', 'explore a world with the node graph on the fake PR2, print the result'),
+    'oracle': ('jointdep_ros.cli.oracle', 'ask the locking-state oracle (query JOINT) or run it (serve)'),
+    'posterior': ('jointdep_ros.cli.posterior', 'dependency posterior of a world from an observation log'),
+    'replay': ('jointdep_ros.cli.replay', 'replay a bag into new cpd_node and belief_node, print the belief reached'),
     'run': ('jointdep_ros.cli.run', 'run an executable of a package (what `ros2 run` does)'),
+    'world': ('jointdep_ros.cli.world', 'show a world and its ground truth, generate a random one, list built-ins'),
 }
 
 

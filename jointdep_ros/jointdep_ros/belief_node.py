@@ -1,0 +1,204 @@
+"""The one owner of the dependency posterior: logs every observation (fsynced) before publishing the belief."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from rclpy.node import Node
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from jointdep_core.belief import Belief, BeliefError
+from jointdep_core.observations import (Observation, ObservationError, append_observations,
+                                        read_observation_log)
+from jointdep_core.segments import Segmentation
+from jointdep_core.world import World, load_world
+from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
+from jointdep_ros.conversions import belief_to_msg, observation_from_msg, same_segmentation, segmentation_from_msg
+from jointdep_ros.errors import ConversionError
+from jointdep_ros.markers import belief_markers
+from jointdep_ros.parameters import Spec, declare_all, non_empty, positive, topic_name
+from jointdep_ros.qos import BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_ros.spinning import spin_node
+
+__all__ = ['PARAMETERS', 'BeliefNode', 'archive_name', 'main', 'repair_log']
+
+OBSERVATIONS = '/jointdep/observations'
+SEGMENTS = '/jointdep/segments'
+BELIEF = '/jointdep/belief'
+MARKERS = '/jointdep/belief_markers'
+RESET = '/jointdep/reset'
+
+
+def repair_log(path: Path) -> int:
+    """Cut a partly written last line (a crash during a write); returns the number of bytes removed."""
+    if not path.exists():
+        return 0
+    data = path.read_bytes()
+    if not data or data.endswith(b'\n'):
+        return 0
+    keep = data.rfind(b'\n') + 1
+    with open(path, 'r+b') as stream:
+        stream.truncate(keep)
+        stream.flush()
+        os.fsync(stream.fileno())
+    return len(data) - keep
+
+
+def archive_name(path: Path) -> Path:
+    """The first free `<stem>.<n><suffix>` next to `path`, where a reset moves the old log."""
+    number = 1
+    while True:
+        candidate = path.with_name(f'{path.stem}.{number}{path.suffix}')
+        if not candidate.exists():
+            return candidate
+        number += 1
+
+
+# Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
+PARAMETERS: dict[str, Spec] = {
+        'world': Spec('pr2_cabinet', 'built-in world name or world YAML file (joints, limits, positions)',
+                      non_empty, read_only=True),
+        'log': Spec('~/.ros/jointdep_observations.jsonl', 'observation log (JSON lines); reloaded at start',
+                    non_empty, read_only=True),
+        'use_changepoints': Spec(True, 'use /jointdep/segments (else the constant baseline)', read_only=True),
+        'alpha_unlocked': Spec(0.1, 'Dirichlet parameter of the unlocked state', positive, read_only=True),
+        'alpha_locked': Spec(0.1, 'Dirichlet parameter of the locked state', positive, read_only=True),
+        'marker_frame': Spec('world', 'frame of the belief markers', non_empty),
+        'marker_threshold': Spec(0.1, 'draw an arrow for masters at least this probable', positive),
+        'warn_period': Spec(5.0, 'seconds between warnings about rejected messages', positive),
+        'segments_topic': Spec(SEGMENTS, 'segmentations from the change-point node', topic_name, read_only=True),
+}
+
+class BeliefNode(Node):
+    """Subscribes observations and segments, persists, updates the core Belief, publishes it."""
+
+    def __init__(self) -> None:
+        super().__init__('belief_node')
+        params = declare_all(self, PARAMETERS)
+        self.world: World = load_world(params['world'])
+        self._settings = {'use_changepoints': bool(params['use_changepoints']),
+                          'alpha': (float(params['alpha_unlocked']), float(params['alpha_locked']))}
+        self.log_path = Path(params['log']).expanduser().resolve()
+        self.rejected = 0
+        self._segmentations: dict[str, Segmentation] = {}
+        self._belief = Belief(self.world, **self._settings)
+        self._seen: set[str] = set()
+        self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
+        self._marker_pub = self.create_publisher(MarkerArray, MARKERS, state_qos())
+        self._load()
+        self.create_subscription(JointSegmentation, params['segments_topic'], self._on_segmentation,
+                                 state_qos(64))
+        self.create_subscription(LockingObservation, OBSERVATIONS, self._on_observation, observation_qos())
+        self.create_service(Trigger, RESET, self._on_reset)
+        self._publish()
+
+    def _load(self) -> None:
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        cut = repair_log(self.log_path)
+        if cut:
+            self.get_logger().warning(f'{self.log_path}: removed a partly written last line ({cut} bytes)')
+        if not self.log_path.exists():
+            self.log_path.touch()
+            self.get_logger().info(f'new observation log {self.log_path}')
+            return
+        log = read_observation_log(self.log_path)
+        for problem in log.problems:
+            self.get_logger().warning(f'skipped: {problem}')
+        for observation in log.observations:
+            problem = self._problem(observation)
+            if problem is not None:
+                self.get_logger().warning(f'{self.log_path}: skipped observation of step {observation.step}: {problem}')
+                continue
+            self._belief.add(observation)
+            self._seen.add(observation.to_json())
+        self.get_logger().info(f'reloaded {len(self._belief.observations)} observations from {self.log_path}')
+
+    def _problem(self, observation: Observation) -> str | None:
+        """Why the belief cannot take the observation, or None."""
+        try:
+            self._belief.index(observation.joint)
+            self._belief.config_vector(observation.positions)
+        except BeliefError as exc:
+            return str(exc)
+        return None
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f'rejected ({self.rejected} so far): {reason}',
+                                  throttle_duration_sec=float(self.get_parameter('warn_period').value))
+
+    def _on_observation(self, msg: LockingObservation) -> None:
+        try:
+            observation = observation_from_msg(msg, self.world.names)
+        except ConversionError as exc:
+            self._reject(str(exc))
+            return
+        key = observation.to_json()
+        if key in self._seen:
+            self.get_logger().debug(f'observation of step {observation.step} is already in the log')
+            return
+        problem = self._problem(observation)
+        if problem is not None:
+            self._reject(f'observation of step {observation.step}: {problem}')
+            return
+        try:
+            append_observations(self.log_path, [observation])
+        except ObservationError as exc:
+            self._reject(f'observation of step {observation.step} not logged, so not used: {exc}')
+            return
+        self._seen.add(key)
+        self._belief.add(observation)
+        self._publish()
+
+    def _on_segmentation(self, msg: JointSegmentation) -> None:
+        if not self._settings['use_changepoints']:
+            return
+        try:
+            segmentation = segmentation_from_msg(msg)
+            self._belief.index(segmentation.joint)
+        except (ConversionError, BeliefError) as exc:
+            self._reject(f'segmentation: {exc}')
+            return
+        if same_segmentation(self._segmentations.get(segmentation.joint), segmentation):
+            return
+        self._segmentations[segmentation.joint] = segmentation
+        self._belief.set_segmentation(segmentation)
+        self._publish()
+
+    def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        archived = archive_name(self.log_path)
+        try:
+            if self.log_path.exists():
+                self.log_path.rename(archived)
+            self.log_path.touch()
+        except OSError as exc:
+            response.success, response.message = False, f'cannot start a new log at {self.log_path}: {exc}'
+            self.get_logger().error(response.message)
+            return response
+        self._belief = Belief(self.world, segmentations=self._segmentations, **self._settings)
+        self._seen.clear()
+        self._publish()
+        response.success = True
+        response.message = f'new log {self.log_path}; the old one is {archived}'
+        self.get_logger().info(response.message)
+        return response
+
+    def _publish(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        msg = belief_to_msg(self._belief, stamp)
+        self._belief_pub.publish(msg)
+        self._marker_pub.publish(belief_markers(
+            self.world, self._belief.posteriors(), frame=str(self.get_parameter('marker_frame').value),
+            stamp=stamp, threshold=float(self.get_parameter('marker_threshold').value)))
+        top = {name: max(p.items(), key=lambda item: item[1]) for name, p in self._belief.posteriors().items()}
+        self.get_logger().info(
+            f'belief after {msg.observations} observations: '
+            + ', '.join(f'{n} <- {m} {p:.2f}' for n, (m, p) in top.items())
+            + f'; entropy sum {msg.entropy_sum:.3f}')
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the belief node until Ctrl-C."""
+    return spin_node('belief_node', BeliefNode, args)

@@ -1,0 +1,97 @@
+"""`jointdep explore`: run fake_pr2, cpd_node, belief_node, oracle_node and maxce_node, show and record the run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+SIM_PACKAGE = 'jointdep_sim'
+ROS_PACKAGE = 'jointdep_ros'
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The run's world, strategy, budget and outputs."""
+    parser.add_argument('--world', required=True,
+                        help='built-in world, world YAML file, or random_SEED (three Tab. II objects)')
+    parser.add_argument('--strategy', choices=('maxce', 'entropy', 'random'), default='maxce')
+    parser.add_argument('--objective', choices=('kl', 'cross_entropy'), default='kl',
+                        help='MaxCE objective: expected KL (default) or the literal cross-entropy of eq. 1')
+    parser.add_argument('--no-cpd', action='store_true',
+                        help='no change-point detection: constant segment-border probability (the baseline)')
+    parser.add_argument('--actions', type=int, default=30, help='exploration steps (default 30)')
+    parser.add_argument('--seed', type=int, default=0, help='seed of the strategy (default 0)')
+    parser.add_argument('--candidates', type=int, default=4000, help='candidates scored per step (default 4000)')
+    parser.add_argument('--oracle', choices=('sim', 'human'), default='sim',
+                        help='who answers the locking state: the simulator or you, at this terminal')
+    parser.add_argument('--json', type=Path, metavar='OUT', help='write the run record as JSON')
+    parser.add_argument('--plot', type=Path, metavar='OUT.png', help="draw the paper's Fig. 6")
+    parser.add_argument('--log', type=Path, metavar='OUT.jsonl', help='observation log (default: in the run folder)')
+    parser.add_argument('--run-dir', type=Path, help='folder for node logs and the world file (default: a new '
+                                                     'temporary folder)')
+    parser.add_argument('--timeout', type=float, default=900.0, help='seconds before the run is given up')
+
+
+def resolve_world(source: str) -> Any:
+    """A built-in world, a world file, or `random_SEED` for a seeded random environment."""
+    from jointdep_core.world import load_world, random_environment
+
+    match = re.fullmatch(r'random_(\d+)', source)
+    if match and not Path(source).exists():
+        return random_environment(int(match.group(1)))
+    return load_world(source)
+
+
+def main(args: argparse.Namespace) -> int:
+    """0 when the exploration ran to the end, 1 when it failed, 130 on Ctrl-C."""
+    from jointdep_core.errors import JointdepError
+    from jointdep_ros.explore_run import Exploration, ExploreSettings
+
+    if args.actions < 1 or args.candidates < 1 or args.timeout <= 0:
+        print('jointdep explore: --actions and --candidates must be >= 1 and --timeout > 0', file=sys.stderr)
+        return 2
+    try:
+        world = resolve_world(args.world)
+    except JointdepError as exc:
+        print(f'jointdep explore: {exc}', file=sys.stderr)
+        return 2
+    run_dir = args.run_dir or Path(tempfile.mkdtemp(prefix='jointdep-explore-'))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    settings = ExploreSettings(strategy=args.strategy, objective=args.objective, use_changepoints=not args.no_cpd,
+                               actions=args.actions, seed=args.seed, candidates=args.candidates,
+                               oracle=args.oracle, log=(args.log or run_dir / 'observations.jsonl').resolve(),
+                               run_dir=run_dir.resolve(), timeout=args.timeout)
+    print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
+          f'{"" if settings.use_changepoints else " without change points"}, {args.actions} actions, seed '
+          f'{args.seed}; node logs in {run_dir}', flush=True)
+    exploration = Exploration(world, settings, out=sys.stdout)
+    started = time.monotonic()
+    try:
+        record = exploration.run()
+    except KeyboardInterrupt:
+        print('\ninterrupted: stopping the nodes', file=sys.stderr)
+        exploration.stop()
+        return 130
+    except JointdepError as exc:
+        exploration.stop()
+        print(f'jointdep explore: {exc}', file=sys.stderr)
+        return 1
+    record['final']['wall_time_s'] = time.monotonic() - started
+    print(exploration.structure_table(record))
+    try:
+        if args.json is not None:
+            args.json.write_text(json.dumps(record, indent=1) + '\n', encoding='utf-8')
+            print(f'wrote {args.json}')
+        if args.plot is not None:
+            from jointdep_ros.exploration_plot import plot_fig6
+            plot_fig6(record, args.plot)
+            print(f'wrote {args.plot}')
+    except (OSError, JointdepError) as exc:
+        print(f'jointdep explore: {exc}', file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,272 @@
+"""One exploration run: the node graph as processes, a monitor node on the topics, the run record."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from jointdep_core.belief import INDEPENDENT
+from jointdep_core.observations import FAILED_MOTION, SWEEP
+from jointdep_core.world import World
+from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
+from jointdep_ros.conversions import belief_from_msg
+from jointdep_ros.errors import ExploreError
+from jointdep_ros.graph import Child, ProcessGraph
+from jointdep_ros.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
+
+__all__ = ['Exploration', 'ExploreSettings', 'count_correct']
+
+SIM_PACKAGE = 'jointdep_sim'
+ROS_PACKAGE = 'jointdep_ros'
+HUMAN_ORACLE_TIMEOUT = 3600.0  # a person may take a while; maxce_node waits this long per answer
+
+
+@dataclass(frozen=True)
+class ExploreSettings:
+    """What `jointdep explore` was asked for."""
+
+    strategy: str
+    objective: str
+    use_changepoints: bool
+    actions: int
+    seed: int
+    candidates: int
+    oracle: str
+    log: Path
+    run_dir: Path
+    timeout: float
+
+
+def count_correct(belief: dict[str, dict[str, float]], truth: dict[str, str | None]) -> int:
+    """Joints whose true master (or independence) has probability >= 0.5 (paper Sec. IV-C)."""
+    return sum(belief[joint].get(master or INDEPENDENT, 0.0) >= 0.5 for joint, master in truth.items())
+
+
+def _seconds(stamp: Any) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def _top(belief: dict[str, float]) -> tuple[str, float]:
+    return max(belief.items(), key=lambda item: item[1])
+
+
+class _Monitor:
+    """A node in this process that records actions, observations and beliefs (all latched or deep)."""
+
+    def __init__(self) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('jointdep_explore_monitor', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.actions: dict[int, ExplorationAction] = {}
+        self.observations: list[LockingObservation] = []
+        self.beliefs: dict[int, DependencyBelief] = {}
+        self.node.create_subscription(ExplorationAction, '/jointdep/action',
+                                      lambda m: self.actions.__setitem__(m.step, m), state_qos(ACTION_HISTORY))
+        self.node.create_subscription(LockingObservation, '/jointdep/observations', self.observations.append,
+                                      observation_qos())
+        self.node.create_subscription(DependencyBelief, '/jointdep/belief',
+                                      lambda m: self.beliefs.__setitem__(m.observations, m), state_qos(BELIEF_HISTORY))
+
+    def spin(self, seconds: float) -> None:
+        """Handle messages for about `seconds`."""
+        deadline = time.monotonic() + seconds
+        while True:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, deadline - time.monotonic())))
+            if time.monotonic() >= deadline:
+                return
+
+    def close(self) -> None:
+        """Destroy the node and its context."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+class Exploration:
+    """Starts the graph, prints progress per step, returns the record; `stop` always cleans up."""
+
+    def __init__(self, world: World, settings: ExploreSettings, *, out: TextIO) -> None:
+        self.world = world
+        self.settings = settings
+        self.out = out
+        self.truth = world.truth()
+        self.graph = ProcessGraph(settings.run_dir)
+        self._monitor: _Monitor | None = None
+        self._printed = 0
+
+    # --- running -------------------------------------------------------------------------------
+    def _start_graph(self) -> Child:
+        s = self.settings
+        world_file = s.run_dir / 'world.yaml'
+        world_file.write_text(self.world.to_yaml(), encoding='utf-8')
+        world = str(world_file)
+        self.graph.start(SIM_PACKAGE, 'fake_pr2', {'world': world})
+        if s.use_changepoints:
+            self.graph.start(ROS_PACKAGE, 'cpd_node', {'world': world})
+        self.graph.start(ROS_PACKAGE, 'belief_node',
+                         {'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints})
+        self.graph.start(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle}, terminal=s.oracle == 'human')
+        maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective,
+                 'use_changepoints': s.use_changepoints, 'max_actions': s.actions, 'candidates': s.candidates,
+                 'seed': s.seed, 'source': s.oracle}
+        if s.oracle == 'human':
+            maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
+        return self.graph.start(ROS_PACKAGE, 'maxce_node', maxce)
+
+    def run(self) -> dict[str, Any]:
+        """Run to the end and return the record; raises ExploreError when a node fails or time runs out."""
+        if self.settings.log.exists() and self.settings.log.stat().st_size > 0:
+            raise ExploreError(f'{self.settings.log}: the observation log already holds observations; '
+                               'choose a new --log (belief_node would continue from it)')
+        self._monitor = _Monitor()
+        try:
+            maxce = self._start_graph()
+            deadline = time.monotonic() + self.settings.timeout
+            while maxce.process.poll() is None:
+                self._monitor.spin(0.1)
+                self._print_progress()
+                self._check_children(maxce)
+                if time.monotonic() > deadline:
+                    raise ExploreError(f'the exploration did not finish within {self.settings.timeout:g} s; '
+                                       f'node logs in {self.settings.run_dir}')
+            if maxce.process.returncode != 0:
+                raise ExploreError(f'maxce_node failed (exit status {maxce.process.returncode}):\n{maxce.tail()}')
+            count = len(self._monitor.observations)
+            end = time.monotonic() + 10.0
+            while count not in self._monitor.beliefs and time.monotonic() < end:
+                self._monitor.spin(0.1)
+            self._monitor.spin(0.2)
+            self._print_progress()
+            return self.record()
+        finally:
+            self.stop()
+
+    def _check_children(self, maxce: Child) -> None:
+        for child in self.graph.exited():
+            if child is not maxce:
+                raise ExploreError(f'{child.name} stopped (exit status {child.process.returncode}) during the '
+                                   f'exploration:\n{child.tail()}')
+
+    def stop(self) -> None:
+        """Stop every node (SIGINT, then SIGKILL after 10 s) and the monitor; safe to call twice."""
+        self.graph.stop_all(timeout=10.0)
+        if self._monitor is not None:
+            self._monitor.close()
+            self._monitor = None
+
+    # --- showing -------------------------------------------------------------------------------
+    def _print_progress(self) -> None:
+        monitor = self._monitor
+        if monitor is None:
+            return
+        while self._printed < len(monitor.observations) and self._printed + 1 in monitor.beliefs:
+            observation = monitor.observations[self._printed]
+            if observation.source == SWEEP:
+                self.out.write(f'sweep      {observation.joint} '
+                               f'{"is locked" if observation.locked else "moves"} at the start\n')
+                self._printed += 1
+                continue
+            if observation.source == FAILED_MOTION:
+                self._printed += 1
+                continue
+            belief_msg = monitor.beliefs[self._printed + 1]
+            belief = belief_from_msg(belief_msg)
+            action = monitor.actions.get(observation.step)
+            moved = 'nothing'
+            if action is not None:
+                before = ({} if self._printed == 0 else
+                          dict(zip(monitor.observations[self._printed - 1].names,
+                                   monitor.observations[self._printed - 1].positions)))
+                moved = ', '.join(f'{n} -> {t:.3f}' for n, t in zip(action.names, action.target)
+                                  if abs(t - before.get(n, float('inf'))) > 1e-6) or 'nothing'
+            failed = [o.joint for o in monitor.observations[:self._printed]
+                      if o.step == observation.step and o.source == FAILED_MOTION]
+            if failed:
+                moved += f' (failed: {failed[0]} locked)'
+            tops = ' | '.join(f'{j}: {m} {p:.2f}' for j, (m, p) in ((j, _top(b)) for j, b in belief.items()))
+            self.out.write(f'step {observation.step + 1:>3}/{self.settings.actions}  target {moved}  '
+                           f'{observation.joint} {"locked" if observation.locked else "unlocked"}  '
+                           f'entropy {belief_msg.entropy_sum:.3f}  {tops}\n')
+            self.out.flush()
+            self._printed += 1
+
+    def structure_table(self, record: dict[str, Any]) -> str:
+        """The learned master of every joint with its probability, next to the truth."""
+        learned = record['final']['learned']
+        width = max(len(j) for j in learned)
+        lines = [f'{"joint":<{width}}  {"learned":<14} {"P":>5}  {"truth":<14} ok']
+        for joint, entry in learned.items():
+            lines.append(f'{joint:<{width}}  {entry["value"]:<14} {entry["probability"]:>5.2f}  '
+                         f'{entry["truth"]:<14} {"yes" if entry["correct"] else "no"}')
+        final = record['final']
+        lines.append(f'correctly classified: {final["correct"]} of {final["joints"]}; entropy sum '
+                     f'{final["entropy_sum"]:.3f} after {final["observations"]} observations')
+        return '\n'.join(lines)
+
+    # --- the record ----------------------------------------------------------------------------
+    def record(self) -> dict[str, Any]:
+        """`{"world", "strategy", "truth", "initial", "steps": [...], "final"}` from what the monitor saw."""
+        monitor = self._monitor
+        if monitor is None or 0 not in monitor.beliefs:
+            raise ExploreError('no belief was published')
+        truth = self.truth
+        steps: list[dict[str, Any]] = []
+        latencies: list[float] = []
+        failed: dict[int, str] = {}
+        swept = sum(1 for o in monitor.observations if o.source == SWEEP)
+        for index, observation in enumerate(monitor.observations):
+            if observation.source == SWEEP:
+                continue
+            if observation.source == FAILED_MOTION:
+                failed[observation.step] = observation.joint
+                continue
+            belief_msg = monitor.beliefs.get(index + 1)
+            if belief_msg is None:
+                raise ExploreError(f'no belief after observation {index + 1} was published')
+            belief = belief_from_msg(belief_msg)
+            action = monitor.actions.get(observation.step)
+            entry: dict[str, Any] = {
+                'step': observation.step, 'query_joint': observation.joint,
+                'target': dict(zip(action.names, action.target)) if action is not None else {},
+                'reached': dict(zip(observation.names, observation.positions)),
+                'locked': observation.locked, 'failed_motion': failed.get(observation.step),
+                'belief': belief, 'entropy_sum': belief_msg.entropy_sum,
+                'correct': count_correct(belief, truth)}
+            if action is not None:
+                entry['latency_s'] = _seconds(observation.header.stamp) - _seconds(action.header.stamp)
+                latencies.append(entry['latency_s'])
+            steps.append(entry)
+        if swept not in monitor.beliefs:
+            raise ExploreError(f'no belief after the {swept} observations of the initial sweep was published')
+        initial = belief_from_msg(monitor.beliefs[swept])
+        last_msg = monitor.beliefs[len(monitor.observations)]
+        final = belief_from_msg(last_msg)
+        learned = {}
+        for joint, posterior in final.items():
+            value, probability = _top(posterior)
+            true_value = truth[joint] or INDEPENDENT
+            learned[joint] = {'value': value, 'probability': probability, 'truth': true_value,
+                              'correct': posterior.get(true_value, 0.0) >= 0.5}
+        observed = {o.step for o in monitor.observations if o.source not in (FAILED_MOTION, SWEEP)}
+        return {
+            'world': self.world.name, 'strategy': self.settings.strategy,
+            'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
+            'truth': dict(truth),
+            'initial': {'belief': initial, 'entropy_sum': monitor.beliefs[swept].entropy_sum, 'swept': swept,
+                        'correct': count_correct(initial, truth)},
+            'steps': steps,
+            'final': {'belief': final, 'entropy_sum': last_msg.entropy_sum, 'correct': count_correct(final, truth),
+                      'joints': len(truth), 'observations': len(monitor.observations), 'learned': learned,
+                      'skipped_steps': sorted(set(range(self.settings.actions)) - observed),
+                      'latency_s': {'mean': sum(latencies) / len(latencies) if latencies else None,
+                                    'max': max(latencies) if latencies else None},
+                      'log': str(self.settings.log)},
+        }

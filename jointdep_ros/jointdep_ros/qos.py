@@ -1,0 +1,39 @@
+"""QoS profiles of the jointdep topics: latched state topics, never-dropped observations, sensor streams."""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = ['ACTION_HISTORY', 'BELIEF_HISTORY', 'OBSERVATION_DEPTH', 'latest_qos', 'observation_qos', 'sensor_qos',
+           'state_qos']
+
+# Observations a publisher keeps for late joiners: more than any exploration makes.
+OBSERVATION_DEPTH = 10000
+# Beliefs the belief node keeps for late joiners, so a monitor joining late still sees the whole run.
+BELIEF_HISTORY = 1000
+# Actions the explorer keeps for late joiners.
+ACTION_HISTORY = 1000
+
+
+def state_qos(depth: int = 1) -> QoSProfile:
+    """State topics (segments, belief): reliable and transient-local, so a late joiner gets the last `depth`."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def observation_qos() -> QoSProfile:
+    """Observations: reliable with a deep history, transient-local so a restarted belief node gets them again."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OBSERVATION_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def sensor_qos(depth: int = 1000) -> QoSProfile:
+    """High-rate sensor streams (/joint_states, F/T): reliable, volatile, deep enough for 1 kHz bursts."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+def latest_qos() -> QoSProfile:
+    """Subscriptions that only need the newest sample (current configuration): best effort matches any publisher."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                      reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)

@@ -1,0 +1,53 @@
+"""The jointdep node graph for a full ROS 2 install: `ros2 launch jointdep_ros jointdep.launch.py world:=...`.
+
+With `sim:=true` (default) the fake PR2 moves the furniture; with `sim:=false` the robot's own
+/joint_states and /ft/r_gripper_motor are used and `human_mover` asks the person to move the joints.
+`oracle:=human` asks the locking state at the terminal of oracle_node: give it one with
+`terminal:='xterm -e'` (ros2 launch does not pass its stdin to nodes); human_mover gets one the same way.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition, UnlessCondition
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+
+def generate_launch_description() -> LaunchDescription:
+    """fake_pr2 or human_mover, cpd_node, belief_node, oracle_node, maxce_node with config/*.yaml."""
+    config = PathJoinSubstitution([FindPackageShare('jointdep_ros'), 'config'])
+    world = LaunchConfiguration('world')
+    sim = LaunchConfiguration('sim')
+    use_changepoints = LaunchConfiguration('use_changepoints')
+    terminal = LaunchConfiguration('terminal')
+    move_action = PythonExpression(["'/fake_pr2/move_joints' if '", sim, "' == 'true' else '/human_mover/move_joints'"])
+    return LaunchDescription([
+        DeclareLaunchArgument('world', default_value='pr2_cabinet', description='built-in world or world file'),
+        DeclareLaunchArgument('strategy', default_value='maxce', description='maxce | entropy | random'),
+        DeclareLaunchArgument('actions', default_value='30', description='exploration steps'),
+        DeclareLaunchArgument('seed', default_value='0', description='strategy seed'),
+        DeclareLaunchArgument('oracle', default_value='sim', description='sim | human'),
+        DeclareLaunchArgument('sim', default_value='true', description='true: fake PR2; false: a real robot'),
+        DeclareLaunchArgument('use_changepoints', default_value='true', description='learn segments from F/T'),
+        DeclareLaunchArgument('log', default_value='~/.ros/jointdep_observations.jsonl', description='observation log'),
+        DeclareLaunchArgument('terminal', default_value='', description="prefix giving a terminal, e.g. 'xterm -e'"),
+        Node(package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
+             parameters=[{'world': world}]),
+        Node(package='jointdep_ros', executable='human_mover', condition=UnlessCondition(sim),
+             parameters=[PathJoinSubstitution([config, 'human_mover.yaml'])], prefix=terminal),
+        Node(package='jointdep_ros', executable='cpd_node', condition=IfCondition(use_changepoints),
+             parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world}]),
+        Node(package='jointdep_ros', executable='belief_node',
+             parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
+                         {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints}]),
+        Node(package='jointdep_ros', executable='oracle_node', prefix=terminal,
+             parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']),
+                         {'backend': LaunchConfiguration('oracle')}]),
+        Node(package='jointdep_ros', executable='maxce_node',
+             parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']),
+                         {'world': world, 'strategy': LaunchConfiguration('strategy'),
+                          'max_actions': LaunchConfiguration('actions'), 'seed': LaunchConfiguration('seed'),
+                          'use_changepoints': use_changepoints, 'move_action': move_action,
+                          'source': LaunchConfiguration('oracle')}]),
+    ])

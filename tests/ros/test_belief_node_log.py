@@ -1,0 +1,165 @@
+"""belief_node: logs (fsynced) before it publishes, rejects bad observations, reloads its log, resets."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+from std_srvs.srv import Trigger
+
+from jointdep_core.belief import Belief
+from jointdep_core.observations import Observation, read_observation_log
+from jointdep_core.world import load_world
+from jointdep_msgs.msg import DependencyBelief, LockingObservation
+from jointdep_ros.cli.run import find_executable
+from jointdep_ros.conversions import belief_from_msg, observation_to_msg
+from jointdep_ros.qos import observation_qos, state_qos
+from support import wait_until
+
+BELIEF_NODE = str(find_executable('jointdep_ros', 'belief_node'))
+WORLD = load_world('pr2_cabinet')
+OBSERVATIONS = [
+    Observation(0, 'drawer', False, {'drawer': 0.0, 'key': 1.45}, 'sim'),
+    Observation(1, 'drawer', True, {'drawer': 0.0, 'key': 3.0}, 'sim'),
+    Observation(2, 'key', False, {'drawer': 0.0, 'key': 3.0}, 'sim'),
+    Observation(3, 'drawer', True, {'drawer': 0.0, 'key': 0.2}, 'sim'),
+]
+
+
+class _Peer:
+    """The probe's publisher of observations and its record of published beliefs."""
+
+    def __init__(self, ros_probe, log) -> None:
+        self.probe = ros_probe
+        self.log = log
+        self.beliefs: list[DependencyBelief] = []
+        self.lines_when_published: list[tuple[int, int]] = []
+        self.pub = ros_probe.node.create_publisher(LockingObservation, '/jointdep/observations', observation_qos())
+        ros_probe.node.create_subscription(DependencyBelief, '/jointdep/belief', self._on_belief, state_qos())
+
+    def _on_belief(self, msg: DependencyBelief) -> None:
+        lines = len(self.log.read_text().splitlines()) if self.log.exists() else 0
+        self.lines_when_published.append((msg.observations, lines))
+        self.beliefs.append(msg)
+
+    def wait_for(self, count: int, timeout: float = 20.0) -> DependencyBelief:
+        assert self.probe.spin_until(lambda: any(b.observations == count for b in self.beliefs), timeout), \
+            [b.observations for b in self.beliefs]
+        return [b for b in self.beliefs if b.observations == count][-1]
+
+
+def _start(processes, log):
+    return processes.start([BELIEF_NODE, '--ros-args', '-p', f'log:={log}', '-p', 'use_changepoints:=false'],
+                           name='belief_node')
+
+
+def test_belief_node_logs_before_publishing_and_matches_the_core(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    peer.wait_for(0)
+    for observation in OBSERVATIONS:
+        peer.pub.publish(observation_to_msg(observation))
+    final = peer.wait_for(len(OBSERVATIONS))
+    # every published belief was conditioned only on observations already in the log
+    assert all(lines >= count for count, lines in peer.lines_when_published)
+    assert read_observation_log(log).observations == tuple(OBSERVATIONS)
+    expected = Belief(WORLD, use_changepoints=False)
+    expected.extend(OBSERVATIONS)
+    published = belief_from_msg(final)
+    for joint, posterior in expected.posteriors().items():
+        for candidate, probability in posterior.items():
+            np.testing.assert_allclose(published[joint][candidate], probability, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(final.entropy_sum, expected.entropy_sum(), atol=1e-12)
+
+
+def test_bad_observations_are_rejected_and_leave_the_belief_alone(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    proc = _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    peer.wait_for(0)
+    peer.pub.publish(LockingObservation(step=0, joint='door', names=['drawer', 'key'], positions=[0.0, 1.0]))
+    peer.pub.publish(LockingObservation(step=0, joint='drawer', names=['drawer', 'key'], positions=[0.0]))
+    peer.pub.publish(observation_to_msg(OBSERVATIONS[0]))
+    peer.wait_for(1)
+    assert [b.observations for b in peer.beliefs] == [0, 1]
+    assert read_observation_log(log).observations == (OBSERVATIONS[0],)
+    output = processes.output(proc)
+    assert "observation of unknown joint 'door'" in output
+    assert proc.poll() is None
+
+
+def test_restarted_belief_node_republishes_the_same_belief_and_logs_nothing_twice(
+        processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    first = _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    for observation in OBSERVATIONS[:3]:
+        peer.pub.publish(observation_to_msg(observation))
+    before = peer.wait_for(3)
+    first.send_signal(signal.SIGKILL)
+    assert wait_until(lambda: first.poll() is not None, 10.0)
+    peer.beliefs.clear()
+    _start(processes, log)
+    after = peer.wait_for(3)
+    assert belief_from_msg(after) == belief_from_msg(before)
+    assert after.entropy_sum == before.entropy_sum
+    # the observations the probe still holds (transient-local) reached the new node: none is logged twice
+    peer.pub.publish(observation_to_msg(OBSERVATIONS[3]))
+    peer.wait_for(4)
+    assert read_observation_log(log).observations == tuple(OBSERVATIONS)
+
+
+def test_a_partly_written_last_line_is_cut_on_restart(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    log.write_text(OBSERVATIONS[0].to_json() + '\n' + OBSERVATIONS[1].to_json()[:17])
+    proc = _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    peer.wait_for(1)
+    peer.pub.publish(observation_to_msg(OBSERVATIONS[1]))
+    peer.wait_for(2)
+    assert read_observation_log(log).observations == tuple(OBSERVATIONS[:2])
+    assert 'removed a partly written last line' in processes.output(proc)
+
+
+def test_reset_starts_a_new_log(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    peer.pub.publish(observation_to_msg(OBSERVATIONS[0]))
+    peer.wait_for(1)
+    client = ros_probe.node.create_client(Trigger, '/jointdep/reset')
+    assert client.wait_for_service(timeout_sec=10.0)
+    peer.beliefs.clear()
+    answer = ros_probe.wait_future(client.call_async(Trigger.Request()), 10.0)
+    assert answer.success, answer.message
+    assert peer.wait_for(0).observations == 0
+    archived = tmp_path / 'obs.1.jsonl'
+    assert answer.message == f'new log {log}; the old one is {archived}'
+    assert [json.loads(line)['step'] for line in archived.read_text().splitlines()] == [0]
+    assert log.read_text() == ''
+
+
+def test_jointdep_belief_prints_the_published_belief_as_a_table(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    log.write_text(''.join(o.to_json() + '\n' for o in OBSERVATIONS))
+    _start(processes, log)
+    done = subprocess.run(['jointdep', 'belief', '--timeout', '30'], capture_output=True, text=True, timeout=60,
+                          env=processes.env)
+    assert done.returncode == 0, done.stderr
+    expected = Belief(WORLD, use_changepoints=False)
+    expected.extend(OBSERVATIONS)
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith(f'belief after {len(OBSERVATIONS)} observations')
+    drawer = lines[2].split()
+    assert drawer[0] == 'drawer' and drawer[1] == '-'
+    assert float(drawer[2]) == pytest.approx(expected.posterior('drawer')['key'], abs=5e-4)
+
+
+def test_jointdep_belief_without_a_belief_node_says_so(ros_env) -> None:
+    done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1
+    assert 'nothing on /jointdep/belief within 1 s' in done.stderr

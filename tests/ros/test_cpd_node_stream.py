@@ -1,0 +1,113 @@
+"""cpd_node: learns a key's border profile from a 1 kHz wrench stream, and survives NaNs and unknown joints."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from jointdep_core.segments import Segmentation
+from jointdep_msgs.msg import JointSegmentation
+from jointdep_ros.cli.run import find_executable
+from jointdep_ros.conversions import segmentation_from_msg
+from jointdep_ros.qos import state_qos
+
+CPD = str(find_executable('jointdep_ros', 'cpd_node'))
+BAND = (1.27, 1.62)          # the pr2_cabinet key's feedback range
+START, END, SPEED = 0.6, 2.3, 1.0
+
+
+def _stamp(msg, t: float) -> None:
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
+
+
+def _stream(rng: np.random.Generator):
+    """Time-ordered (t, kind, payload) of one key motion at 1 rad/s, then 0.4 s standing still."""
+    duration = (END - START) / SPEED
+    events = []
+    for k in range(int((duration + 0.4) * 1000)):
+        t = 100.0 + k * 1e-3
+        q = min(START + SPEED * (k * 1e-3), END)
+        moving = q < END
+        friction = 0.30 if BAND[0] <= q <= BAND[1] else 0.05
+        force = (friction if moving else 0.0) + 0.01 * rng.standard_normal()
+        events.append((t, 'wrench', force))
+        if k % 10 == 0:
+            events.append((t, 'state', (q, SPEED if moving else 0.0)))
+    return events
+
+
+def _segments(ros_probe) -> dict[str, list[Segmentation]]:
+    seen: dict[str, list[Segmentation]] = {}
+    ros_probe.node.create_subscription(
+        JointSegmentation, '/jointdep/segments',
+        lambda m: seen.setdefault(m.joint, []).append(segmentation_from_msg(m)), state_qos(64))
+    return seen
+
+
+def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, ros_probe) -> None:
+    proc = processes.start([CPD, '--ros-args', '-p', 'warn_period:=0.001', '-p', 'catch_up_time:=20.0'],
+                           name='cpd_node')
+    seen = _segments(ros_probe)
+    deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
+    wrenches = ros_probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
+    states = ros_probe.node.create_publisher(JointState, '/joint_states', deep)
+    # the initial, constant segmentations of both joints are latched
+    assert ros_probe.spin_until(lambda: set(seen) == {'drawer', 'key'}, 30.0), processes.output(proc)
+    assert seen['key'][-1].samples == 0
+    assert ros_probe.spin_until(lambda: wrenches.get_subscription_count() and states.get_subscription_count(), 10.0)
+
+    rng = np.random.default_rng(3)
+    good = nan = 0
+    for t, kind, payload in _stream(rng):
+        if kind == 'state':
+            q, v = payload
+            msg = JointState(name=['drawer', 'key', 'r_elbow_flex_joint'], position=[0.0, q, 0.3],
+                             velocity=[0.0, v, 0.0])
+            _stamp(msg, t)
+            states.publish(msg)
+            continue
+        msg = WrenchStamped()
+        _stamp(msg, t)
+        if rng.random() < 0.01:
+            msg.wrench.force.x = float('nan')
+            nan += 1
+        else:
+            msg.wrench.force.x = payload
+            good += 1
+        wrenches.publish(msg)
+    # a sample from the past and a joint state with mismatched lengths: dropped too
+    old = WrenchStamped()
+    _stamp(old, 100.0)
+    wrenches.publish(old)
+    states.publish(JointState(name=['key'], position=[1.0, 2.0]))
+
+    assert ros_probe.spin_until(lambda: len(seen['key']) >= 2, 30.0), processes.output(proc)
+    learned = seen['key'][-1]
+    assert learned.samples > 0 and seen['drawer'][-1].samples == 0
+    centres = learned.lower + (np.arange(learned.bins) + 0.5) * learned.bin_width
+    border = learned.border_probability
+    near_band = np.zeros(learned.bins, dtype=bool)
+    for edge in BAND:
+        near_band |= np.abs(centres - edge) < np.radians(4.0)
+    inside_motion = (centres > START + 0.15) & (centres < END - 0.15)
+    assert border[near_band].max() > 0.3, border[near_band]
+    assert np.median(border[inside_motion & ~near_band]) < 0.05
+    # untraversed bins keep the prior
+    assert np.allclose(border[centres < START - 0.05], border[0])
+
+    ros_probe.spin_until(lambda: False, 1.0)
+    output = processes.output(proc)
+    assert proc.poll() is None, output
+    counts = re.findall(r'so far: (.*)', output)[-1]
+    assert f'nonfinite_wrench {nan}' in counts and 'out_of_order_wrench 1' in counts
+    assert 'bad_joint_state 1' in counts
+    assert int(re.search(r'unknown_joint (\d+)', counts).group(1)) == sum(1 for e in _stream(np.random.default_rng(3))
+                                                                          if e[1] == 'state')
+    # nothing of the stream was lost: every finite sample inside the motion reached the detector
+    motion = re.search(r'motion 1 of key: (\d+) samples', output)
+    assert motion is not None, output
+    assert good - 500 <= int(motion.group(1)) <= good
