@@ -19,6 +19,7 @@ maxce_node:
     server_wait: 60.0                  # [s] for the action server, the oracle and joint states
     belief_wait_warning: 10.0          # [s] waiting for belief_node before a warning
     exit_when_done: true
+    initial_sweep: true                # sweep every joint to its upper limit and back before the first action
     source: sim                        # written into every observation
     segments_wait: 3.0                 # [s] after a motion, for its segmentation from cpd_node (0: no wait)
     tick: 0.01                         # [s] state-machine timer

@@ -72,3 +72,15 @@ def test_the_relative_noise_floor_ignores_a_short_small_transient_of_an_averaged
     assert floored.change_probability.max() < 0.2
     with pytest.raises(ChangePointError, match='relative_noise_floor must be finite and >= 0, got -1'):
         NormalGammaPrior.empirical(signal, relative_noise_floor=-1.0)
+
+
+def test_a_short_motion_ending_next_to_a_known_border_does_not_dilute_it() -> None:
+    learner = JointProfileLearner(KEY)
+    learner.add_motion(*_motion(0.0, np.pi))
+    q = int(np.degrees(STEP))
+    before = learner.segmentation().border_probability[q - 1:q + 1].sum()
+    learner.add_motion(*_motion(np.radians(40.0), STEP + np.radians(1.5), seed=5))  # stops 1.5 degrees past it
+    after = learner.segmentation().border_probability
+    assert before > 0.9
+    assert after[q - 1:q + 1].sum() > 0.9
+    assert after[45:q - 4].max() < 0.2  # the bins it crossed well inside still have no border

@@ -7,7 +7,7 @@ import signal
 import numpy as np
 
 from jointdep_core.belief import Belief
-from jointdep_core.observations import read_observation_log
+from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction
 from jointdep_ros.cli.run import find_executable
@@ -66,5 +66,6 @@ def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(pr
     assert final.problems == ()
     lines = log.read_text().splitlines()
     assert len(set(lines)) == len(lines), 'an observation was logged twice'
-    assert [o.step for o in final.observations if o.source != 'failed_motion'] == list(range(ACTIONS))
+    assert [o.joint for o in final.observations if o.source == SWEEP] == ['drawer', 'key']
+    assert [o.step for o in final.observations if o.source not in (FAILED_MOTION, SWEEP)] == list(range(ACTIONS))
     assert 'waiting for belief_node' in processes.output(maxce)

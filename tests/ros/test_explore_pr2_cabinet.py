@@ -44,7 +44,9 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
     # the log holds exactly the observations of the run
     lines = Path(record['final']['log']).read_text().splitlines()
     assert len(set(lines)) == len(lines) == record['final']['observations']
-    queries = [json.loads(line) for line in lines if json.loads(line)['source'] != 'failed_motion']
+    sweep = [json.loads(line) for line in lines if json.loads(line)['source'] == 'sweep']
+    assert [(o['joint'], o['locked']) for o in sweep] == [('drawer', True), ('key', False)]
+    queries = [json.loads(line) for line in lines if json.loads(line)['source'] not in ('failed_motion', 'sweep')]
     assert [o['step'] for o in queries] == list(range(8))
     assert [o['locked'] for o in queries] == [s['locked'] for s in record['steps']]
     failed = {json.loads(line)['step'] for line in lines if json.loads(line)['source'] == 'failed_motion'}

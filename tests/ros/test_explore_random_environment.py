@@ -6,19 +6,12 @@ import json
 import math
 from pathlib import Path
 
-import pytest
-
 from support import wait_until
 
 SEEDS = (1, 2)       # two seeds only: each run takes about a minute on two cores
 ACTIONS = 30
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    'core strategy limits (jointdep_core.strategies.choose_action): a joint never observed scores KL = 0, so '
-    'MaxCE keeps refining an object it already knows; and a candidate is scored as if its target were reached, '
-    'so a locked moved joint gets the same unreachable target again and again. Seen with 30 actions: seeds '
-    '1, 2, 3, 4 -> 4, 4, 4, 6 of 6 correct'))
 def test_maxce_with_change_points_classifies_most_joints_of_random_environments(processes, tmp_path: Path) -> None:
     correct = {}
     for seed in SEEDS:

@@ -16,6 +16,9 @@ from jointdep_core.world_types import Joint
 # Expected segment length of the detector, in bin traversals (1 degree / 5 mm bins): a mechanism
 # has a handful of key points over its range.
 EXPECTED_BINS_PER_SEGMENT = 30.0
+# Bins this close to either end of a motion are not merged: a border there has too little of the
+# motion on one side to be seen, so a short motion ending next to a known border would dilute it.
+EDGE_BINS = 3
 
 
 def default_bin_width(joint: Joint) -> float:
@@ -61,7 +64,8 @@ class JointProfileLearner:
                                 mass=self._mass, min_speed=self._min_speed,
                                 expected_length=self._expected_length, prior=self._detector_prior,
                                 noise_floor=self._noise_floor)
-        self._builder.add_motion(changes.position, changes.change_probability)
+        inner = slice(EDGE_BINS, max(EDGE_BINS, changes.position.shape[0] - EDGE_BINS))
+        self._builder.add_motion(changes.position[inner], changes.change_probability[inner])
         self.motions += 1
         return changes
 
