@@ -10,13 +10,14 @@ SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -n
 WITH_WS := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
 ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 ))
 
-.PHONY: help setup test demo bench bags clean freeze python-check
+.PHONY: help setup test demo bench bags lint clean freeze python-check
 
 help:
 	@echo "make setup   create .venv with the pinned dependencies and colcon build the four packages"
 	@echo "make test    setup, then pytest over tests/ (localhost DDS, random domain id)"
 	@echo "make demo    setup, then explore pr2_cabinet headless with MaxCE"
 	@echo "make bench   setup, then run the benchmarks in tests/bench (prints figures)"
+	@echo "make lint    ruff over the repository, mypy over jointdep_core"
 	@echo "make clean   remove build/, install/ and log/ (keeps .venv)"
 
 python-check:
@@ -58,3 +59,7 @@ clean:
 # Re-pin every installed package after changing a top-level pin in requirements.txt.
 freeze:
 	$(VENV)/bin/pip freeze --all --exclude pip --exclude-editable | python3.11 tools/filter_pins.py > requirements.txt
+
+# ruff over everything, mypy over the ROS-free core (both pinned in requirements.txt).
+lint: setup
+	$(WITH_WS) && ruff check jointdep_core jointdep_sim jointdep_ros tests tools && mypy

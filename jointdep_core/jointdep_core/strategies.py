@@ -97,7 +97,8 @@ def choose_action(belief: Belief, current_config: Mapping[str, float], *, strate
         gain = scores if strategy == 'maxce' else -scores
         best = gain.max()
         ties = np.flatnonzero(gain.ravel() >= best - _TIE * max(1.0, abs(best)))
-        row, column = np.unravel_index(int(rng.choice(ties)), gain.shape)
+        flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), gain.shape)
+        row, column = int(flat_row), int(flat_column)
         score = float(scores[row, column])
     target = configs[row]
     moved = tuple(name for name, before, after in zip(belief.names, current, target) if after != before)

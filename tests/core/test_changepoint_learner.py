@@ -67,7 +67,8 @@ def test_the_relative_noise_floor_ignores_a_short_small_transient_of_an_averaged
     signal = np.r_[np.full(5, 1.08), np.full(115, 1.0)] + rng.normal(0.0, 1e-3, 120)  # 8 % for 5 bins, tiny noise
     plain = BayesianDetector(expected_length=30.0).fit(signal)
     floored = BayesianDetector(expected_length=30.0,
-                               prior=NormalGammaPrior.empirical(signal, relative_noise_floor=0.1, alpha=30.0)).fit(signal)
+                               prior=NormalGammaPrior.empirical(signal, relative_noise_floor=0.1, alpha=30.0))
+    floored.fit(signal)
     assert plain.change_probability.max() > 0.9
     assert floored.change_probability.max() < 0.2
     with pytest.raises(ChangePointError, match='relative_noise_floor must be finite and >= 0, got -1'):

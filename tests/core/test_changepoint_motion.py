@@ -21,7 +21,10 @@ def _friction_at(x: float) -> float:
 
 def _simulate(start: float, goal: float, speed: float, *, mass: float = 2.0, wobble: float = 0.0,
               noise: float = 0.0, seed: int = 0) -> MotionProfile:
-    """Velocity-controlled (PI) motion, M x'' = F - f(x) sign(x'), Coulomb friction with sticking, 10 kHz Euler, 1 kHz samples."""
+    """Velocity-controlled (PI) motion, M x'' = F - f(x) sign(x'), Coulomb friction with sticking.
+
+    Euler steps at 10 kHz, samples at 1 kHz.
+    """
     rng = np.random.default_rng(seed)
     direction = 1.0 if goal > start else -1.0
     dt, every = 1e-4, 10

@@ -156,5 +156,6 @@ def test_command_reports_a_bad_strategy_and_exits_1(tmp_path: Path, capsys: pyte
     experiment_verb.add_arguments(parser)
     code = experiment_verb.main(parser.parse_args(['--strategies', 'maxce,greedy', '--out', str(tmp_path / 'x')]))
     assert code == 1
-    assert "jointdep experiment: strategy 'greedy': expected one of maxce, entropy, random, maxce-ce" in capsys.readouterr().err
+    expected = "jointdep experiment: strategy 'greedy': expected one of maxce, entropy, random, maxce-ce"
+    assert expected in capsys.readouterr().err
     assert not (tmp_path / 'x').exists()

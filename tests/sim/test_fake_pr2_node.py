@@ -3,80 +3,45 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
-import rclpy
 from action_msgs.msg import GoalStatus
 from ament_index_python.packages import get_package_prefix
 from geometry_msgs.msg import WrenchStamped
 from jointdep_core.world import load_world
 from rclpy.action import ActionClient
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
-from support import ProcessGroup
+from support import ProcessGroup, RosProbe
 
 EXECUTABLE = str(Path(get_package_prefix('jointdep_sim')) / 'lib' / 'jointdep_sim' / 'fake_pr2')
 
 
-class Probe:
-    """A node in this test process with its own context, spun by hand."""
-
-    def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('fake_pr2_probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, predicate: Callable[[], Any], timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return bool(predicate())
-
-    def result(self, future: Any, timeout: float) -> Any:
-        assert self.spin_until(future.done, timeout), 'no answer in time'
-        return future.result()
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
-
 @pytest.fixture
-def probe(ros_env: dict[str, str]) -> Iterator[Probe]:
-    client = Probe()
-    try:
-        yield client
-    finally:
-        client.close()
+def probe(ros_probe: RosProbe) -> RosProbe:
+    """The test process's node, on the domain of the fake_pr2 it starts."""
+    return ros_probe
 
 
-def _move(probe: Probe, client: ActionClient, names: list[str], positions: list[float],
+def _move(probe: RosProbe, client: ActionClient, names: list[str], positions: list[float],
           feedback: list[Any] | None = None) -> tuple[int, Any]:
     goal = MoveJoints.Goal(names=names, positions=positions, max_velocity=0.0)
     callback = None if feedback is None else feedback.append
-    handle = probe.result(client.send_goal_async(goal, feedback_callback=callback), 10.0)
+    handle = probe.wait_future(client.send_goal_async(goal, feedback_callback=callback), 10.0)
     assert handle.accepted
-    answer = probe.result(handle.get_result_async(), 30.0)
+    answer = probe.wait_future(handle.get_result_async(), 30.0)
     return answer.status, answer.result
 
 
-def _locking(probe: Probe, client: Any, joint: str) -> Any:
-    return probe.result(client.call_async(QueryLockingState.Request(joint=joint)), 10.0)
+def _locking(probe: RosProbe, client: Any, joint: str) -> Any:
+    return probe.wait_future(client.call_async(QueryLockingState.Request(joint=joint)), 10.0)
 
 
-def test_fake_pr2_streams_in_real_time_moves_and_tells_the_truth(processes: ProcessGroup, probe: Probe) -> None:
+def test_fake_pr2_streams_in_real_time_moves_and_tells_the_truth(processes: ProcessGroup, probe: RosProbe) -> None:
     proc = processes.start([EXECUTABLE, '--ros-args', '-p', 'world:=pr2_cabinet'])
     stamps: dict[str, list[float]] = {'states': [], 'wrench': []}
     frames: set[str] = set()
@@ -135,10 +100,10 @@ def test_fake_pr2_streams_in_real_time_moves_and_tells_the_truth(processes: Proc
     status, result = _move(probe, mover, ['drawer'], [0.9])
     assert status == GoalStatus.STATUS_ABORTED and 'drawer: target 0.9 is outside its limits' in result.message
 
-    handle = probe.result(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0])), 10.0)
+    handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0])), 10.0)
     probe.spin_until(lambda: False, 0.4)
-    probe.result(handle.cancel_goal_async(), 10.0)
-    answer = probe.result(handle.get_result_async(), 10.0)
+    probe.wait_future(handle.cancel_goal_async(), 10.0)
+    answer = probe.wait_future(handle.get_result_async(), 10.0)
     assert answer.status == GoalStatus.STATUS_CANCELED and not answer.result.reached
     assert 1.45 < answer.result.achieved[0] < 3.0
 

@@ -12,5 +12,6 @@ from jointdep_core.changepoint.synthetic import PiecewiseConstant, piecewise_con
 __all__ = [
     'BayesianDetector', 'ChangePointError', 'JointProfileLearner', 'MotionChanges', 'MotionProfile', 'NormalGammaPrior',
     'PiecewiseConstant', 'ProfileError', 'SegmentationBuilder', 'VirtualFriction', 'applied_force',
-    'default_bin_width', 'detect_motion', 'piecewise_constant', 'read_profile_csv', 'virtual_friction', 'write_profile_csv',
+    'default_bin_width', 'detect_motion', 'piecewise_constant', 'read_profile_csv', 'virtual_friction',
+    'write_profile_csv',
 ]

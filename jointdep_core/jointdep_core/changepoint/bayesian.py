@@ -214,7 +214,8 @@ class _Lattice:
         self.log_posterior = self._backward()
 
     def _log_rate(self, start_c1: NDArray[np.float64], start_c2: NDArray[np.float64],
-                  end_c1: NDArray[np.float64], end_c2: NDArray[np.float64], length: NDArray[np.intp]) -> NDArray[np.float64]:
+                  end_c1: NDArray[np.float64], end_c2: NDArray[np.float64],
+                  length: NDArray[np.intp]) -> NDArray[np.float64]:
         """log L - const of segments from broadcastable cumulative sums at both ends (end_c2 includes beta)."""
         s1 = end_c1 - start_c1
         s1 *= s1

@@ -31,7 +31,7 @@ class SegmentationBuilder:
         self._counts = np.zeros(count, dtype=np.int64)
 
     def add_motion(self, positions: NDArray[np.float64], cp_probability: NDArray[np.float64]) -> None:
-        """Add one motion: the joint position and P(change point) of each of its samples (outside the range: edge bins)."""
+        """Add one motion: position and P(change point) of each of its samples (outside the range: edge bins)."""
         where = np.asarray(positions, dtype=np.float64)
         probability = np.asarray(cp_probability, dtype=np.float64)
         joint = self._empty.joint

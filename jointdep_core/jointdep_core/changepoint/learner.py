@@ -59,7 +59,8 @@ class JointProfileLearner:
         moving = speed[np.isfinite(speed) & (speed >= self._min_speed)]
         if moving.size:
             keep = ~(speed < self._steady_fraction * float(np.median(moving)))  # NaN rows stay for counting
-            t, position, velocity, force = (np.asarray(c, dtype=np.float64)[keep] for c in (t, position, velocity, force))
+            t, position, velocity, force = (np.asarray(c, dtype=np.float64)[keep]
+                                            for c in (t, position, velocity, force))
         changes = detect_motion(t, position, velocity, force, bins=(self.joint.lower, self.bin_width),
                                 mass=self._mass, min_speed=self._min_speed,
                                 expected_length=self._expected_length, prior=self._detector_prior,

@@ -24,7 +24,7 @@ FLOOR_STRENGTH = 30.0
 
 @dataclass(frozen=True)
 class MotionChanges:
-    """Change points of one motion, per kept interval (see `VirtualFriction`), ready for `SegmentationBuilder.add_motion`."""
+    """Change points of one motion, per kept interval (see `VirtualFriction`), for `SegmentationBuilder.add_motion`."""
 
     t: NDArray[np.float64]
     position: NDArray[np.float64]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +12,15 @@ from numpy.typing import NDArray
 
 from jointdep_core.changepoint.errors import ProfileError
 
+if TYPE_CHECKING:
+    from _csv import Reader
+
 COLUMNS = ('t', 'position', 'velocity', 'force')
 
 
 @dataclass(frozen=True)
 class MotionProfile:
-    """One motion of one joint: time (s), position (m or rad), velocity (m/s or rad/s), force along the joint (N or N m)."""
+    """One motion of one joint: time (s), position (m | rad), velocity (m/s | rad/s), force along it (N | N m)."""
 
     t: NDArray[np.float64]
     position: NDArray[np.float64]
@@ -50,7 +54,7 @@ def read_profile_csv(path: Path | str) -> MotionProfile:
         raise ProfileError(f'{path}: not a CSV file: {exc}') from exc
 
 
-def _parse(path: Path, reader: csv.Reader) -> MotionProfile:
+def _parse(path: Path, reader: Reader) -> MotionProfile:
     header = next(reader, None)
     names = [name.strip() for name in header] if header else []
     missing = [name for name in COLUMNS if name not in names]

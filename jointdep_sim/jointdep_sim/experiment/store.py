@@ -45,7 +45,7 @@ class RunStore:
         self.rewrite()
 
     def _load(self) -> dict[EpisodeKey, list[dict[str, Any]]]:
-        """Complete episodes of episodes.jsonl; partial episodes and unreadable lines (an interrupted write) are dropped."""
+        """Complete episodes of episodes.jsonl; partial episodes and unreadable lines (a torn write) are dropped."""
         if not self.episodes_path.exists():
             return {}
         grouped: dict[EpisodeKey, dict[int, dict[str, Any]]] = {}
