@@ -24,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 
 from .errors import BagError
 from .qos import playback_profile
-from .reader import BagReader, absolute_topic
+from .reader import BagMessage, BagReader, absolute_topic
 from .types import TypeResolver
 
 __all__ = ['BagPlayer', 'PlayStats', 'PlayedMessage', 'parse_remap']
@@ -175,9 +175,12 @@ class BagPlayer:
             time.sleep(wake - now)
 
     def play(self, *, on_message: Callable[[PlayedMessage], None] | None = None,
-             should_stop: Callable[[], bool] | None = None) -> PlayStats:
+             should_stop: Callable[[], bool] | None = None,
+             before_message: Callable[[BagMessage], None] | None = None) -> PlayStats:
         """Publish the selected messages (again and again with `loop`) until done or `should_stop()`.
 
+        `before_message` runs when a message is due, before it is published; the time it takes
+        pauses the playback (the later messages keep their recorded spacing).
         Raises BagError naming the file if the bag is damaged, after publishing what came before.
         """
         context = self._node.context
@@ -195,6 +198,11 @@ class BagPlayer:
                 if not self._wait_until(target, message.timestamp, origin, stop):
                     stopped = True
                     break
+                if before_message is not None:
+                    paused = time.monotonic()
+                    before_message(message)
+                    shift = time.monotonic() - paused
+                    origin, target = origin + shift, target + shift
                 self._publish_clock(message.timestamp)
                 self.publishers[message.topic].publish(message.data)
                 lateness = time.monotonic() - target

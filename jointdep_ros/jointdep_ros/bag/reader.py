@@ -73,6 +73,7 @@ class BagReader:
     """A bag opened for reading: its topics, time range and messages in time order.
 
     `path` is a bag directory (with metadata.yaml) or a single `.mcap`/`.db3` storage file.
+    `custom_data` is the metadata's key/value mapping (empty for a storage file alone).
     `problem` is the damage found when opening (salvage mode) or None; `messages()` raises it after
     the readable messages.
     """
@@ -86,10 +87,14 @@ class BagReader:
         self._reader: Reader | None = None
         self._scans: list[SalvageScan] = []
         self._closed = False
+        self.custom_data: dict[str, str] = {}
         if self.path.is_dir():
             metadata = _metadata(self.path)
             version = metadata.get('version')
             self.version = version if isinstance(version, int) else None
+            custom = metadata.get('custom_data')
+            if isinstance(custom, dict):
+                self.custom_data = {str(key): str(value) for key, value in custom.items()}
             self.storage = str(metadata.get('storage_identifier', ''))
             names = metadata.get('relative_file_paths') or []
             self.files = [self.path / Path(str(name)).name for name in names] if isinstance(names, list) else []

@@ -7,7 +7,7 @@ playback (ours or `ros2 bag play`) offers them again.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Mapping
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -15,7 +15,7 @@ from typing import Any
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 from rosbags.interfaces import Connection
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
 from .errors import BagError
 from .qos import qos_from_profile, subscription_profile
@@ -36,12 +36,15 @@ class BagRecorder:
     """Subscribes raw to the chosen topics as they appear and writes every message to a new bag.
 
     `topics` names the topics to record; `all_topics` records every topic except hidden ones and
-    EXCLUDED_FROM_ALL. Runs in the executor spinning `node`; call `close()` to finish the bag
-    (also after errors or signals: a closed bag is complete and readable).
+    EXCLUDED_FROM_ALL. `compress` zstd-compresses the MCAP chunks (the storage's own compression,
+    readable by every MCAP reader and `ros2 bag play`); `custom_data` goes into metadata.yaml under
+    `custom_data`. Runs in the executor spinning `node`; call `close()` to finish the bag (also after
+    errors or signals: a closed bag is complete and readable).
     """
 
     def __init__(self, node: Node, path: Path | str, *, topics: Collection[str] = (), all_topics: bool = False,
-                 discovery_period: float = 0.5, subscription_depth: int = 1000,
+                 discovery_period: float = 0.5, subscription_depth: int = 1000, compress: bool = False,
+                 custom_data: Mapping[str, str] | None = None,
                  on_subscribe: Callable[[str, str], None] | None = None,
                  on_skip: Callable[[str, str], None] | None = None) -> None:
         if bool(topics) == all_topics:
@@ -63,6 +66,10 @@ class BagRecorder:
         self.counts: dict[str, int] = {}
         try:
             self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+            if compress:
+                self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            for key, value in (custom_data or {}).items():
+                self._writer.set_custom_data(key, value)
             self._writer.open()
         except (WriterError, OSError) as exc:
             raise BagError(f'{self.path}: cannot create the bag: {exc}') from exc
@@ -113,14 +120,31 @@ class BagRecorder:
             offered_qos_profiles=offered)
         self.counts[topic] = 0
         self._subscriptions[topic] = self._node.create_subscription(
-            message_class, topic, partial(self._on_message, connection),
+            message_class, topic, partial(self._on_message, connection, topic),
             subscription_profile(offered, depth=self._depth), raw=True)
         if self._on_subscribe is not None:
             self._on_subscribe(topic, msgtype)
 
-    def _on_message(self, connection: Connection, data: bytes, info: dict[str, int]) -> None:
+    def _on_message(self, connection: Connection, topic: str, data: bytes, info: dict[str, int]) -> None:
+        """Write the message, then every message already waiting on the same subscription.
+
+        Taking the queued ones here, instead of one per executor wake-up, costs a fraction of the
+        executor's per-callback overhead, so a 1 kHz stream is recorded without loss on a busy machine.
+        """
         if not self._open:
             return
+        self._write(connection, data, info)
+        subscription = self._subscriptions.get(topic)
+        if subscription is None:
+            return
+        with subscription.handle:
+            while self._open:
+                taken = subscription.handle.take_message(subscription.msg_type, True)
+                if taken is None:
+                    return
+                self._write(connection, taken[0], taken[1])
+
+    def _write(self, connection: Connection, data: bytes, info: dict[str, int]) -> None:
         stamp = info.get('received_timestamp') or self._node.get_clock().now().nanoseconds
         self._writer.write(connection, stamp, data)
         self.counts[connection.topic] += 1

@@ -29,6 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     which.add_argument('--all', action='store_true',
                        help='record every topic that appears, except hidden ones, /rosout and /parameter_events')
     record.add_argument('--duration', type=float, metavar='S', help='stop after S seconds')
+    record.add_argument('--zstd', action='store_true',
+                        help='zstd-compress the MCAP chunks (any MCAP reader and `ros2 bag play` read them)')
+    record.add_argument('--custom-data', nargs='+', default=[], metavar='KEY=VALUE',
+                        help="store KEY=VALUE in metadata.yaml under custom_data (as `ros2 bag record` does)")
 
     play = sub.add_parser('play', help='publish the messages of a bag with their recorded timing',
                           description='Play a bag directory (or a .mcap/.db3 storage file).')
@@ -60,6 +64,17 @@ def _stop_event() -> threading.Event:
     return event
 
 
+def _custom_data(items: list[str]) -> dict[str, str]:
+    """KEY=VALUE arguments as a mapping."""
+    data: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition('=')
+        if not sep or not key:
+            raise BagError(f'record: --custom-data {item!r}: expected KEY=VALUE')
+        data[key] = value
+    return data
+
+
 def _record(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -69,6 +84,7 @@ def _record(args: argparse.Namespace) -> int:
 
     if args.duration is not None and not args.duration > 0:
         raise BagError(f'record: --duration must be > 0 s, got {args.duration}')
+    custom_data = _custom_data(args.custom_data)
     stop = _stop_event()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('jointdep_bag_recorder', enable_rosout=False, start_parameter_services=False)
@@ -76,7 +92,8 @@ def _record(args: argparse.Namespace) -> int:
     try:
         print(f'recording to {args.output}; Ctrl-C to stop', flush=True)
         recorder = BagRecorder(
-            node, args.output, topics=args.topics or (), all_topics=args.all,
+            node, args.output, topics=args.topics or (), all_topics=args.all, compress=args.zstd,
+            custom_data=custom_data,
             on_subscribe=lambda topic, msgtype: print(f'recording {topic} ({msgtype})', flush=True),
             on_skip=lambda topic, why: print(f'jointdep bag record: not recording {topic}: {why}',
                                              file=sys.stderr, flush=True))

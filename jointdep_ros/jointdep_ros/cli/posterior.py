@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Mapping
 
 from jointdep_core.belief import Belief
 from jointdep_core.errors import JointdepError
@@ -21,6 +22,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-cpd', action='store_true',
                         help='ignore change points: constant border probability (the paper baseline)')
     parser.add_argument('--json', action='store_true', help='print {"joints": {...}, "entropy_sum": ...}')
+
+
+def posterior_json(posteriors: Mapping[str, Mapping[str, float]], entropy_sum: float) -> str:
+    """The `--json` text: {"joints": {joint: {master candidate or "independent": p}}, "entropy_sum": nat}."""
+    return json.dumps({'joints': posteriors, 'entropy_sum': entropy_sum})
 
 
 def main(args: argparse.Namespace) -> int:
@@ -41,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
         except JointdepError as exc:
             print(f'jointdep posterior: skipped step {observation.step}: {exc}', file=sys.stderr)
     if args.json:
-        print(json.dumps({'joints': belief.posteriors(), 'entropy_sum': belief.entropy_sum()}))
+        print(posterior_json(belief.posteriors(), belief.entropy_sum()))
         return 0
     print(f'{world.name}: {len(belief.observations)} observations, '
           f'{"constant borders" if args.no_cpd or not args.segments else "change-point borders"}')

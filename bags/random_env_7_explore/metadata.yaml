@@ -1,0 +1,203 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data:
+    jointdep.world: "name: random_7\njoints:\n  door1:\n    type: revolute\n    lower:
+      0.0\n    upper: 1.5708\n    position: [0.8, -1.5, 0.9]\n    axis: [0.0, 0.0,
+      1.0]\n    object: cupboard_with_lock_1\n    friction: 1.0\n  key1:\n    type:
+      revolute\n    lower: 0.0\n    upper: 3.1416\n    position: [0.78, -1.05, 0.95]\n\
+      \    axis: [-1.0, 0.0, 0.0]\n    object: cupboard_with_lock_1\n    friction:
+      0.05\n    parent: door1\n    feedback:\n    - {from: 0.6769, to: 1.0259, friction:
+      0.3}\n  drawer2:\n    type: prismatic\n    lower: 0.0\n    upper: 0.4\n    position:
+      [0.8, 0.0, 0.7]\n    axis: [-1.0, 0.0, 0.0]\n    object: drawer_with_handle_2\n\
+      \    friction: 5.0\n  handle2:\n    type: revolute\n    lower: 0.0\n    upper:
+      1.5708\n    position: [0.78, 0.0, 0.76]\n    axis: [-1.0, 0.0, 0.0]\n    object:
+      drawer_with_handle_2\n    friction: 0.1\n    parent: drawer2\n    feedback:\n\
+      \    - {from: 1.4573, to: 1.5708, friction: 0.6}\n  drawer3:\n    type: prismatic\n\
+      \    lower: 0.0\n    upper: 0.4\n    position: [0.8, 1.2, 0.7]\n    axis: [-1.0,
+      0.0, 0.0]\n    object: drawer_with_lock_3\n    friction: 5.0\n  key3:\n    type:
+      revolute\n    lower: 0.0\n    upper: 3.1416\n    position: [0.78, 1.3, 0.78]\n\
+      \    axis: [-1.0, 0.0, 0.0]\n    object: drawer_with_lock_3\n    friction: 0.05\n\
+      \    parent: drawer3\n    feedback:\n    - {from: 2.3742, to: 2.7233, friction:
+      0.3}\nlocks:\n- slave: door1\n  master: key1\n  free_when:\n  - [0.6769, 1.0259]\n\
+      - slave: drawer2\n  master: handle2\n  free_when:\n  - [1.4573, 1.5708]\n- slave:
+      drawer3\n  master: key3\n  free_when:\n  - [2.3742, 2.7233]\n"
+  duration:
+    nanoseconds: 58400595449
+  files:
+  - duration:
+      nanoseconds: 58400595449
+    message_count: 64440
+    path: random_env_7_explore.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1797157938451432278
+  message_count: 64440
+  relative_file_paths:
+  - random_env_7_explore.mcap
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 1797157938451432278
+  storage_identifier: mcap
+  topics_with_message_count:
+  - message_count: 58362
+    topic_metadata:
+      name: /ft/r_gripper_motor
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 5831
+    topic_metadata:
+      name: /joint_states
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 30
+    topic_metadata:
+      name: /jointdep/action
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/ExplorationAction
+      type_description_hash: 
+        RIHS01_2fb87f51a9084bd6b674e5707c4715a3a08d4d3a05b96cc333d5dab5ef1966aa
+  - message_count: 72
+    topic_metadata:
+      name: /jointdep/belief
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/DependencyBelief
+      type_description_hash: 
+        RIHS01_41f604b97254ac5d0dd1c3cd26df80702a812bc15a8dadc2fac69634a6092fdc
+  - message_count: 71
+    topic_metadata:
+      name: /jointdep/belief_markers
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: visualization_msgs/msg/MarkerArray
+      type_description_hash: 
+        RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+  - message_count: 37
+    topic_metadata:
+      name: /jointdep/observations
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/LockingObservation
+      type_description_hash: 
+        RIHS01_a1c2a902d51ce21580aca186c24be8226626247d3ad2bc98fda442457033fcf1
+  - message_count: 37
+    topic_metadata:
+      name: /jointdep/segments
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/JointSegmentation
+      type_description_hash: 
+        RIHS01_60d422e72ec0b6a4d0e64f7d7def0e6a27ca7d6500898a16e984f9fc10a7ab78
+  version: 9
