@@ -17,6 +17,7 @@ help:
 	@echo "make test    setup, then pytest over tests/ (localhost DDS, random domain id)"
 	@echo "make demo    setup, then explore pr2_cabinet headless with MaxCE"
 	@echo "make bench   setup, then run the benchmarks in tests/bench (prints figures)"
+	@echo "make bags    regenerate the shipped bags in bags/ from the simulator (~3 min)"
 	@echo "make lint    ruff over the repository, mypy over jointdep_core"
 	@echo "make clean   remove build/, install/ and log/ (keeps .venv)"
 
