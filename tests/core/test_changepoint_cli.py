@@ -65,7 +65,7 @@ def test_cpd_verb_prints_the_change_point_and_writes_seg_json_and_plot(
     write_profile_csv(path, _profile())
     out_json, out_png = tmp_path / 'seg.json', tmp_path / 'cpd.png'
     status = jointdep(['cpd', str(path), '--json', str(out_json), '--plot', str(out_png), '--lower', '0',
-                       '--upper', '0.3', '--bin-width', '0.005', '--prior', '0.01'])
+                       '--upper', '0.3', '--bin-width', '0.005', '--prior', '0.01', '--per-sample'])
     assert status == 0
     printed = capsys.readouterr().out
     head, *lines = printed.splitlines()
@@ -85,3 +85,21 @@ def test_cpd_verb_reports_a_bad_row_and_fails(tmp_path: Path, capsys: pytest.Cap
     path.write_text('t,position,velocity,force\n0,0,0,0\n0.1,zero,0,0\n')
     assert jointdep(['cpd', str(path)]) == 1
     assert "bad.csv:3: column position: 'zero' is not a number" in capsys.readouterr().err
+
+
+def test_cpd_verb_by_default_detects_per_bin_traversal_and_keeps_the_border_sharp(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / 'drawer.csv'
+    write_profile_csv(path, _profile())
+    out_json = tmp_path / 'seg.json'
+    status = jointdep(['cpd', str(path), '--json', str(out_json), '--lower', '0', '--upper', '0.3',
+                       '--bin-width', '0.005', '--prior', '0.01'])
+    assert status == 0
+    head, *lines = capsys.readouterr().out.splitlines()
+    assert head.startswith('drawer: 60 bin traversals')  # one mean per 5 mm bin
+    assert 1 <= len(lines) <= 2
+    seg = Segmentation.from_dict('drawer', json.loads(out_json.read_text())['drawer'])
+    border = seg.border_probability
+    assert int(np.argmax(border)) in (19, 20)  # the step at 0.1025 m lies mid-bin 20
+    assert border[19:21].sum() > 0.8           # per sample, 10 samples per bin would dilute it to ~0.1
+    assert np.delete(border, [19, 20]).max() < 0.2

@@ -19,6 +19,8 @@ EXPECTED_BINS_PER_SEGMENT = 30.0
 # Bins this close to either end of a motion are not merged: a border there has too little of the
 # motion on one side to be seen, so a short motion ending next to a known border would dilute it.
 EDGE_BINS = 3
+# Relative noise floor of the detector (see JointProfileLearner).
+NOISE_FLOOR = 0.1
 
 
 def default_bin_width(joint: Joint) -> float:
@@ -33,7 +35,7 @@ class JointProfileLearner:
                  prior: float = BASELINE_BORDER_PROBABILITY, mass: float = 0.0, min_speed: float = 1e-3,
                  expected_length: float = EXPECTED_BINS_PER_SEGMENT,
                  detector_prior: NormalGammaPrior | None = None, steady_fraction: float = 0.5,
-                 noise_floor: float = 0.1) -> None:
+                 noise_floor: float = NOISE_FLOOR) -> None:
         """Untraversed bins keep `prior`; the detector settings are those of `detect_motion`.
 
         Samples slower than `steady_fraction` times the motion's median speed (starting and stopping)

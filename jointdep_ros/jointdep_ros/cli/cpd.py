@@ -13,6 +13,7 @@ import numpy as np
 
 from jointdep_core.changepoint import (ChangePointError, MotionChanges, MotionProfile, SegmentationBuilder,
                                        detect_motion, read_profile_csv)
+from jointdep_core.changepoint.learner import EXPECTED_BINS_PER_SEGMENT, NOISE_FLOOR
 from jointdep_core.errors import JointdepError
 from jointdep_core.segments import Segmentation
 
@@ -30,7 +31,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--prior', type=float, default=0.0, help='border probability of bins no sample fell in')
     parser.add_argument('--mass', type=float, default=0.0, help='effective mass (kg) or inertia (kg m^2) for eq. 10')
     parser.add_argument('--min-speed', type=float, default=1e-3, help='slower intervals are dropped (m/s or rad/s)')
-    parser.add_argument('--expected-length', type=float, default=100.0, help='prior mean segment length (samples)')
+    parser.add_argument('--expected-length', type=float,
+                        help='prior mean segment length (default: 30 bins, or 100 samples with --per-sample)')
+    parser.add_argument('--per-sample', action='store_true',
+                        help='detect on every sample (eq. 7 literally) instead of once per bin traversal as cpd_node '
+                             'does; at 1 kHz this averages a sharp border down to ~1/(samples per bin)')
     parser.add_argument('--truncation', type=float, default=1e-3, help='pruning threshold (0: exact, O(n^2))')
 
 
@@ -38,12 +43,18 @@ def main(args: argparse.Namespace) -> int:
     """Detect, print the change points in joint space, write JSON and the plot if asked."""
     try:
         profile = read_profile_csv(args.profile)
-        changes = detect_motion(profile.t, profile.position, profile.velocity, profile.force, mass=args.mass,
-                                min_speed=args.min_speed, expected_length=args.expected_length,
-                                truncation=args.truncation)
+        lower = float(np.nanmin(profile.position)) if args.lower is None else args.lower
+        upper = float(np.nanmax(profile.position)) if args.upper is None else args.upper
+        if args.per_sample:
+            changes = detect_motion(profile.t, profile.position, profile.velocity, profile.force, mass=args.mass,
+                                    min_speed=args.min_speed, expected_length=args.expected_length or 100.0,
+                                    truncation=args.truncation)
+        else:
+            changes = detect_motion(profile.t, profile.position, profile.velocity, profile.force, mass=args.mass,
+                                    min_speed=args.min_speed, truncation=args.truncation,
+                                    expected_length=args.expected_length or EXPECTED_BINS_PER_SEGMENT,
+                                    bins=(lower, args.bin_width), noise_floor=NOISE_FLOOR)
         joint = args.joint or args.profile.stem
-        lower = float(changes.position.min()) if args.lower is None else args.lower
-        upper = float(changes.position.max()) if args.upper is None else args.upper
         if upper <= lower:
             raise ChangePointError(f'joint range [{lower}, {upper}] is empty: pass --lower and --upper')
         builder = SegmentationBuilder(joint, lower, upper, bin_width=args.bin_width, prior=args.prior)
@@ -56,12 +67,12 @@ def main(args: argparse.Namespace) -> int:
     except (JointdepError, OSError) as exc:
         print(f'jointdep cpd: {exc}', file=sys.stderr)
         return 1
-    _report(joint, changes, segmentation)
+    _report(joint, changes, segmentation, 'moving intervals' if args.per_sample else 'bin traversals')
     return 0
 
 
-def _report(joint: str, changes: MotionChanges, segmentation: Segmentation) -> None:
-    print(f'{joint}: {changes.friction.shape[0]} moving intervals '
+def _report(joint: str, changes: MotionChanges, segmentation: Segmentation, unit: str) -> None:
+    print(f'{joint}: {changes.friction.shape[0]} {unit} '
           f'({changes.dropped_nonfinite} non-finite samples, {changes.dropped_still} still intervals dropped), '
           f'{changes.change_points.shape[0]} change points')
     bins = segmentation.bin_of(changes.position[changes.change_points]) if changes.change_points.size else []
