@@ -30,6 +30,9 @@ from jointdep_ros.spinning import spin_node
 __all__ = ['PARAMETERS', 'CpdNode', 'main']
 
 SEGMENTS = '/jointdep/segments'
+# Subscription history: 20 s of a 1 kHz F/T stream, so that a detection run or a burst of replayed
+# samples never pushes unread samples out of the queue (a few MB at most).
+WRENCH_DEPTH = 20000
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
@@ -83,8 +86,8 @@ class CpdNode(Node):
         self._last_state_t = -math.inf
         self._motion: _Motion | None = None
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
-        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(2000))
-        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state, sensor_qos(200))
+        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(WRENCH_DEPTH))
+        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state, sensor_qos(WRENCH_DEPTH // 10))
         self.create_timer(0.05, self._process_pending)
         for name in self.world.names:
             self._publish(name)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -45,6 +46,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if verb not in VERBS:
         print(f"jointdep: unknown verb '{verb}'; verbs: {', '.join(sorted(VERBS))}", file=sys.stderr)
         return 2
+    # A shell that starts us in the background leaves SIGINT ignored; every verb promises Ctrl-C.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     module_name, text = VERBS[verb]
     module = importlib.import_module(module_name)
     parser = argparse.ArgumentParser(prog=f'jointdep {verb}', description=text)
