@@ -87,7 +87,8 @@ class CpdNode(Node):
         self._motion: _Motion | None = None
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
         self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(WRENCH_DEPTH))
-        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state, sensor_qos(WRENCH_DEPTH // 10))
+        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
+                                 sensor_qos(WRENCH_DEPTH // 10))
         self.create_timer(0.05, self._process_pending)
         for name in self.world.names:
             self._publish(name)
