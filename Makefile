@@ -8,7 +8,7 @@ PACKAGES := jointdep_msgs jointdep_core jointdep_sim jointdep_ros
 SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 # Everything below runs with the venv active and the workspace sourced (colcon's scripts need `set +u`).
 WITH_WS := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
-ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 ))
+ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 )) ROS_LOG_DIR=$(CURDIR)/log/ros
 
 .PHONY: help setup test demo bench bags lint clean freeze python-check
 
