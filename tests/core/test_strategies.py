@@ -171,3 +171,16 @@ def test_choose_action_needs_every_joint_position() -> None:
     with pytest.raises(BeliefError, match='configuration: lacks the position of key'):
         choose_action(Belief(load_world('pr2_cabinet')), {'drawer': 0.0}, strategy='maxce',
                       rng=np.random.default_rng(0))
+
+
+def test_no_candidate_targets_the_inside_of_a_likely_border_bin() -> None:
+    world = load_world('pr2_cabinet')
+    seg = Segmentation.constant('key', 0.0, 3.1416, np.radians(1.0), 1e-3)
+    border = seg.border_probability.copy()
+    border[[92, 93]] = 0.95  # a border learned as two adjacent bins, as the detector often reports it
+    belief = Belief(world, segmentations={'key': Segmentation('key', 0.0, 3.1416, np.radians(1.0), border)})
+    configs = candidate_configurations(belief, np.zeros(2), count=4000, rng=np.random.default_rng(4))
+    key_bins = np.floor(np.degrees(configs[configs[:, 1] != 0.0, 1])).astype(int)
+    assert key_bins.size > 1500  # about half the candidates move the key
+    assert not np.isin(key_bins, [92, 93]).any()
+    assert np.isin(key_bins, [89, 90, 91, 94, 95, 96]).mean() > 0.15  # still crowded around the border
