@@ -111,6 +111,7 @@ class FakePr2(Node):
                                force_bias=values['force_bias'], torque_bias=values['torque_bias'],
                                force_limit=values['force_limit'], torque_limit=values['torque_limit'])
         self._lock = threading.Lock()
+        self._closed = False
         self._frame = values['wrench_frame']
         self._dt = values['time_step']
         self._every = max(1, round(1.0 / (values['wrench_rate'] * self._dt)))
@@ -164,6 +165,8 @@ class FakePr2(Node):
             due = cap
         while due > 0:
             with self._lock:
+                if self._closed:
+                    return
                 # up to the next joint state time, so a late tick still publishes every state
                 count = min(due, max(1, math.ceil((self._next_state - self._sim.time) / self._dt - 1e-6)))
                 samples = self._sim.step(count)
@@ -276,9 +279,11 @@ class FakePr2(Node):
         return response
 
     def destroy_node(self) -> None:
-        """Close the physics clients too."""
+        """Close the physics clients too, under the lock: a callback still running must not step a closed world."""
         if hasattr(self, '_sim'):
-            self._sim.close()
+            with self._lock:
+                self._closed = True
+                self._sim.close()
         super().destroy_node()
 
 
