@@ -99,7 +99,8 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     # untraversed bins keep the prior
     assert np.allclose(border[centres < START - 0.05], border[0])
 
-    ros_probe.spin_until(lambda: False, 1.0)
+    # the old sample was published last: once it is counted, the node has worked through the stream
+    ros_probe.spin_until(lambda: 'out_of_order_wrench 1' in processes.output(proc), 30.0)
     output = processes.output(proc)
     assert proc.poll() is None, output
     counts = re.findall(r'so far: (.*)', output)[-1]
