@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from jointdep_core.belief import Belief
 from jointdep_core.observations import Observation
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import Joint
@@ -23,6 +25,27 @@ def small_joints() -> tuple[Joint, ...]:
 
 def random_segmentations(rng: np.random.Generator) -> dict[str, Segmentation]:
     return {f'j{n}': Segmentation(f'j{n}', 0.0, 1.0, WIDTH, rng.uniform(0.0, 0.6, 10)) for n in range(3)}
+
+
+@dataclass(frozen=True)
+class RandomCase:
+    """A small random problem: the belief under test and the plain data the brute force needs."""
+
+    joints: tuple[Joint, ...]
+    observations: list[Observation]
+    borders: dict[str, list[float]]
+    belief: Belief
+
+
+def random_case(rng: np.random.Generator, count: int) -> RandomCase:
+    """Three joints, random border probabilities and `count` random observations, already in a Belief."""
+    joints = small_joints()
+    segmentations = random_segmentations(rng)
+    observations = random_observations(rng, count)
+    belief = Belief(joints, segmentations=segmentations)
+    belief.extend(observations)
+    return RandomCase(joints, observations, {name: list(seg.border_probability)
+                                             for name, seg in segmentations.items()}, belief)
 
 
 def random_observations(rng: np.random.Generator, count: int) -> list[Observation]:

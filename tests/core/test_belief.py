@@ -13,8 +13,8 @@ from jointdep_core.prior import PriorError, dependency_prior
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import load_world
 from model_brute_force import (
-    ALPHA, WIDTH, brute_likelihood, brute_posterior, brute_prior, random_observations, random_segmentations,
-    small_joints,
+    ALPHA, WIDTH, brute_likelihood, brute_posterior, brute_prior, random_case, random_observations,
+    random_segmentations, small_joints,
 )
 
 
@@ -137,12 +137,8 @@ def test_contradicting_observations_in_two_master_segments_move_mass_to_the_mast
 
 def test_predictive_mixes_the_hypotheses_with_the_posterior() -> None:
     rng = np.random.default_rng(11)
-    joints = small_joints()
-    segmentations = random_segmentations(rng)
-    observations = random_observations(rng, 7)
-    belief = Belief(joints, segmentations=segmentations)
-    belief.extend(observations)
-    borders = {name: list(s.border_probability) for name, s in segmentations.items()}
+    case = random_case(rng, 7)
+    joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
     configs = rng.uniform(0.0, 1.0, (5, 3))
     predicted = belief.predict_locked('j2', configs)
     for row, config in enumerate(configs):

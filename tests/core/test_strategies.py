@@ -11,18 +11,14 @@ from jointdep_core.observations import FAILED_MOTION, Observation, failed_motion
 from jointdep_core.segments import Segmentation
 from jointdep_core.strategies import expect_motion_failures, Action, StrategyError, choose_action, score_candidates
 from jointdep_core.world import load_world
-from model_brute_force import brute_scores, random_observations, random_segmentations, small_joints
+from model_brute_force import brute_scores, random_case, random_observations, random_segmentations, small_joints
 
 
 @pytest.mark.parametrize('seed', range(3))
 def test_scores_equal_brute_force_augmented_posteriors(seed: int) -> None:
     rng = np.random.default_rng(100 + seed)
-    joints = small_joints()
-    segmentations = random_segmentations(rng)
-    observations = random_observations(rng, 7)
-    belief = Belief(joints, segmentations=segmentations)
-    belief.extend(observations)
-    borders = {name: list(s.border_probability) for name, s in segmentations.items()}
+    case = random_case(rng, 7)
+    joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
     configs = rng.uniform(0.0, 1.0, (4, 3))
     scores = {objective: score_candidates(belief, configs, objective=objective)
               for objective in ('kl', 'cross_entropy', 'expected_entropy')}
