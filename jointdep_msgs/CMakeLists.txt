@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DependencyBelief.msg"
   "msg/ExplorationAction.msg"
   "srv/QueryLockingState.srv"
+  "srv/GetBeliefState.srv"
   "action/MoveJoints.action"
   DEPENDENCIES std_msgs
 )

@@ -25,13 +25,19 @@ class ObservationError(JointdepError):
 
 @dataclass(frozen=True)
 class Observation:
-    """Joint `joint` was found `locked` (or not) at the configuration `positions` [rad | m]."""
+    """Joint `joint` was found `locked` (or not) at the configuration `positions` [rad | m].
+
+    `exploration` names the exploration that made it ('' = none given); `p_wrong` is the probability
+    that the answer is flipped (0 for the simulator's ground truth).
+    """
 
     step: int
     joint: str
     locked: bool
     positions: Mapping[str, float]
     source: str = ''
+    exploration: str = ''
+    p_wrong: float = 0.0
 
     def __post_init__(self) -> None:
         """Check the fields so a stored observation can always be written and read back."""
@@ -43,6 +49,12 @@ class Observation:
             raise ObservationError(f'locked: expected true or false, got {self.locked!r}')
         if not isinstance(self.source, str):
             raise ObservationError(f'source: expected a string, got {self.source!r}')
+        if not isinstance(self.exploration, str):
+            raise ObservationError(f'exploration: expected a string, got {self.exploration!r}')
+        if (isinstance(self.p_wrong, bool) or not isinstance(self.p_wrong, (int, float))
+                or not 0.0 <= self.p_wrong < 0.5):
+            raise ObservationError(f'p_wrong: expected a probability in [0, 0.5), got {self.p_wrong!r}')
+        object.__setattr__(self, 'p_wrong', float(self.p_wrong))
         if not isinstance(self.positions, Mapping):
             raise ObservationError(f'positions: expected a mapping of joint name to position, '
                                    f'got {type(self.positions).__name__}')
@@ -55,8 +67,13 @@ class Observation:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of one log line."""
-        return {'step': self.step, 'joint': self.joint, 'locked': self.locked,
+        data = {'step': self.step, 'joint': self.joint, 'locked': self.locked,
                 'positions': dict(self.positions), 'source': self.source}
+        if self.exploration:
+            data['exploration'] = self.exploration
+        if self.p_wrong:
+            data['p_wrong'] = self.p_wrong
+        return data
 
     def to_json(self) -> str:
         """One log line (without the newline)."""
@@ -70,10 +87,11 @@ class Observation:
         missing = [key for key in ('step', 'joint', 'locked', 'positions') if key not in data]
         if missing:
             raise ObservationError(f'missing key {missing[0]!r}')
-        unknown = sorted(set(data) - {'step', 'joint', 'locked', 'positions', 'source'})
+        unknown = sorted(set(data) - {'step', 'joint', 'locked', 'positions', 'source', 'exploration', 'p_wrong'})
         if unknown:
             raise ObservationError(f'unknown key {unknown[0]!r}')
-        return cls(data['step'], data['joint'], data['locked'], data['positions'], data.get('source', ''))
+        return cls(data['step'], data['joint'], data['locked'], data['positions'], data.get('source', ''),
+                   data.get('exploration', ''), data.get('p_wrong', 0.0))
 
     @classmethod
     def from_json(cls, line: str) -> Observation:

@@ -6,3 +6,5 @@ bool locked                     # true if the joint could not be moved
 string[] names                  # joint names of the configuration, same order as positions
 float64[] positions             # reached joint positions [rad or m], one per name
 string source                   # who answered: "sim", "human", "failed_motion", "bag", ...
+string exploration              # id of the exploration that made it ("" = any); belief_node ignores others
+float64 p_wrong                 # probability that the locked/unlocked answer is wrong, in [0, 0.5) [-]

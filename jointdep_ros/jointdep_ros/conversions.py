@@ -23,7 +23,8 @@ def observation_to_msg(observation: Observation, stamp: Time | None = None) -> L
     msg = LockingObservation(step=observation.step, joint=observation.joint, locked=observation.locked,
                              names=list(observation.positions),
                              positions=[float(p) for p in observation.positions.values()],
-                             source=observation.source)
+                             source=observation.source, exploration=observation.exploration,
+                             p_wrong=observation.p_wrong)
     if stamp is not None:
         msg.header.stamp = stamp
     return msg
@@ -47,16 +48,17 @@ def observation_from_msg(msg: LockingObservation, known: Collection[str] | None 
         if missing:
             raise ConversionError(f'observation of {msg.joint!r}: no position for {", ".join(missing)}')
     try:
-        return Observation(int(msg.step), msg.joint, bool(msg.locked), dict(zip(names, positions)), msg.source)
+        return Observation(int(msg.step), msg.joint, bool(msg.locked), dict(zip(names, positions)), msg.source,
+                           msg.exploration, float(msg.p_wrong))
     except ObservationError as exc:
         raise ConversionError(f'observation of {msg.joint!r}: {exc}') from exc
 
 
 def segmentation_to_msg(segmentation: Segmentation, stamp: Time | None = None) -> JointSegmentation:
-    """The JointSegmentation of a core segmentation (border probabilities become float32)."""
+    """The JointSegmentation of a core segmentation (border probabilities exactly, as float64)."""
     msg = JointSegmentation(joint=segmentation.joint, lower=segmentation.lower, upper=segmentation.upper,
                             bin_width=segmentation.bin_width,
-                            border_probability=array.array('f', segmentation.border_probability.tolist()),
+                            border_probability=array.array('d', segmentation.border_probability.tolist()),
                             samples=int(segmentation.samples))
     if stamp is not None:
         msg.header.stamp = stamp
