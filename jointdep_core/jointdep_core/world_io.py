@@ -10,12 +10,13 @@ from typing import Any
 
 import yaml
 
-from jointdep_core.world_types import JOINT_TYPES, FeedbackRange, Joint, Lock, World, WorldError
+from jointdep_core.world_types import JOINT_TYPES, FeedbackRange, Grasp, Joint, Lock, World, WorldError
 
 __all__ = ['builtin_names', 'load_world', 'parse_world', 'world_to_dict', 'world_to_yaml']
 
 JOINT_KEYS = ('type', 'lower', 'upper', 'position', 'axis', 'object', 'parent', 'friction', 'feedback')
 DEFAULT_AXIS = {'revolute': (0.0, 0.0, 1.0), 'prismatic': (1.0, 0.0, 0.0)}
+GRASP_KEYS = ('joint', 'position', 'approach', 'up')
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -51,7 +52,7 @@ def _parse_yaml(text: str, source: str) -> Any:
 def parse_world(data: Any, source: str = '<dict>') -> World:
     """Validate the world-file structure `data` (a mapping) and build the World."""
     top = _mapping(data, source, '<top>')
-    _known_keys(top, ('name', 'joints', 'locks'), source, '')
+    _known_keys(top, ('name', 'joints', 'locks', 'grasp'), source, '')
     name = _string(_required(top, 'name', source, ''), source, 'name')
     joints_data = _mapping(_required(top, 'joints', source, ''), source, 'joints')
     if not joints_data:
@@ -70,7 +71,35 @@ def parse_world(data: Any, source: str = '<dict>') -> World:
         if (lock.slave, lock.master) in seen:
             raise WorldError(f'{source}: locks[{index}]: a second lock of {lock.slave!r} by {lock.master!r}')
         seen.add((lock.slave, lock.master))
-    return World(name, joints, locks)
+    grasp_data = top.get('grasp')
+    grasp = None if grasp_data is None else _grasp(grasp_data, by_name, source)
+    return World(name, joints, locks, grasp)
+
+
+def _grasp(data: Any, joints: Mapping[str, Joint], source: str) -> Grasp:
+    """The optional grasp entry: a known joint, a place (default: the joint's) and an orthonormal gripper frame."""
+    entry = _mapping(data, source, 'grasp')
+    _known_keys(entry, GRASP_KEYS, source, 'grasp')
+    name = _string(_required(entry, 'joint', source, 'grasp'), source, 'grasp.joint')
+    if name not in joints:
+        raise WorldError(f'{source}: grasp.joint: unknown joint {name!r}; known joints: {", ".join(joints)}')
+    joint = joints[name]
+    position = _vector(entry.get('position', list(joint.position)), source, 'grasp.position')
+    approach = _unit(_vector(entry.get('approach', [-c for c in joint.axis]), source, 'grasp.approach'),
+                     source, 'grasp.approach')
+    up = _vector(entry.get('up', [0.0, 0.0, 1.0]), source, 'grasp.up')
+    along = sum(a * b for a, b in zip(up, approach))
+    orthogonal = _unit(tuple(u - along * a for u, a in zip(up, approach)), source, 'grasp.up',
+                       f'{list(up)} is parallel to the approach {list(approach)}')
+    return Grasp(name, position, approach, (orthogonal[0], orthogonal[1], orthogonal[2]))
+
+
+def _unit(vector: tuple[float, ...], source: str, path: str, problem: str = '') -> tuple[float, float, float]:
+    """`vector` scaled to length 1; WorldError naming `path` when it has (almost) no length."""
+    norm = math.sqrt(sum(c * c for c in vector))
+    if norm < 1e-6:
+        raise WorldError(f'{source}: {path}: {problem or f"the direction {list(vector)} has zero length"}')
+    return (vector[0] / norm, vector[1] / norm, vector[2] / norm)
 
 
 def _joint(name: str, data: Any, source: str) -> Joint:
@@ -235,7 +264,11 @@ def world_to_dict(world: World) -> dict[str, Any]:
         joints[joint.name] = entry
     locks = [{'slave': lock.slave, 'master': lock.master, 'free_when': [list(r) for r in lock.free_when]}
              for lock in world.locks]
-    return {'name': world.name, 'joints': joints, 'locks': locks}
+    data: dict[str, Any] = {'name': world.name, 'joints': joints, 'locks': locks}
+    if world.grasp is not None:
+        data['grasp'] = {'joint': world.grasp.joint, 'position': list(world.grasp.position),
+                         'approach': list(world.grasp.approach), 'up': list(world.grasp.up)}
+    return data
 
 
 def world_to_yaml(world: World) -> str:

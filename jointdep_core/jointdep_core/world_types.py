@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['JOINT_TYPES', 'FeedbackRange', 'Joint', 'Lock', 'World', 'WorldError']
+__all__ = ['JOINT_TYPES', 'FeedbackRange', 'Grasp', 'Joint', 'Lock', 'World', 'WorldError']
 
 JOINT_TYPES = ('revolute', 'prismatic')
 
@@ -69,12 +69,28 @@ class Lock:
 
 
 @dataclass(frozen=True)
+class Grasp:
+    """Where a robot's gripper holds the furniture: on the moving part of `joint`, its tool frame at `position`.
+
+    `position` [m] is the tool frame's origin in the world when all joints are at their lower limit
+    (like a joint's `position`); `approach` the unit direction the gripper points along (its x axis,
+    into the part); `up` a unit direction orthogonal to it, the gripper's z axis (its palm normal).
+    """
+
+    joint: str
+    position: tuple[float, float, float]
+    approach: tuple[float, float, float]
+    up: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class World:
-    """A validated world: joints in file order and the locks between them."""
+    """A validated world: joints in file order, the locks between them, and where a robot holds it (optional)."""
 
     name: str
     joints: tuple[Joint, ...]
     locks: tuple[Lock, ...]
+    grasp: Grasp | None = None
 
     @property
     def names(self) -> tuple[str, ...]:

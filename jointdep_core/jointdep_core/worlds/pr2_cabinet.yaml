@@ -8,3 +8,5 @@ joints:
            feedback: [{from: 1.27, to: 1.62, friction: 0.30}]}
 locks:
   - {slave: drawer, master: key, free_when: [[1.27, 1.62]]}
+# The PR2's right gripper holds the key (robot: pr2): its tool frame on the key's axis, pointing into the lock.
+grasp: {joint: key, position: [0.62, 0.00, 0.80], approach: [1, 0, 0], up: [0, 0, 1]}
