@@ -1,19 +1,17 @@
-"""Locking-state observations and their JSON-lines log (one observation per line, append-only)."""
+"""Locking-state observations: what one query found, checked so it can always be logged and read back."""
 
 from __future__ import annotations
 
 import json
 import math
-import os
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['FAILED_MOTION', 'SWEEP', 'Observation', 'ObservationError', 'ObservationLog', 'append_observations',
-           'failed_motion_observation', 'read_observation_log', 'sweep_observation']
+__all__ = ['FAILED_MOTION', 'SWEEP', 'Observation', 'ObservationError', 'failed_motion_observation',
+           'sweep_observation']
 
 FAILED_MOTION = 'failed_motion'
 SWEEP = 'sweep'
@@ -117,39 +115,13 @@ def sweep_observation(joint: str, moved: bool, start: Mapping[str, float]) -> Ob
     return Observation(0, joint, not moved, start, SWEEP)
 
 
-@dataclass(frozen=True)
-class ObservationLog:
-    """What a log file held: every well-formed observation and one message per bad line."""
-
-    observations: tuple[Observation, ...]
-    problems: tuple[str, ...] = field(default=())
+# The log functions moved to jointdep_core.observation_log; these names keep old imports working.
+_MOVED = ('ObservationLog', 'append_observations', 'read_observation_log')
 
 
-def read_observation_log(path: str | Path) -> ObservationLog:
-    """Read a JSON-lines log; bad lines are reported as `path:LINE: problem` and skipped, blank lines ignored."""
-    try:
-        text = Path(path).read_text(encoding='utf-8')
-    except OSError as exc:
-        raise ObservationError(f'{path}: cannot read: {exc}') from exc
-    observations: list[Observation] = []
-    problems: list[str] = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            observations.append(Observation.from_json(line))
-        except ObservationError as exc:
-            problems.append(f'{path}:{number}: {exc}')
-    return ObservationLog(tuple(observations), tuple(problems))
-
-
-def append_observations(path: str | Path, observations: Iterable[Observation]) -> None:
-    """Append observations as lines, then flush and fsync so they survive a crash."""
-    lines = ''.join(observation.to_json() + '\n' for observation in observations)
-    try:
-        with open(path, 'a', encoding='utf-8') as stream:
-            stream.write(lines)
-            stream.flush()
-            os.fsync(stream.fileno())
-    except OSError as exc:
-        raise ObservationError(f'{path}: cannot append: {exc}') from exc
+def __getattr__(name: str) -> Any:
+    """The moved log names, imported from jointdep_core.observation_log on first use."""
+    if name in _MOVED:
+        from jointdep_core import observation_log
+        return getattr(observation_log, name)
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')

@@ -1,15 +1,20 @@
-"""Observations and their JSON-lines log: round trip, bad lines reported by number, good lines kept."""
+"""Observations and their durable JSON-lines log: round trip, bad lines, power-loss cuts, resets, unwritable folders."""
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 from pathlib import Path
 
 import pytest
 
-from jointdep_core.observations import (
-    Observation, ObservationError, append_observations, read_observation_log,
+from jointdep_core import observation_log as log_module
+from jointdep_core.observation_log import (
+    ObservationLogError, append_observations, archive_name, check_writable, observation_key, open_log,
+    read_observation_log, read_resets, repair_log, reset_log, resets_path,
 )
+from jointdep_core.observations import Observation, ObservationError
 
 EXAMPLE = '{"step": 3, "joint": "drawer", "locked": true, "positions": {"key": 1.4, "drawer": 0.0}, "source": "sim"}'
 
@@ -73,3 +78,230 @@ def test_appending_to_an_unwritable_place_raises(tmp_path: Path) -> None:
 def test_malformed_observation_raises(fields: tuple[object, ...], message: str) -> None:
     with pytest.raises(ObservationError, match=message):
         Observation(*fields)  # type: ignore[arg-type]
+
+
+OBSERVATIONS = [Observation(0, 'drawer', True, {'key': 0.0, 'drawer': 0.0}, 'failed_motion'),
+                Observation(1, 'key', False, {'key': 0.5, 'drawer': 0.0}, 'sim', 'run1'),
+                Observation(2, 'drawer', False, {'key': 1.45, 'drawer': 0.0}, 'human', 'run1', 0.05)]
+
+
+def test_the_old_import_path_still_gives_the_log_functions() -> None:
+    from jointdep_core import observations
+    assert observations.read_observation_log is read_observation_log
+    assert observations.append_observations is append_observations
+    with pytest.raises(AttributeError, match='has no attribute'):
+        observations.no_such_name  # noqa: B018
+
+
+def _log_with_cut_last_line(path: Path, cut: int) -> bytes:
+    """Two complete lines, then the first `cut` bytes of the third (what a power loss leaves)."""
+    last = OBSERVATIONS[2].to_json().encode()
+    data = b''.join(o.to_json().encode() + b'\n' for o in OBSERVATIONS[:2]) + last[:cut]
+    path.write_bytes(data)
+    return last
+
+
+def test_a_power_loss_cut_at_every_byte_of_the_last_line_loses_only_that_line(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    length = len(OBSERVATIONS[2].to_json().encode())
+    for cut in range(1, length):
+        _log_with_cut_last_line(path, cut)
+        read = read_observation_log(path)
+        assert read.observations == tuple(OBSERVATIONS[:2]), cut
+        assert read.problems == ()
+        assert read.damage is not None and read.damage.line == 3 and read.damage.length == cut
+        damage = repair_log(path)
+        assert damage is not None and damage.line == 3 and damage.length == cut, cut
+        assert str(damage).startswith(f'{path}:3: last line cut short after {cut} bytes')
+        assert path.read_bytes() == b''.join(o.to_json().encode() + b'\n' for o in OBSERVATIONS[:2])
+        # the log goes on as if the cut line had never been written
+        append_observations(path, OBSERVATIONS[2:])
+        assert read_observation_log(path).observations == tuple(OBSERVATIONS)
+        assert repair_log(path) is None
+
+
+def test_a_complete_last_line_that_only_lacks_its_newline_is_kept(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    _log_with_cut_last_line(path, len(OBSERVATIONS[2].to_json().encode()))
+    read = read_observation_log(path)
+    assert read.observations == tuple(OBSERVATIONS) and read.damage is None
+    append_observations(path, OBSERVATIONS[:1])         # the newline is written before the new line
+    assert read_observation_log(path).observations == (*OBSERVATIONS, OBSERVATIONS[0])
+    assert path.read_text().count('\n') == 4
+    _log_with_cut_last_line(path, len(OBSERVATIONS[2].to_json().encode()))
+    assert repair_log(path) is None                       # repair keeps it too, and terminates it
+    assert path.read_bytes().endswith(b'}\n') and read_observation_log(path).observations == tuple(OBSERVATIONS)
+
+
+def test_a_tail_of_zero_bytes_left_by_a_crash_is_damage(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    path.write_bytes(OBSERVATIONS[0].to_json().encode() + b'\n' + b'\x00' * 512)
+    damage = repair_log(path)
+    assert damage is not None and damage.line == 2 and damage.length == 512
+    assert read_observation_log(path).observations == tuple(OBSERVATIONS[:1]) == open_log(path).observations
+
+
+def test_invalid_utf8_in_the_middle_is_a_problem_of_its_line(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    path.write_bytes(OBSERVATIONS[0].to_json().encode() + b'\n\xff\xfe\n' + OBSERVATIONS[1].to_json().encode() + b'\n')
+    read = read_observation_log(path)
+    assert read.observations == tuple(OBSERVATIONS[:2])
+    assert len(read.problems) == 1 and read.problems[0].startswith(f'{path}:2: not valid UTF-8')
+
+
+def test_repairing_a_missing_or_sound_log_changes_nothing(tmp_path: Path) -> None:
+    assert repair_log(tmp_path / 'none.jsonl') is None
+    path = tmp_path / 'log.jsonl'
+    append_observations(path, OBSERVATIONS)
+    before = path.read_bytes()
+    assert repair_log(path) is None and path.read_bytes() == before
+
+
+def test_appends_are_fsynced(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    synced: list[int] = []
+    real = os.fsync
+    monkeypatch.setattr(log_module.os, 'fsync', lambda fd: (synced.append(fd), real(fd))[1])
+    append_observations(tmp_path / 'log.jsonl', OBSERVATIONS[:1])
+    assert len(synced) == 1
+
+
+# --- start-up checks ---------------------------------------------------------------------------
+
+def test_check_writable_accepts_a_new_folder_and_leaves_no_probe(tmp_path: Path) -> None:
+    path = tmp_path / 'deep' / 'er' / 'log.jsonl'
+    check_writable(path)
+    assert path.parent.is_dir() and list(path.parent.iterdir()) == []
+
+
+def test_check_writable_refuses_a_folder_under_a_file(tmp_path: Path) -> None:
+    (tmp_path / 'file').write_text('x')
+    with pytest.raises(ObservationLogError, match=r'log\.jsonl: cannot create the folder .*file'):
+        check_writable(tmp_path / 'file' / 'log.jsonl')
+
+
+def test_check_writable_refuses_a_full_file_system(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def full(fd: int) -> None:
+        raise OSError(errno.ENOSPC, 'No space left on device')
+
+    monkeypatch.setattr(log_module.os, 'fsync', full)
+    with pytest.raises(ObservationLogError, match=r'cannot be written \(read-only or full\?\): .*No space left'):
+        check_writable(tmp_path / 'log.jsonl')
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason='root writes into read-only folders')
+def test_check_writable_refuses_a_read_only_folder(tmp_path: Path) -> None:
+    folder = tmp_path / 'ro'
+    folder.mkdir()
+    folder.chmod(0o500)
+    try:
+        with pytest.raises(ObservationLogError, match='read-only or full'):
+            check_writable(folder / 'log.jsonl')
+    finally:
+        folder.chmod(0o700)
+
+
+def test_check_writable_refuses_a_folder_in_place_of_the_log(tmp_path: Path) -> None:
+    (tmp_path / 'log.jsonl').mkdir()
+    with pytest.raises(ObservationLogError, match='is a folder, not an observation log'):
+        check_writable(tmp_path / 'log.jsonl')
+
+
+def test_appending_to_a_full_device_raises() -> None:
+    if not Path('/dev/full').exists():
+        pytest.skip('no /dev/full')
+    with pytest.raises(ObservationLogError, match=r'/dev/full: cannot append: .*No space left'):
+        append_observations('/dev/full', OBSERVATIONS[:1])
+
+
+def test_open_log_creates_repairs_and_reads(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    opened = open_log(path)
+    assert opened.created and opened.observations == () and opened.epoch == 0 and path.exists()
+    _log_with_cut_last_line(path, 10)
+    opened = open_log(path)
+    assert not opened.created and opened.observations == tuple(OBSERVATIONS[:2])
+    assert opened.damage is not None and opened.damage.line == 3
+
+
+# --- resets ------------------------------------------------------------------------------------
+
+def test_reset_archives_the_log_and_records_the_cleared_keys(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    append_observations(path, OBSERVATIONS[:2])
+    reset = reset_log(path)
+    assert reset.epoch == 1 and reset.archive == tmp_path / 'obs.1.jsonl' and reset.cleared == 2
+    assert path.read_text() == '' and read_observation_log(reset.archive).observations == tuple(OBSERVATIONS[:2])
+    ledger = read_resets(path)
+    assert ledger.epoch == 1 and ledger.cleared == {observation_key(o) for o in OBSERVATIONS[:2]}
+    append_observations(path, OBSERVATIONS[2:])
+    second = reset_log(path)
+    assert second.epoch == 2 and second.archive == tmp_path / 'obs.2.jsonl'
+    assert read_resets(path).cleared == {observation_key(o) for o in OBSERVATIONS}
+    assert archive_name(path) == tmp_path / 'obs.3.jsonl'
+
+
+def test_after_a_reset_a_restart_does_not_take_the_cleared_observations_again(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    append_observations(path, OBSERVATIONS[:2])
+    reset_log(path)
+    # a publisher's history offers the old observations to the restarted node, which logs them (a bug
+    # the ledger makes harmless) or checks them against `cleared` first (what belief_node does)
+    opened = open_log(path)
+    assert opened.epoch == 1 and opened.observations == ()
+    assert all(observation_key(o) in opened.cleared for o in OBSERVATIONS[:2])
+    assert observation_key(OBSERVATIONS[2]) not in opened.cleared
+    append_observations(path, OBSERVATIONS)
+    reopened = open_log(path)
+    assert reopened.observations == (OBSERVATIONS[2],)
+    assert reopened.problems == (f'{path}: 2 observations cleared by a reset were in the log; not used',)
+
+
+def test_a_reset_interrupted_after_its_record_is_finished_at_start_up(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    append_observations(path, OBSERVATIONS[:2])
+    keys = sorted(observation_key(o) for o in OBSERVATIONS[:2])
+    resets_path(path).write_text(json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': keys}) + '\n')
+    opened = open_log(path)                 # the crash came before the rename
+    assert opened.finished_reset is not None and opened.finished_reset.epoch == 1
+    assert opened.epoch == 1 and opened.observations == () and path.read_text() == ''
+    assert read_observation_log(tmp_path / 'obs.1.jsonl').observations == tuple(OBSERVATIONS[:2])
+    assert open_log(path).finished_reset is None
+
+
+def test_an_interrupted_reset_never_moves_newer_evidence(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    append_observations(path, OBSERVATIONS[:1])
+    reset_log(path)
+    (tmp_path / 'obs.1.jsonl').unlink()     # the archive deleted by hand
+    append_observations(path, OBSERVATIONS[1:])
+    opened = open_log(path)
+    assert opened.finished_reset is None and opened.observations == tuple(OBSERVATIONS[1:])
+
+
+def test_a_reset_record_cut_by_a_crash_is_a_reset_that_did_not_happen(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    append_observations(path, OBSERVATIONS[:2])
+    record = json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': [observation_key(OBSERVATIONS[0])]})
+    resets_path(path).write_text(record[:25])
+    opened = open_log(path)
+    assert opened.epoch == 0 and opened.observations == tuple(OBSERVATIONS[:2])
+    reset = reset_log(path)                  # the next reset replaces the cut record
+    assert reset.epoch == 1 and read_resets(path).epoch == 1
+    assert resets_path(path).read_text().count('\n') == 1
+
+
+def test_a_corrupt_reset_ledger_is_an_error_naming_its_line(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    resets_path(path).write_text('{"epoch": 1, "archive": "obs.1.jsonl", "keys": []}\n{"epoch": 5}\n')
+    with pytest.raises(ObservationLogError, match=r'obs\.jsonl\.resets:2: not a reset record'):
+        read_resets(path)
+    resets_path(path).write_text('{"epoch": 2, "archive": "obs.1.jsonl", "keys": []}\n')
+    with pytest.raises(ObservationLogError, match=r'obs\.jsonl\.resets:1: expected reset 1'):
+        read_resets(path)
+
+
+def test_a_reset_of_a_missing_log_still_counts(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    reset = reset_log(path)
+    assert reset.epoch == 1 and reset.cleared == 0 and path.exists() and reset.archive.exists()

@@ -9,7 +9,7 @@ from collections.abc import Mapping
 
 from jointdep_core.belief import Belief
 from jointdep_core.errors import JointdepError
-from jointdep_core.observations import read_observation_log
+from jointdep_core.observation_log import read_observation_log
 from jointdep_core.segments_file import read_segmentations
 from jointdep_core.world import load_world
 

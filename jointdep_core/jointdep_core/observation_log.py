@@ -1,0 +1,384 @@
+"""The durable observation log: JSON lines appended with fsync, repaired after a crash, reset for good.
+
+Files next to a log `obs.jsonl`:
+
+- `obs.jsonl`: one observation per line, the current epoch's evidence.
+- `obs.<n>.jsonl`: the log as it was when reset number n archived it.
+- `obs.jsonl.resets`: one JSON line per reset, `{"epoch": n, "archive": "obs.<n>.jsonl", "keys": [...]}`,
+  written (fsynced) before the archive is made. The keys are the cleared observations, so a
+  restarted belief node can refuse them when a publisher's history offers them again, and the epoch
+  (the number of resets) survives restarts. A reset interrupted by a crash is finished by `open_log`.
+
+Power loss can cut the last line short: `repair_log` removes such a tail and reports the line; a
+last line that is complete and only lacks its newline is kept, and the newline is written first by
+the next append.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from jointdep_core.observations import Observation, ObservationError
+
+__all__ = ['LoadedLog', 'LogDamage', 'ObservationLog', 'ObservationLogError', 'Reset', 'ResetLedger',
+           'append_observations', 'archive_name', 'check_writable', 'observation_key', 'open_log',
+           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'resets_path']
+
+# How much of a damaged line a report shows.
+PREVIEW = 60
+
+
+class ObservationLogError(ObservationError):
+    """The observation log cannot be read, written, repaired or reset; the message names the file."""
+
+
+@dataclass(frozen=True)
+class LogDamage:
+    """A last line cut short by a crash: its line number, where it started and how many bytes it had."""
+
+    path: Path
+    line: int
+    offset: int
+    length: int
+    preview: str
+
+    def __str__(self) -> str:
+        """`path:LINE: ...`, a one-line report."""
+        return (f'{self.path}:{self.line}: last line cut short after {self.length} bytes (a write interrupted '
+                f'by a crash or power loss): {self.preview!r}')
+
+
+@dataclass(frozen=True)
+class ObservationLog:
+    """What a log file held: every well-formed observation, one message per bad line, a cut last line."""
+
+    observations: tuple[Observation, ...]
+    problems: tuple[str, ...] = field(default=())
+    damage: LogDamage | None = None
+
+
+@dataclass(frozen=True)
+class ResetLedger:
+    """What the resets of a log left: how many there were and the keys of every observation they cleared."""
+
+    epoch: int
+    cleared: frozenset[str]
+    archives: tuple[Path, ...] = ()
+    last_keys: frozenset[str] = frozenset()
+
+
+@dataclass(frozen=True)
+class Reset:
+    """One finished reset: the new epoch and where the old log went."""
+
+    epoch: int
+    archive: Path
+    cleared: int
+
+
+@dataclass(frozen=True)
+class LoadedLog:
+    """A log opened at start-up: its observations (minus cleared ones), problems, repaired damage, epoch."""
+
+    path: Path
+    observations: tuple[Observation, ...]
+    problems: tuple[str, ...]
+    damage: LogDamage | None
+    epoch: int
+    cleared: frozenset[str]
+    created: bool
+    finished_reset: Reset | None = None
+
+
+def observation_key(observation: Observation) -> str:
+    """The identity of an observation in the log and in the reset ledger (its canonical JSON line)."""
+    return observation.to_json()
+
+
+def resets_path(path: str | Path) -> Path:
+    """The reset ledger next to a log: `<log>.resets`."""
+    log = Path(path)
+    return log.with_name(log.name + '.resets')
+
+
+def archive_name(path: str | Path) -> Path:
+    """The first free `<stem>.<n><suffix>` next to `path`, where a reset moves the old log."""
+    log = Path(path)
+    number = 1
+    while True:
+        candidate = log.with_name(f'{log.stem}.{number}{log.suffix}')
+        if not candidate.exists():
+            return candidate
+        number += 1
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Make a rename or a new file in `directory` durable."""
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def check_writable(path: str | Path) -> None:
+    """Raise ObservationLogError unless the log's folder exists (or can be made) and takes an fsynced write.
+
+    The probe is a small file written, fsynced and removed next to the log (a read-only or full
+    file system fails here, at start-up, instead of at the first observation); an existing log must
+    also open for appending.
+    """
+    log = Path(path)
+    directory = log.parent
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot create the folder {directory}: {exc}') from exc
+    if log.is_dir():
+        raise ObservationLogError(f'{log}: is a folder, not an observation log')
+    probe = directory / f'.{log.name}.probe-{os.getpid()}'
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        try:
+            os.write(fd, b'x' * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: the folder {directory} cannot be written '
+                                  f'(read-only or full?): {exc}') from exc
+    finally:
+        try:
+            probe.unlink()
+        except OSError:
+            pass
+    if log.exists():
+        try:
+            with open(log, 'ab'):
+                pass
+        except OSError as exc:
+            raise ObservationLogError(f'{log}: cannot be opened for appending: {exc}') from exc
+
+
+def _parse(path: Path, number: int, raw: bytes) -> Observation | str:
+    """The observation of one line, or the problem `path:LINE: ...`."""
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        return f'{path}:{number}: not valid UTF-8: {exc}'
+    try:
+        return Observation.from_json(text)
+    except ObservationError as exc:
+        return f'{path}:{number}: {exc}'
+
+
+def _split(data: bytes) -> tuple[list[bytes], bytes]:
+    """The complete lines (newline removed) and the unterminated tail of a log's bytes."""
+    cut = data.rfind(b'\n') + 1
+    return data[:cut].split(b'\n')[:-1] if cut else [], data[cut:]
+
+
+def read_observation_log(path: str | Path) -> ObservationLog:
+    """Read a JSON-lines log; bad lines are reported as `path:LINE: problem` and skipped, blank lines ignored.
+
+    An unterminated last line is kept if it is a complete observation, else it is reported as
+    `damage` (a cut write), not as a problem.
+    """
+    log = Path(path)
+    try:
+        data = log.read_bytes()
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot read: {exc}') from exc
+    lines, tail = _split(data)
+    observations: list[Observation] = []
+    problems: list[str] = []
+    for number, raw in enumerate(lines, start=1):
+        if not raw.strip():
+            continue
+        parsed = _parse(log, number, raw)
+        if isinstance(parsed, str):
+            problems.append(parsed)
+        else:
+            observations.append(parsed)
+    damage = None
+    if tail.strip(b' \t\r'):
+        parsed = _parse(log, len(lines) + 1, tail)
+        if isinstance(parsed, str):
+            damage = LogDamage(log, len(lines) + 1, len(data) - len(tail), len(tail),
+                               tail[:PREVIEW].decode('utf-8', errors='replace'))
+        else:
+            observations.append(parsed)
+    return ObservationLog(tuple(observations), tuple(problems), damage)
+
+
+def repair_log(path: str | Path) -> LogDamage | None:
+    """Cut a last line that a crash left incomplete (fsynced); returns what was removed, None if nothing was.
+
+    A last line that parses as an observation is complete: it is kept and given its newline.
+    """
+    log = Path(path)
+    if not log.exists():
+        return None
+    try:
+        data = log.read_bytes()
+        lines, tail = _split(data)
+        if not tail:
+            return None
+        if not tail.strip(b' \t\r') or isinstance(_parse(log, len(lines) + 1, tail), Observation):
+            with open(log, 'ab') as stream:
+                stream.write(b'\n')
+                stream.flush()
+                os.fsync(stream.fileno())
+            return None
+        keep = len(data) - len(tail)
+        with open(log, 'r+b') as stream:
+            stream.truncate(keep)
+            stream.flush()
+            os.fsync(stream.fileno())
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot repair: {exc}') from exc
+    return LogDamage(log, len(lines) + 1, keep, len(tail), tail[:PREVIEW].decode('utf-8', errors='replace'))
+
+
+def append_observations(path: str | Path, observations: Iterable[Observation]) -> None:
+    """Append observations as lines, then flush and fsync so they survive a crash.
+
+    If the file's last line lacks its newline (a complete line whose newline was lost), the newline
+    is written first, so the appended line never joins it.
+    """
+    payload = ''.join(observation.to_json() + '\n' for observation in observations).encode('utf-8')
+    log = Path(path)
+    try:
+        with open(log, 'a+b') as stream:
+            size = stream.seek(0, os.SEEK_END)
+            if size:
+                stream.seek(size - 1)
+                if stream.read(1) != b'\n':
+                    payload = b'\n' + payload
+            stream.write(payload)
+            stream.flush()
+            os.fsync(stream.fileno())
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot append: {exc}') from exc
+
+
+def read_resets(path: str | Path) -> ResetLedger:
+    """The reset ledger of a log (epoch 0 and nothing cleared when it has none)."""
+    ledger = resets_path(path)
+    if not ledger.exists():
+        return ResetLedger(0, frozenset())
+    try:
+        data = ledger.read_bytes()
+    except OSError as exc:
+        raise ObservationLogError(f'{ledger}: cannot read: {exc}') from exc
+    lines, _ = _split(data)
+    epoch = 0
+    cleared: set[str] = set()
+    archives: list[Path] = []
+    keys: list[str] = []
+    # a cut last record (the tail) is a reset that never happened: its archive was not made yet
+    for number, raw in enumerate(lines, start=1):
+        if not raw.strip():
+            continue
+        try:
+            record = json.loads(raw.decode('utf-8'))
+            number_of_reset, archive, keys = record['epoch'], record['archive'], record['keys']
+        except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ObservationLogError(f'{ledger}:{number}: not a reset record: {exc}') from exc
+        if (isinstance(number_of_reset, bool) or not isinstance(number_of_reset, int) or number_of_reset != epoch + 1
+                or not isinstance(archive, str) or not isinstance(keys, list)
+                or not all(isinstance(key, str) for key in keys)):
+            raise ObservationLogError(f'{ledger}:{number}: expected reset {epoch + 1} with an archive name and '
+                                      f'a list of keys')
+        epoch = number_of_reset
+        archives.append(ledger.with_name(archive))
+        cleared.update(keys)
+    return ResetLedger(epoch, frozenset(cleared), tuple(archives), frozenset(keys))
+
+
+def _finish_reset(path: Path, ledger: ResetLedger) -> Reset | None:
+    """Finish a reset whose record was written but whose archive was not made (a crash in between).
+
+    Only a log that holds nothing but the observations that reset cleared is moved: a log with
+    newer evidence (an archive deleted by hand, say) is left alone.
+    """
+    if not ledger.archives or ledger.archives[-1].exists():
+        return None
+    archive = ledger.archives[-1]
+    if not path.exists():
+        archive.touch()
+    else:
+        content = read_observation_log(path)
+        if content.problems or any(observation_key(o) not in ledger.last_keys for o in content.observations):
+            return None
+        os.replace(path, archive)
+    path.touch()
+    _fsync_dir(path.parent)
+    return Reset(ledger.epoch, archive, len(ledger.last_keys))
+
+
+def reset_log(path: str | Path) -> Reset:
+    """Archive the log and start an empty one, durably: the cleared keys are in the ledger before the move.
+
+    After a crash at any point a restarted `open_log` sees either the old epoch with its log intact or
+    the new epoch with an empty log, and never takes a cleared observation again.
+    """
+    log = Path(path)
+    try:
+        ledger = read_resets(log)
+        current = read_observation_log(log).observations if log.exists() else ()
+        keys = sorted({observation_key(observation) for observation in current})
+        archive = archive_name(log)
+        record = {'epoch': ledger.epoch + 1, 'archive': archive.name, 'keys': keys}
+        with open(resets_path(log), 'a+b') as stream:
+            data = stream.read() if stream.seek(0) == 0 else b''
+            _, tail = _split(data)
+            if tail:  # a record cut by a crash: that reset never happened (its archive was not made)
+                stream.truncate(len(data) - len(tail))
+            stream.seek(0, os.SEEK_END)
+            stream.write(json.dumps(record).encode('utf-8') + b'\n')
+            stream.flush()
+            os.fsync(stream.fileno())
+        if log.exists():
+            os.replace(log, archive)
+        else:
+            archive.touch()
+        log.touch()
+        _fsync_dir(log.parent)
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot reset: {exc}') from exc
+    return Reset(ledger.epoch + 1, archive, len(keys))
+
+
+def open_log(path: str | Path) -> LoadedLog:
+    """Everything a belief node does with its log at start-up, in order.
+
+    Check the folder can be written, finish an interrupted reset, cut a damaged last line, create
+    the log if there is none, read it, and drop any observation a reset cleared.
+    """
+    log = Path(path).expanduser()
+    check_writable(log)
+    ledger = read_resets(log)
+    try:
+        finished = _finish_reset(log, ledger)
+    except OSError as exc:
+        raise ObservationLogError(f'{log}: cannot finish the interrupted reset {ledger.epoch}: {exc}') from exc
+    damage = repair_log(log)
+    created = not log.exists()
+    if created:
+        try:
+            log.touch()
+            _fsync_dir(log.parent)
+        except OSError as exc:
+            raise ObservationLogError(f'{log}: cannot create: {exc}') from exc
+    content = read_observation_log(log)
+    kept = tuple(o for o in content.observations if observation_key(o) not in ledger.cleared)
+    problems = list(content.problems)
+    if len(kept) != len(content.observations):
+        problems.append(f'{log}: {len(content.observations) - len(kept)} observations cleared by a reset '
+                        'were in the log; not used')
+    return LoadedLog(log, kept, tuple(problems), damage, ledger.epoch, ledger.cleared, created, finished)
