@@ -1,4 +1,4 @@
-"""The dependency prior of paper eq. 9: mostly independent, otherwise a nearby joint is the master."""
+"""The dependency prior of paper eq. 9 (mostly independent, else a nearby master) and its extension to master sets."""
 
 from __future__ import annotations
 
@@ -7,9 +7,10 @@ from numpy.typing import NDArray
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['INDEPENDENT_PRIOR', 'PriorError', 'dependency_prior']
+__all__ = ['EXTRA_MASTER_PENALTY', 'INDEPENDENT_PRIOR', 'PriorError', 'dependency_prior', 'master_set_prior']
 
 INDEPENDENT_PRIOR = 0.7
+EXTRA_MASTER_PENALTY = 0.25
 
 
 class PriorError(JointdepError):
@@ -43,3 +44,32 @@ def dependency_prior(positions: NDArray[np.float64], *,
     prior[:, :count] = (1.0 - independent) * closeness / closeness.sum(axis=1, keepdims=True)
     prior[:, count] = independent
     return prior
+
+
+def master_set_prior(positions: NDArray[np.float64], pairs: NDArray[np.intp], *,
+                     independent: float = INDEPENDENT_PRIOR,
+                     extra_master_penalty: float = EXTRA_MASTER_PENALTY) -> NDArray[np.float64]:
+    """P(D^j = S) over single masters, the master pairs `pairs` (P, 2) and independence, as an (N, N + P + 1) array.
+
+    Independence keeps `independent`. The rest is shared by the master sets S in proportion to
+    `extra_master_penalty` ** (|S| - 1) * prod over i in S of q_j(i), where q_j(i) = 1/d(i, j) / sum_k
+    1/d(k, j) is eq. 9's distance prior normalised over the masters: a set is as likely as its members
+    are near, and each extra master costs the factor `extra_master_penalty`. Since the pairs holding
+    a master a add up to at most penalty x q_j(a), a single master keeps at least 1 / (1 + penalty)
+    of the prior mass of its family, so a pair wins only when the data need both members. Without
+    pairs (P = 0) this is `dependency_prior` exactly; a set containing j itself has prior zero.
+    """
+    single = dependency_prior(positions, independent=independent)
+    pair_index = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
+    if pair_index.shape[0] == 0:
+        return single
+    if not 0.0 < extra_master_penalty <= 1.0:
+        raise PriorError(f'extra master penalty: must lie in (0, 1], got {extra_master_penalty}')
+    count = single.shape[0]
+    if np.any(pair_index < 0) or np.any(pair_index >= count) or np.any(pair_index[:, 0] == pair_index[:, 1]):
+        raise PriorError(f'master pairs: need two different joints out of {count}, got {pair_index.tolist()}')
+    share = single[:, :count] / (1.0 - independent)                  # q_j(i), zero on the diagonal
+    pair_weight = extra_master_penalty * share[:, pair_index[:, 0]] * share[:, pair_index[:, 1]]
+    normaliser = 1.0 + pair_weight.sum(axis=1, keepdims=True)
+    masters = (1.0 - independent) * np.concatenate([share, pair_weight], axis=1) / normaliser
+    return np.concatenate([masters, single[:, count:]], axis=1)

@@ -40,19 +40,30 @@ class Action:
     moved: tuple[str, ...]
 
 
-def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective: str) -> NDArray[np.float64]:
+def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective: str,
+                     p_wrong: float = 0.0) -> NDArray[np.float64]:
     """Score of every (configuration, queried joint) pair as a (K, N) array, all in one pass.
 
     `kl`: E_l[KL(P_t(D^j) || P_t+1(D^j | l))]; `cross_entropy`: E_l[H[P_t(D^j); P_t+1(D^j | l)]] (the
-    literal eq. 1, = kl + H(P_t(D^j))); `expected_entropy`: E_l[H(P_t+1(D^j | l))].
+    literal eq. 1, = kl + H(P_t(D^j))); `expected_entropy`: E_l[H(P_t+1(D^j | l))]. The answer l is
+    flipped with probability `p_wrong`. With master pairs and candidates that each move one joint
+    from row 0 (as `candidate_configurations` makes them), only the columns holding the moved joint
+    are recomputed per row (`Belief.moved_locked`); the result is the same.
     """
     if objective not in (*OBJECTIVES, 'expected_entropy'):
         raise StrategyError(f"objective: {objective!r} is not one of {', '.join(OBJECTIVES)}, expected_entropy")
-    locked = belief.hypothesis_locked(configs)                 # (K, N, N + 1)
-    posterior = belief.posterior_matrix()                      # (N, N + 1)
+    if not 0.0 <= p_wrong < 0.5:
+        raise StrategyError(f'p_wrong: must lie in [0, 0.5), got {p_wrong!r}')
+    configs = np.asarray(configs, dtype=np.float64)
+    if belief.max_masters > 1 and configs.ndim == 2 and configs.shape[0] > 1:
+        moved = configs != configs[0]
+        if np.all(moved.sum(axis=1) <= 1):
+            return _score_one_joint_moves(belief, configs, moved, objective=objective, p_wrong=p_wrong)
+    locked = _answered(belief.hypothesis_locked(configs), p_wrong)    # (K, N, H)
+    posterior = belief.posterior_matrix()                      # (N, H)
     p_locked = np.einsum('kjh,jh->kj', locked, posterior)      # predictive P(l = 1)
     outcome = np.stack([1.0 - p_locked, p_locked])             # (2, K, N)
-    per_hypothesis = np.stack([1.0 - locked, locked])          # (2, K, N, N + 1)
+    per_hypothesis = np.stack([1.0 - locked, locked])          # (2, K, N, H)
     prior_entropy = entropy_rows(posterior)[None, :]
     predictive_entropy = entropy_rows(np.moveaxis(outcome, 0, -1))
     if objective == 'expected_entropy':
@@ -60,6 +71,54 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
         return prior_entropy + noise - predictive_entropy
     expected_log = np.einsum('lkjh,jh->lkj', np.log(per_hypothesis), posterior)
     kl = -predictive_entropy - (outcome * expected_log).sum(axis=0)
+    return kl + prior_entropy if objective == 'cross_entropy' else kl
+
+
+def _answered(locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64]:
+    """P(answer locked) from P(truly locked) when answers are flipped with probability `p_wrong`."""
+    return locked if p_wrong == 0.0 else (1.0 - p_wrong) * locked + p_wrong * (1.0 - locked)
+
+
+def _weighted_moments(locked: NDArray[np.float64], weights: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Weighted sums over the last axis of P(locked), log P(unlocked), log P(locked) and the binary entropy,
+    stacked on a new last axis of length 4."""
+    log_unlocked, log_locked = np.log(1.0 - locked), np.log(locked)
+    entropy = -(locked * log_locked + (1.0 - locked) * log_unlocked)
+    return np.stack([(value * weights).sum(axis=-1) for value in (locked, log_unlocked, log_locked, entropy)],
+                    axis=-1)
+
+
+def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: NDArray[np.bool_], *,
+                           objective: str, p_wrong: float) -> NDArray[np.float64]:
+    """`score_candidates` for rows that move at most one joint from row 0.
+
+    The posterior-weighted sums over hypotheses (predictive, expected log-likelihoods, expected
+    noise entropy) are split into the columns without the moved joint m, whose values are those of
+    row 0 (summed once per (j, m)), and the columns containing m, recomputed per row.
+    """
+    hypotheses = belief.hypotheses
+    posterior = belief.posterior_matrix()                                     # (N, H)
+    count = len(belief.names)
+    base = _answered(belief.hypothesis_locked(configs[:1])[0], p_wrong)       # (N, H)
+    without = np.empty((count, count, 4))                                      # [j, m]: sums over h without m
+    for joint in range(count):
+        keep = posterior.copy()
+        keep[:, hypotheses.containing(joint)] = 0.0
+        without[:, joint] = _weighted_moments(base, keep)
+    totals = np.broadcast_to(_weighted_moments(base, posterior), (configs.shape[0], count, 4)).copy()
+    joint_moved = np.where(moved.any(axis=1), moved.argmax(axis=1), -1)
+    for joint in np.unique(joint_moved[joint_moved >= 0]):
+        rows = np.flatnonzero(joint_moved == joint)
+        columns = hypotheses.containing(int(joint))
+        fresh = _answered(belief.moved_locked(configs[0], int(joint), configs[rows, joint]), p_wrong)
+        totals[rows] = without[None, :, joint] + _weighted_moments(fresh, posterior[None, :, columns])
+    p_locked = totals[..., 0]
+    outcome = np.stack([1.0 - p_locked, p_locked])
+    prior_entropy = entropy_rows(posterior)[None, :]
+    predictive_entropy = entropy_rows(np.moveaxis(outcome, 0, -1))
+    if objective == 'expected_entropy':
+        return prior_entropy + totals[..., 3] - predictive_entropy
+    kl = -predictive_entropy - (outcome * np.moveaxis(totals[..., 1:3], -1, 0)).sum(axis=0)
     return kl + prior_entropy if objective == 'cross_entropy' else kl
 
 

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jointdep_core.errors import JointdepError
+from jointdep_core.hypotheses import format_candidate
 
 __all__ = ['JOINT_TYPES', 'FeedbackRange', 'Grasp', 'Joint', 'Lock', 'World', 'WorldError']
 
@@ -120,12 +121,16 @@ class World:
         """Upper limits, file order."""
         return np.array([joint.upper for joint in self.joints], dtype=np.float64)
 
-    def truth(self) -> dict[str, str | None]:
-        """Each joint's master (the first lock naming it as slave) or None when it is independent."""
-        masters: dict[str, str | None] = {name: None for name in self.names}
-        for lock in reversed(self.locks):
-            masters[lock.slave] = lock.master
-        return masters
+    def truth(self) -> dict[str, frozenset[str] | None]:
+        """Each joint's master set (the masters of every lock naming it as slave), None when it is independent."""
+        masters: dict[str, set[str]] = {name: set() for name in self.names}
+        for lock in self.locks:
+            masters[lock.slave].add(lock.master)
+        return {name: frozenset(members) if members else None for name, members in masters.items()}
+
+    def truth_labels(self) -> dict[str, str]:
+        """`truth` as belief candidate names: 'independent', a master's name, or masters in file order joined by '+'."""
+        return {name: format_candidate(members, self.names) for name, members in self.truth().items()}
 
     def is_locked(self, joint: str, config: Mapping[str, float]) -> bool:
         """Whether some lock on `joint` has its master outside all of its free ranges at `config`."""

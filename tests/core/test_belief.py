@@ -13,7 +13,7 @@ from jointdep_core.prior import PriorError, dependency_prior
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import load_world
 from model_brute_force import (
-    ALPHA, WIDTH, brute_likelihood, brute_posterior, brute_prior, random_case, random_observations,
+    ALPHA, WIDTH, brute_likelihood, brute_posterior, brute_prior, master_sets, random_case, random_observations,
     random_segmentations, small_joints,
 )
 
@@ -56,9 +56,10 @@ def test_prior_rejects_bad_input(positions: np.ndarray, independent: float, mess
         dependency_prior(positions, independent=independent)
 
 
-def test_fresh_belief_is_the_prior() -> None:
+@pytest.mark.parametrize('max_masters', [1, 2])
+def test_fresh_belief_is_the_prior(max_masters: int) -> None:
     world = load_world('pr2_cabinet')
-    belief = Belief(world)
+    belief = Belief(world, max_masters=max_masters)
     posteriors = belief.posteriors()
     assert list(posteriors) == ['drawer', 'key']
     assert posteriors['drawer'] == pytest.approx({'key': 0.3, 'independent': 0.7}, abs=1e-12)
@@ -68,29 +69,31 @@ def test_fresh_belief_is_the_prior() -> None:
     assert belief.entropy_sum() == pytest.approx(2 * expected, abs=1e-12)
 
 
-@pytest.mark.parametrize('seed', range(6))
-def test_posterior_equals_brute_force(seed: int) -> None:
+@pytest.mark.parametrize(('seed', 'max_masters', 'count'), [(seed, 1, 3) for seed in range(6)]
+                         + [(seed, 2, 4) for seed in range(6)])
+def test_posterior_equals_brute_force(seed: int, max_masters: int, count: int) -> None:
     rng = np.random.default_rng(seed)
-    joints = small_joints()
-    segmentations = random_segmentations(rng)
-    observations = random_observations(rng, 9)
-    belief = Belief(joints, segmentations=segmentations, alpha=ALPHA)
+    joints = small_joints(count)
+    segmentations = random_segmentations(rng, count)
+    observations = random_observations(rng, 14, joints=count)
+    belief = Belief(joints, segmentations=segmentations, alpha=ALPHA, max_masters=max_masters)
     belief.extend(observations)
     borders = {name: list(s.border_probability) for name, s in segmentations.items()}
-    np.testing.assert_allclose(belief.posterior_matrix(), brute_posterior(joints, observations, borders),
-                               rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(belief.posterior_matrix(),
+                               brute_posterior(joints, observations, borders, max_masters), rtol=0.0, atol=1e-9)
 
 
-def test_baseline_without_changepoints_is_a_constant_border_probability() -> None:
+@pytest.mark.parametrize('max_masters', [1, 2])
+def test_baseline_without_changepoints_is_a_constant_border_probability(max_masters: int) -> None:
     rng = np.random.default_rng(7)
-    joints = small_joints()
-    observations = random_observations(rng, 8)
-    belief = Belief(joints, segmentations=random_segmentations(rng), use_changepoints=False,
-                    revolute_bin_width=WIDTH, baseline_border_probability=0.2)
+    joints = small_joints(4)
+    observations = random_observations(rng, 10, joints=4)
+    belief = Belief(joints, segmentations=random_segmentations(rng, 4), use_changepoints=False,
+                    revolute_bin_width=WIDTH, baseline_border_probability=0.2, max_masters=max_masters)
     belief.extend(observations)
-    borders = {f'j{n}': [0.2] * 10 for n in range(3)}
-    np.testing.assert_allclose(belief.posterior_matrix(), brute_posterior(joints, observations, borders),
-                               rtol=0.0, atol=1e-9)
+    borders = {f'j{n}': [0.2] * 10 for n in range(4)}
+    np.testing.assert_allclose(belief.posterior_matrix(),
+                               brute_posterior(joints, observations, borders, max_masters), rtol=0.0, atol=1e-9)
 
 
 def test_set_segmentation_recomputes_as_if_known_from_the_start() -> None:
@@ -135,17 +138,19 @@ def test_contradicting_observations_in_two_master_segments_move_mass_to_the_mast
     assert belief.posterior('key') == pytest.approx({'drawer': 0.3, 'independent': 0.7}, abs=1e-12)
 
 
-def test_predictive_mixes_the_hypotheses_with_the_posterior() -> None:
+@pytest.mark.parametrize('max_masters', [1, 2])
+def test_predictive_mixes_the_hypotheses_with_the_posterior(max_masters: int) -> None:
     rng = np.random.default_rng(11)
-    case = random_case(rng, 7)
+    case = random_case(rng, 12, max_masters=max_masters, joints=4)
     joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
-    configs = rng.uniform(0.0, 1.0, (5, 3))
+    configs = rng.uniform(0.0, 1.0, (5, 4))
     predicted = belief.predict_locked('j2', configs)
+    prior = brute_prior(joints, max_masters)[2]
+    hypotheses = [tuple(f'j{i}' for i in members) for members in master_sets(4, max_masters)]
     for row, config in enumerate(configs):
-        probe = Observation(99, 'j2', True, {f'j{n}': float(config[n]) for n in range(3)})
-        prior = brute_prior(joints)[2]
-        before = sum(prior[h] * brute_likelihood('j2', h, observations, borders) for h in range(4))
-        after = sum(prior[h] * brute_likelihood('j2', h, [*observations, probe], borders) for h in range(4))
+        probe = Observation(99, 'j2', True, {f'j{n}': float(config[n]) for n in range(4)})
+        before = sum(p * brute_likelihood('j2', h, observations, borders) for p, h in zip(prior, hypotheses))
+        after = sum(p * brute_likelihood('j2', h, [*observations, probe], borders) for p, h in zip(prior, hypotheses))
         assert predicted[row] == pytest.approx(after / before, abs=1e-9)
 
 

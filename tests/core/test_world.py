@@ -17,6 +17,7 @@ from jointdep_core.world import (
 )
 
 TAB_II = ('cupboard_with_handle', 'cupboard_with_lock', 'drawer_with_handle', 'drawer_with_lock')
+SEVERAL_MASTERS = ('lockbox_chain', 'lockbox_two_masters', 'safe')
 
 
 def cabinet() -> dict[str, Any]:
@@ -36,7 +37,8 @@ def test_pr2_cabinet_matches_the_architecture_example() -> None:
     assert (drawer.type, drawer.lower, drawer.upper, drawer.position) == ('prismatic', 0.0, 0.35, (0.6, 0.0, 0.75))
     assert drawer.axis == (-1.0, 0.0, 0.0) and drawer.object == 'cabinet' and drawer.parent is None
     assert (key.parent, key.friction, key.feedback) == ('drawer', 0.05, (FeedbackRange(1.27, 1.62, 0.30),))
-    assert world.truth() == {'drawer': 'key', 'key': None}
+    assert world.truth() == {'drawer': frozenset({'key'}), 'key': None}
+    assert world.truth_labels() == {'drawer': 'key', 'key': 'independent'}
     assert world.objects() == {'cabinet': ('drawer', 'key')}
     np.testing.assert_allclose(world.lower, [0.0, 0.0])
     np.testing.assert_allclose(world.upper, [0.35, 3.1416])
@@ -69,8 +71,61 @@ def test_every_builtin_loads_and_round_trips(name: str, tmp_path: Path) -> None:
         assert math.isclose(math.hypot(*joint.axis), 1.0)
 
 
-def test_builtin_names_lists_the_paper_objects() -> None:
-    assert set(builtin_names()) == {'pr2_cabinet', *TAB_II}
+def test_builtin_names_lists_the_paper_objects_and_the_several_master_worlds() -> None:
+    assert set(builtin_names()) == {'pr2_cabinet', *TAB_II, *SEVERAL_MASTERS}
+
+
+@pytest.mark.parametrize('name', SEVERAL_MASTERS)
+def test_every_several_master_builtin_round_trips(name: str, tmp_path: Path) -> None:
+    world = load_world(name)
+    assert parse_world(world.to_dict(), 'dict') == world
+    path = tmp_path / f'{name}.yaml'
+    path.write_text(world.to_yaml(), encoding='utf-8')
+    assert load_world(path) == world
+
+
+def test_lockbox_chain_frees_each_bolt_only_behind_the_previous_one() -> None:
+    world = load_world('lockbox_chain')
+    assert world.truth_labels() == {'bolt0': 'independent', 'bolt1': 'bolt0', 'bolt2': 'bolt1', 'bolt3': 'bolt2',
+                                    'bolt4': 'bolt3'}
+    window = math.radians(170.0)
+    for opened in range(5):
+        config = {f'bolt{n}': window if n < opened else 0.0 for n in range(5)}
+        assert [world.is_locked(f'bolt{n}', config) for n in range(5)] == [n > opened for n in range(5)]
+    assert world.is_locked('bolt1', {'bolt0': math.radians(159.0)})
+    for joint in world.joints:
+        assert (joint.lower, joint.upper) == (0.0, 3.1416)
+        assert joint.friction_at(math.radians(165.0)) != joint.friction_at(math.radians(155.0))
+    assert math.dist(world.joint('bolt0').position, world.joint('bolt4').position) == pytest.approx(0.693, abs=1e-3)
+
+
+def test_lockbox_two_masters_locks_a_bolt_also_behind_the_next_one() -> None:
+    world = load_world('lockbox_two_masters')
+    assert world.truth() == {'bolt0': frozenset({'bolt1'}), 'bolt1': frozenset({'bolt0', 'bolt2'}),
+                             'bolt2': frozenset({'bolt1', 'bolt3'}), 'bolt3': frozenset({'bolt2', 'bolt4'}),
+                             'bolt4': frozenset({'bolt3'})}
+    assert world.truth_labels()['bolt2'] == 'bolt1+bolt3'
+    up, down = math.radians(170.0), 0.0
+    assert not world.is_locked('bolt0', {'bolt1': down})
+    assert world.is_locked('bolt0', {'bolt1': up})
+    assert not world.is_locked('bolt2', {'bolt1': up, 'bolt3': down})
+    assert world.is_locked('bolt2', {'bolt1': up, 'bolt3': up})
+    assert world.is_locked('bolt2', {'bolt1': down, 'bolt3': down})
+    assert not world.is_locked('bolt4', {'bolt3': up})
+
+
+def test_safe_door_needs_both_handle_and_dial() -> None:
+    world = load_world('safe')
+    assert world.truth_labels() == {'door': 'handle+dial', 'handle': 'independent', 'dial': 'independent'}
+    handle, dial = math.radians(85.0), math.radians(130.0)
+    assert not world.is_locked('door', {'handle': handle, 'dial': dial})
+    assert world.is_locked('door', {'handle': 0.0, 'dial': dial})
+    assert world.is_locked('door', {'handle': handle, 'dial': 0.0})
+    for name in ('handle', 'dial'):
+        (lock,) = [lock for lock in world.locks if lock.master == name]
+        master = world.joint(name)
+        low, high = lock.free_when[0]
+        assert master.friction_at(low + 1e-3) != master.friction_at(low - 1e-2)
 
 
 def test_master_of_every_tab_ii_object_gives_feedback_where_it_unlocks() -> None:
