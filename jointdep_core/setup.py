@@ -14,6 +14,7 @@ setup(
         (f'share/{PACKAGE}', ['package.xml']),
     ],
     install_requires=['numpy', 'scipy', 'PyYAML'],
+    extras_require={'kinematics': ['pin']},
     python_requires='>=3.10',
     zip_safe=True,
     maintainer='jointdep developers',

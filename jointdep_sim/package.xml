@@ -14,6 +14,12 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
+  <!-- robot: pr2 -->
+  <exec_depend>example-robot-data</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
