@@ -1,35 +1,76 @@
-"""The locking-state oracle `/jointdep/oracle/query`: the simulator's ground truth or the person at the terminal."""
+"""The locking-state oracle `jointdep/oracle/query`: the simulator's ground truth or the person at the terminal.
+
+No request holds executor threads hostage. Backend `sim` serves each request with a coroutine that
+awaits the simulator's answer (and a steady-clock timer for the timeout), so any number can be
+pending while joint states, timers and the answers themselves still find a thread. Backend
+`human` asks one question at a time (a person answers one at a time): the service runs in a
+mutually exclusive callback group of its own, so it blocks at most one thread, and later requests
+wait in the executor until the person has answered the current one.
+"""
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
+import time
+from collections.abc import Callable
 
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
-from jointdep_ros.parameters import Spec, declare_all, one_of, positive, topic_name
-from jointdep_ros.qos import latest_qos
-from jointdep_ros.spinning import InFlight, spin_node
+from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
+from jointdep_node.qos import latest_qos
+from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import Terminal, parse_locking_answer
+from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
+                                     validate_joint_state)
 
-__all__ = ['PARAMETERS', 'OracleNode', 'main']
+__all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'SERVICE', 'OracleNode', 'main', 'service_qos']
 
-SERVICE = '/jointdep/oracle/query'
+SERVICE = 'jointdep/oracle/query'
+# The start of the failure message of a human oracle that has not seen a configuration yet.
+NO_JOINT_STATES = 'no joint states yet'
+# How often a request polls for the simulator's service to appear [s].
+DISCOVERY_POLL = 0.05
+# Requests (and replies) the oracle's service and its client to the simulator hold before DDS drops the
+# oldest: the default depth of 10 loses requests when 20 arrive at once.
+REQUEST_DEPTH = 1000
+
+
+def service_qos() -> QoSProfile:
+    """Reliable service traffic with room for many concurrent requests."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REQUEST_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
 
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
         'backend': Spec('sim', 'sim: forward to the simulator; human: ask the person at this terminal',
                         one_of('sim', 'human'), read_only=True),
-        'sim_service': Spec('/fake_pr2/locking_state', 'ground-truth service of the simulator',
+        'sim_service': Spec('fake_pr2/locking_state', 'ground-truth service of the simulator (relative name)',
                             topic_name, read_only=True),
         'timeout': Spec(5.0, 'seconds to wait for the simulator (service discovery and answer)', positive),
-        'joint_states_topic': Spec('/joint_states', 'configuration shown to the person (human backend)',
+        'joint_states_topic': Spec('joint_states', 'configuration shown to the person (human backend)',
                                    topic_name, read_only=True),
+        'world': Spec('', "world name or file: requests and joint states are checked against its joints and "
+                          "limits ('' = the joints the joint states or the simulator name)", read_only=True),
+        'limit_tolerance': Spec(0.05, 'a joint state this far outside the limits [rad or m] is clipped, '
+                                      'farther is rejected', at_least(0.0), read_only=True),
+        'warn_period': Spec(5.0, 'seconds between warnings about rejected joint states', positive),
 }
+
+
+def _failure(message: str) -> QueryLockingState.Response:
+    """An answer that is not an answer: success false and the reason."""
+    return QueryLockingState.Response(success=False, message=message)
+
 
 class OracleNode(Node):
     """Serves QueryLockingState with backend `sim` (forwarded, with a timeout) or `human` (asked at stdin)."""
@@ -38,73 +79,169 @@ class OracleNode(Node):
         super().__init__('oracle_node')
         params = declare_all(self, PARAMETERS)
         self.backend: str = params['backend']
-        group = ReentrantCallbackGroup()
+        world = load_world(params['world']) if params['world'] else None
+        self._rules = (JointRules.from_world(world, tolerance=float(params['limit_tolerance'])) if world is not None
+                       else JointRules(tolerance=float(params['limit_tolerance'])))
+        self._world_names = world.names if world is not None else None
+        self._group = ReentrantCallbackGroup()
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._state_lock = threading.Lock()
-        self._names: list[str] = []
-        self._positions: list[float] = []
+        self._state: dict[str, float] = {}
+        self._rejections = RejectionCounts()
+        self._stopping = threading.Event()
         self._terminal: Terminal | None = None
         self._in_flight = InFlight()
         if self.backend == 'sim':
-            self._client = self.create_client(QueryLockingState, params['sim_service'], callback_group=group)
+            self._client = self.create_client(QueryLockingState, params['sim_service'], qos_profile=service_qos(),
+                                              callback_group=self._group)
+            self._sim_name = self.resolve_service_name(params['sim_service'])
+            self.create_service(QueryLockingState, SERVICE, self._on_sim_query, qos_profile=service_qos(),
+                                callback_group=self._group)
         else:
             self._terminal = Terminal(sys.stdin, sys.stdout)
             self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
-                                     latest_qos(), callback_group=group)
-        self.create_service(QueryLockingState, SERVICE, self._on_query, callback_group=group)
-        self.get_logger().info(f'serving {SERVICE} with backend {self.backend}')
+                                     latest_qos(), callback_group=self._group)
+            self.create_service(QueryLockingState, SERVICE, self._on_human_query, qos_profile=service_qos(),
+                                callback_group=MutuallyExclusiveCallbackGroup())
+        source = (f'forwarding to {self._sim_name}' if self.backend == 'sim'
+                  else f"joint states from {self.resolve_topic_name(params['joint_states_topic'])}")
+        self.get_logger().info(f'serving {self.resolve_service_name(SERVICE)} with backend {self.backend} ({source})')
 
+    # --- joint states (human backend) ------------------------------------------------------------
     def _on_joint_state(self, msg: JointState) -> None:
-        if len(msg.name) != len(msg.position):
+        sample = validate_joint_state(msg, self._rules)
+        if isinstance(sample, Rejection):
+            line = self._rejections.add(sample)
+            self.get_logger().warning(f'rejected a joint state: {line}',
+                                      throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
-        with self._state_lock:
-            self._names, self._positions = list(msg.name), [float(p) for p in msg.position]
+        self._remember(sample)
 
-    def _on_query(self, request: QueryLockingState.Request,
-                  response: QueryLockingState.Response) -> QueryLockingState.Response:
+    def _remember(self, sample: JointStateSample) -> None:
+        with self._state_lock:
+            first = not self._state
+            self._state.update(sample.as_dict())
+        if first:
+            self.get_logger().info(f'joint states received: {", ".join(sample.names)}')
+
+    def _configuration(self) -> tuple[list[str], list[float]]:
+        """The last known position of every joint (world order with a world, else first-seen order)."""
+        with self._state_lock:
+            state = dict(self._state)
+        names = [n for n in self._world_names if n in state] if self._world_names is not None else list(state)
+        return names, [state[n] for n in names]
+
+    # --- requests --------------------------------------------------------------------------------
+    async def _on_sim_query(self, request: QueryLockingState.Request,
+                            response: QueryLockingState.Response) -> QueryLockingState.Response:
+        problem = self._check_request(request.joint)
+        answer = _failure(problem) if problem is not None else await self._ask_sim(request.joint)
+        return self._report(request.joint, answer)
+
+    def _on_human_query(self, request: QueryLockingState.Request,
+                        response: QueryLockingState.Response) -> QueryLockingState.Response:
         with self._in_flight.track():
-            answer = self._ask_sim(request) if self.backend == 'sim' else self._ask_human(request.joint)
+            problem = self._check_request(request.joint)
+            answer = _failure(problem) if problem is not None else self._ask_person(request.joint)
+        return self._report(request.joint, answer)
+
+    def _report(self, joint: str, answer: QueryLockingState.Response) -> QueryLockingState.Response:
+        """Log the answer (a long joint name shortened) and return it."""
+        shown = joint if len(joint) <= 40 else joint[:40] + '...'
         if answer.success:
-            self.get_logger().info(f'{request.joint}: {"locked" if answer.locked else "unlocked"}')
+            self.get_logger().info(f'{shown}: {"locked" if answer.locked else "unlocked"}')
         else:
-            self.get_logger().warning(f'{request.joint}: no answer ({answer.message})')
+            self.get_logger().warning(f'{shown!r}: no answer ({answer.message})')
         return answer
 
-    def _ask_sim(self, request: QueryLockingState.Request) -> QueryLockingState.Response:
+    def _check_request(self, joint: str) -> str | None:
+        """Why a request cannot be answered before asking anybody, or None."""
+        known = self._rules.known
+        if known is None and self.backend == 'human':
+            names, _ = self._configuration()
+            checked = validate_joint_name(joint, None, 'joint')
+            if isinstance(checked, Rejection):
+                return checked.reason
+            if not names:
+                return (f'{NO_JOINT_STATES}: the configuration of {joint!r} is unknown until a joint state '
+                        'arrives on the joint states topic')
+            known = frozenset(names)
+        checked = validate_joint_name(joint, known, 'joint')
+        return checked.reason if isinstance(checked, Rejection) else None
+
+    def _after(self, seconds: float, on_expiry: Callable[[], None]) -> Callable[[], None]:
+        """Run `on_expiry` once after `seconds` (steady time); returns the function that cancels it."""
+        timer = None
+        fired = threading.Event()
+
+        def fire() -> None:
+            if timer is not None:
+                timer.cancel()
+            if not fired.is_set():
+                fired.set()
+                on_expiry()
+
+        timer = self.create_timer(max(seconds, 1e-3), fire, callback_group=self._group, clock=self._steady)
+        return lambda: self.destroy_timer(timer)
+
+    async def _pause(self, seconds: float) -> None:
+        """Let `seconds` pass without holding an executor thread."""
+        done = Future()
+        cancel = self._after(seconds, lambda: done.set_result(True))
+        try:
+            await done
+        finally:
+            cancel()
+
+    async def _ask_sim(self, joint: str) -> QueryLockingState.Response:
         timeout = float(self.get_parameter('timeout').value)
-        if not self._client.wait_for_service(timeout_sec=timeout):
-            return QueryLockingState.Response(
-                success=False, message=f'{self._client.srv_name} not available after {timeout:g} s')
-        future = self._client.call_async(QueryLockingState.Request(joint=request.joint))
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
-            self._client.remove_pending_request(future)
-            return QueryLockingState.Response(
-                success=False, message=f'{self._client.srv_name} did not answer within {timeout:g} s')
-        result = future.result()
-        if result is None:
-            return QueryLockingState.Response(success=False, message=f'{self._client.srv_name} call failed')
+        deadline = time.monotonic() + timeout
+        name = self._sim_name
+        while not self._client.service_is_ready():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return _failure(f'{name} not available after {timeout:g} s')
+            await self._pause(min(DISCOVERY_POLL, remaining))
+        future = self._client.call_async(QueryLockingState.Request(joint=joint))
+
+        def expire() -> None:
+            if not future.done():
+                self._client.remove_pending_request(future)
+                future.cancel()
+
+        cancel = self._after(max(deadline - time.monotonic(), 0.0), expire)
+        try:
+            result = await future
+        finally:
+            cancel()
+        if future.cancelled() or result is None:
+            return _failure(f'{name} did not answer within {timeout:g} s')
+        if len(result.names) != len(result.positions):
+            return _failure(f'{name} answered with {len(result.names)} names but {len(result.positions)} positions')
+        if not all(math.isfinite(p) for p in result.positions):
+            return _failure(f'{name} answered with a non-finite position')
         return result
 
-    def _ask_human(self, joint: str) -> QueryLockingState.Response:
+    def _ask_person(self, joint: str) -> QueryLockingState.Response:
         if self._terminal is None:
-            return QueryLockingState.Response(success=False, message='no terminal')
-        with self._state_lock:
-            names, positions = list(self._names), list(self._positions)
-        shown = ', '.join(f'{n}={p:.4f}' for n, p in zip(names, positions)) or 'unknown (no joint states yet)'
+            return _failure('no terminal')
+        if self._stopping.is_set():
+            return _failure('interrupted at the terminal')
+        names, positions = self._configuration()
+        shown = ', '.join(f'{n}={p:.4f}' for n, p in zip(names, positions))
         locked = self._terminal.ask(
             f"oracle: is joint '{joint}' locked? configuration: {shown}\n"
             "answer locked (l) or unlocked (u):",
             parse_locking_answer, "please answer exactly 'locked', 'l', 'unlocked' or 'u':")
         if locked is None:
-            reason = 'the terminal was closed (EOF)' if self._terminal.ended else 'interrupted at the terminal'
-            return QueryLockingState.Response(success=False, message=reason)
-        with self._state_lock:
-            names, positions = list(self._names), list(self._positions)
+            return _failure('the terminal was closed (EOF)' if self._terminal.ended else 'interrupted at the terminal')
+        names, positions = self._configuration()
         return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions)
 
+    # --- shutdown --------------------------------------------------------------------------------
     def interrupt(self, timeout: float = 2.0) -> None:
         """Answer a pending human question with a failure (Ctrl-C) and wait until it has been sent."""
+        self._stopping.set()
         if self._terminal is not None:
             self._terminal.interrupt()
         self._in_flight.wait_idle(timeout)

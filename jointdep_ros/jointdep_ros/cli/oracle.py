@@ -11,50 +11,41 @@ from jointdep_ros.cli import run
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Subcommands `query` and `serve`."""
     sub = parser.add_subparsers(dest='command', required=True)
-    query = sub.add_parser('query', help='ask /jointdep/oracle/query whether JOINT is locked')
+    query = sub.add_parser('query', help='ask jointdep/oracle/query whether JOINT is locked')
     query.add_argument('joint')
     query.add_argument('--timeout', type=float, default=10.0,
                        help='seconds to wait for the service and for the answer (default 10)')
+    query.add_argument('--namespace', default='',
+                       help="namespace of the oracle, e.g. /cabinet1 (default: the root namespace)")
     serve = sub.add_parser('serve', help='run oracle_node in the foreground')
     serve.add_argument('--backend', choices=('sim', 'human'), default='sim')
     serve.add_argument('ros_args', nargs=argparse.REMAINDER, help='more arguments for the node (--ros-args ...)')
 
 
-def query(joint: str, timeout: float) -> tuple[bool, str]:
+def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
     """(answered, line to print): `drawer: locked`, or the reason there is no answer."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
     from jointdep_msgs.srv import QueryLockingState
+    from jointdep_node.context import PrivateNode
     from jointdep_ros.oracle_node import SERVICE
 
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('jointdep_oracle_query', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        client = node.create_client(QueryLockingState, SERVICE)
+    with PrivateNode('jointdep_oracle_query', namespace=namespace or None) as probe:
+        client = probe.node.create_client(QueryLockingState, SERVICE)
+        name = probe.node.resolve_service_name(SERVICE)
         if not client.wait_for_service(timeout_sec=timeout):
-            return False, f'{joint}: no answer: {SERVICE} not available after {timeout:g} s'
+            return False, f'{joint}: no answer: {name} not available after {timeout:g} s'
         future = client.call_async(QueryLockingState.Request(joint=joint))
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        if not future.done() or future.result() is None:
+        if not probe.spin_until(future.done, timeout) or future.result() is None:
             return False, f'{joint}: no answer within {timeout:g} s'
         answer = future.result()
         if not answer.success:
             return False, f'{joint}: no answer: {answer.message}'
         return True, f'{joint}: {"locked" if answer.locked else "unlocked"}'
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
 
 
 def main(args: argparse.Namespace) -> int:
     """0 when the oracle answered (or the server ran and stopped cleanly), 1 otherwise."""
     if args.command == 'query':
-        answered, line = query(args.joint, args.timeout)
+        answered, line = query(args.joint, args.timeout, args.namespace)
         print(line, file=sys.stdout if answered else sys.stderr)
         return 0 if answered else 1
     extra = [a for a in args.ros_args if a != '--']
