@@ -1,4 +1,9 @@
-"""MoveJoints served by a person: says which joint to move where, waits for confirmation, reads /joint_states."""
+"""MoveJoints served by a person: says which joint to move where, waits for confirmation, reads joint_states.
+
+Names are relative (`human_mover/move_joints`, `joint_states`), so a namespace moves the node.
+Joint states and goals are checked with jointdep_ros.validation; a goal for a joint whose position
+the node has not seen yet is rejected, since the person could not be told where it is now.
+"""
 
 from __future__ import annotations
 
@@ -12,11 +17,13 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_ros.parameters import Spec, declare_all, positive, topic_name
-from jointdep_ros.qos import latest_qos
-from jointdep_ros.spinning import InFlight, spin_node
+from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
+from jointdep_node.qos import latest_qos
+from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import Terminal
+from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_name, validate_joint_state
 
 __all__ = ['PARAMETERS', 'HumanMover', 'main', 'parse_confirmation']
 
@@ -30,13 +37,18 @@ def parse_confirmation(line: str) -> str | None:
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
-        'action_name': Spec('/human_mover/move_joints', 'MoveJoints action served', topic_name,
+        'action_name': Spec('human_mover/move_joints', 'MoveJoints action served (relative name)', topic_name,
                             read_only=True),
-        'joint_states_topic': Spec('/joint_states', 'where the reached configuration is read',
+        'joint_states_topic': Spec('joint_states', 'where the reached configuration is read (relative name)',
                                    topic_name, read_only=True),
         'tolerance': Spec(0.02, 'a joint counts as reached within this distance [rad or m]', positive),
         'feedback_period': Spec(0.5, 'seconds between feedback messages while waiting', positive,
                                 read_only=True),
+        'world': Spec('', "world name or file: goals and joint states are checked against its joints and limits "
+                          "('' = any joint the joint states name)", read_only=True),
+        'limit_tolerance': Spec(0.05, 'a joint state this far outside the limits [rad or m] is clipped, '
+                                      'farther is rejected', at_least(0.0), read_only=True),
+        'warn_period': Spec(5.0, 'seconds between warnings about rejected joint states', positive),
 }
 
 class HumanMover(Node):
@@ -45,6 +57,11 @@ class HumanMover(Node):
     def __init__(self) -> None:
         super().__init__('human_mover')
         params = declare_all(self, PARAMETERS)
+        world = load_world(params['world']) if params['world'] else None
+        tolerance = float(params['limit_tolerance'])
+        self._rules = (JointRules.from_world(world, tolerance=tolerance) if world is not None
+                       else JointRules(tolerance=tolerance))
+        self._rejections = RejectionCounts()
         group = ReentrantCallbackGroup()
         self._lock = threading.Lock()
         self._state: dict[str, float] = {}
@@ -57,25 +74,52 @@ class HumanMover(Node):
                                     goal_callback=self._on_goal, cancel_callback=self._on_cancel,
                                     callback_group=group)
         self.create_timer(params['feedback_period'], self._send_feedback, callback_group=group)
-        self.get_logger().info(f"serving {params['action_name']}; the person at this terminal moves the joints")
+        self.get_logger().info(
+            f"serving {self.resolve_topic_name(params['action_name'])} with joint states from "
+            f"{self.resolve_topic_name(params['joint_states_topic'])}; the person at this terminal moves the joints")
 
     def _on_joint_state(self, msg: JointState) -> None:
-        if len(msg.name) != len(msg.position):
+        sample = validate_joint_state(msg, self._rules)
+        if isinstance(sample, Rejection):
+            self.get_logger().warning(f'rejected a joint state: {self._rejections.add(sample)}',
+                                      throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
         with self._lock:
-            self._state.update({n: float(p) for n, p in zip(msg.name, msg.position) if math.isfinite(p)})
+            first = not self._state
+            self._state.update(sample.as_dict())
+        if first:
+            self.get_logger().info(f'joint states received: {", ".join(sample.names)}')
+
+    def _goal_problem(self, goal: MoveJoints.Goal) -> str | None:
+        """Why a goal cannot be given to the person, or None."""
+        names, targets = list(goal.names), list(goal.positions)
+        if not names or len(names) != len(targets):
+            return f'{len(names)} names but {len(targets)} positions (need the same number, at least one)'
+        for index, name in enumerate(names):
+            checked = validate_joint_name(name, self._rules.known, f'names[{index}]')
+            if isinstance(checked, Rejection):
+                return checked.reason
+        if len(set(names)) != len(names):
+            return 'a joint is named twice'
+        for name, target in zip(names, targets):
+            if not math.isfinite(target):
+                return f'target of {name} is {target}, not a finite number'
+            lower, upper = self._rules.limits.get(name, (-math.inf, math.inf))
+            if not lower <= target <= upper:
+                return f'target {target:g} of {name} is outside its limits [{lower:g}, {upper:g}]'
+        with self._lock:
+            unseen = [name for name in names if name not in self._state]
+            if unseen:
+                return f'no joint state of {", ".join(unseen)} yet: the person cannot be told where it is'
+            if self._active is not None:
+                return 'another motion is being done by the person'
+        return None
 
     def _on_goal(self, goal: MoveJoints.Goal) -> GoalResponse:
-        if len(goal.names) != len(goal.positions) or not goal.names:
-            self.get_logger().warning('goal rejected: names and positions differ in length or are empty')
+        problem = self._goal_problem(goal)
+        if problem is not None:
+            self.get_logger().warning(f'goal rejected: {problem}')
             return GoalResponse.REJECT
-        if not all(math.isfinite(p) for p in goal.positions):
-            self.get_logger().warning('goal rejected: non-finite target position')
-            return GoalResponse.REJECT
-        with self._lock:
-            if self._active is not None:
-                self.get_logger().warning('goal rejected: another motion is being done by the person')
-                return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
     def _on_cancel(self, _goal: ServerGoalHandle) -> CancelResponse:
@@ -116,9 +160,12 @@ class HumanMover(Node):
             reason = 'the terminal was closed (EOF)' if self._terminal.ended else 'interrupted'
             if handle.is_cancel_requested:
                 handle.canceled()
+                outcome = MoveJoints.Result.CANCELLED
             else:
                 handle.abort()
-            return MoveJoints.Result(reached=False, achieved=achieved, message=f'no confirmation: {reason}')
+                outcome = MoveJoints.Result.TIMED_OUT
+            return MoveJoints.Result(outcome=outcome, reached=False, achieved=achieved,
+                                     message=f'no confirmation: {reason}')
         tolerance = float(self.get_parameter('tolerance').value)
         missing = [n for n, a in zip(names, achieved) if math.isnan(a)]
         off = [n for n, a, t in zip(names, achieved, goal.positions) if abs(a - t) > tolerance]
@@ -129,7 +176,11 @@ class HumanMover(Node):
                    + (' (the person reported it does not move)' if answer == 'failed' else ''))
         handle.succeed()
         self.get_logger().info(f'motion {"reached" if reached else "not reached"}: {message or "ok"}')
-        return MoveJoints.Result(reached=reached, achieved=achieved, message=message)
+        # only the person's word that the joint does not move is evidence of a lock (like a blocked controller);
+        # a confirmed motion that ended off target is a motion that did not finish as commanded
+        outcome = (MoveJoints.Result.REACHED if reached else
+                   MoveJoints.Result.BLOCKED if answer == 'failed' else MoveJoints.Result.TIMED_OUT)
+        return MoveJoints.Result(outcome=outcome, reached=reached, achieved=achieved, message=message)
 
     def interrupt(self, timeout: float = 2.0) -> None:
         """Give up a pending confirmation (Ctrl-C) and let its result be sent."""

@@ -1,7 +1,9 @@
-"""human_mover: tells the person where to move, waits for Enter, returns the configuration from /joint_states."""
+"""human_mover: tells the person where to move, waits for Enter, returns the configuration from joint_states."""
 
 from __future__ import annotations
 
+import math
+import re
 import subprocess
 
 import pytest
@@ -9,17 +11,24 @@ from rclpy.action import ActionClient
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
-from jointdep_ros.cli.run import find_executable
+from jointdep_node.processes import find_executable
+from waits import publish_until, wait_for_log
 
 MOVER = str(find_executable('jointdep_ros', 'human_mover'))
 
 
-def _setup(processes, ros_probe):
-    proc = processes.start([MOVER], name='human_mover', stdin=subprocess.PIPE)
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
-    client = ActionClient(ros_probe.node, MoveJoints, '/human_mover/move_joints')
+def _state(drawer: float, key: float) -> JointState:
+    return JointState(name=['drawer', 'key'], position=[drawer, key])
+
+
+def _setup(processes, ros_probe, *ros_args: str, namespace: str = ''):
+    """A human_mover that has reported receiving joint states (drawer 0, key 0), a publisher and a client."""
+    proc = processes.start([MOVER, '--ros-args', *ros_args], name='human_mover', stdin=subprocess.PIPE)
+    states = ros_probe.node.create_publisher(JointState, f'{namespace}/joint_states', 10)
+    client = ActionClient(ros_probe.node, MoveJoints, f'{namespace}/human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
-    assert ros_probe.spin_until(lambda: states.get_subscription_count() > 0, 10.0)
+    publish_until(ros_probe, lambda: states.publish(_state(0.0, 0.0)),
+                  lambda: 'joint states received: drawer, key' in processes.output(proc))
     return proc, states, client
 
 
@@ -28,44 +37,106 @@ def _say(proc, text: str) -> None:
     proc.stdin.flush()
 
 
+def _send(ros_probe, client, names: list[str], positions: list[float], feedback: list | None = None):
+    callback = None if feedback is None else (lambda message: feedback.append(list(message.feedback.current)))
+    return ros_probe.wait_future(client.send_goal_async(MoveJoints.Goal(names=names, positions=positions),
+                                                        feedback_callback=callback), 10.0)
+
+
+def _prompt(processes, proc, ros_probe, text: str, after: int = 0) -> int:
+    return wait_for_log(lambda: processes.output(proc), text, spin=ros_probe.spin_until, after=after).end()
+
+
 def test_human_mover_returns_the_configuration_the_person_reached(processes, ros_probe) -> None:
     proc, states, client = _setup(processes, ros_probe)
-    states.publish(JointState(name=['drawer', 'key'], position=[0.0, 0.0]))
-    ros_probe.spin_until(lambda: False, 0.3)
-    handle = ros_probe.wait_future(client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[1.4])), 10.0)
+    feedback: list[list[float]] = []
+    handle = _send(ros_probe, client, ['key'], [1.4], feedback)
     assert handle.accepted
     result_future = handle.get_result_async()
-    assert ros_probe.spin_until(lambda: "move 'key' to 1.4000 (now 0.0000)" in processes.output(proc), 10.0)
+    end = _prompt(processes, proc, ros_probe, r"move 'key' to 1\.4000 \(now 0\.0000\)")
     _say(proc, 'what?\n')
-    assert ros_probe.spin_until(lambda: 'please press Enter' in processes.output(proc), 10.0)
-    states.publish(JointState(name=['drawer', 'key'], position=[0.0, 1.41]))
-    ros_probe.spin_until(lambda: False, 0.3)
+    _prompt(processes, proc, ros_probe, 'please press Enter', after=end)
+    # the person moved the key: publish until the mover's own feedback shows it has seen the new position
+    publish_until(ros_probe, lambda: states.publish(_state(0.0, 1.41)),
+                  lambda: feedback and feedback[-1] == pytest.approx([1.41]))
     _say(proc, '\n')
     result = ros_probe.wait_future(result_future, 10.0).result
-    assert result.reached
+    assert result.reached and result.outcome == MoveJoints.Result.REACHED
     assert list(result.achieved) == pytest.approx([1.41])
 
 
-def test_human_mover_reports_not_reached_when_the_joint_did_not_move(processes, ros_probe) -> None:
-    proc, states, client = _setup(processes, ros_probe)
-    states.publish(JointState(name=['drawer', 'key'], position=[0.0, 0.0]))
-    ros_probe.spin_until(lambda: False, 0.3)
-    handle = ros_probe.wait_future(client.send_goal_async(MoveJoints.Goal(names=['drawer'], positions=[0.3])), 10.0)
+def test_human_mover_reports_blocked_when_the_person_says_it_does_not_move(processes, ros_probe) -> None:
+    proc, _, client = _setup(processes, ros_probe)
+    handle = _send(ros_probe, client, ['drawer'], [0.3])
     result_future = handle.get_result_async()
-    assert ros_probe.spin_until(lambda: "move 'drawer' to 0.3000" in processes.output(proc), 10.0)
+    _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.3000")
     _say(proc, 'fail\n')
     result = ros_probe.wait_future(result_future, 10.0).result
-    assert not result.reached
+    assert not result.reached and result.outcome == MoveJoints.Result.BLOCKED
     assert list(result.achieved) == pytest.approx([0.0])
     assert 'drawer not within 0.02 of the target (the person reported it does not move)' == result.message
 
 
+def test_a_confirmed_motion_that_ended_off_target_is_not_lock_evidence(processes, ros_probe) -> None:
+    proc, _, client = _setup(processes, ros_probe)
+    result_future = _send(ros_probe, client, ['drawer'], [0.3]).get_result_async()
+    _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.3000")
+    _say(proc, 'done\n')
+    result = ros_probe.wait_future(result_future, 10.0).result
+    assert not result.reached and result.outcome == MoveJoints.Result.TIMED_OUT
+    assert result.message == 'drawer not within 0.02 of the target'
+
+
 def test_human_mover_aborts_on_eof(processes, ros_probe) -> None:
-    proc, states, client = _setup(processes, ros_probe)
-    handle = ros_probe.wait_future(client.send_goal_async(MoveJoints.Goal(names=['drawer'], positions=[0.3])), 10.0)
-    result_future = handle.get_result_async()
-    assert ros_probe.spin_until(lambda: "move 'drawer' to 0.3000" in processes.output(proc), 10.0)
+    proc, _, client = _setup(processes, ros_probe)
+    result_future = _send(ros_probe, client, ['drawer'], [0.3]).get_result_async()
+    _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.3000")
     proc.stdin.close()
     result = ros_probe.wait_future(result_future, 10.0).result
-    assert not result.reached
+    assert not result.reached and result.outcome == MoveJoints.Result.TIMED_OUT
     assert result.message == 'no confirmation: the terminal was closed (EOF)'
+
+
+def test_human_mover_rejects_goals_it_cannot_give_to_the_person(processes, ros_probe) -> None:
+    proc, _, client = _setup(processes, ros_probe, '-p', 'world:=pr2_cabinet')
+    goals = [(['lid'], [0.1], "names[0] 'lid' is not a joint of this world (known: drawer, key)"),
+             ([''], [0.1], "names[0] '' is not a joint name"),
+             (['drawer', 'drawer'], [0.1, 0.2], 'a joint is named twice'),
+             (['drawer'], [0.1, 0.2], '1 names but 2 positions'),
+             ([], [], '0 names but 0 positions'),
+             (['key'], [math.nan], 'target of key is nan, not a finite number'),
+             (['drawer'], [2.0], 'target 2 of drawer is outside its limits [0, 0.35]')]
+    for names, positions, reason in goals:
+        assert not _send(ros_probe, client, names, positions).accepted, reason
+        _prompt(processes, proc, ros_probe, re.escape(f'goal rejected: {reason}'))
+    assert 'please move the furniture' not in processes.output(proc)
+
+
+def test_human_mover_needs_a_joint_state_before_it_takes_a_goal(processes, ros_probe) -> None:
+    proc = processes.start([MOVER], name='human_mover', stdin=subprocess.PIPE)
+    client = ActionClient(ros_probe.node, MoveJoints, '/human_mover/move_joints')
+    assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
+    assert not _send(ros_probe, client, ['drawer'], [0.3]).accepted
+    assert 'goal rejected: no joint state of drawer yet' in processes.output(proc)
+
+
+def test_human_mover_rejects_bad_joint_states_and_keeps_the_last_good_one(processes, ros_probe) -> None:
+    proc, states, client = _setup(processes, ros_probe, '-p', 'world:=pr2_cabinet')
+    publish_until(ros_probe, lambda: states.publish(_state(math.inf, 0.5)),
+                  lambda: 'position[0] (drawer) is inf, not a finite number' in processes.output(proc))
+    publish_until(ros_probe, lambda: states.publish(JointState(name=['key', 'key'], position=[0.5, 0.6])),
+                  lambda: "name[1] 'key' appears twice" in processes.output(proc))
+    result_future = _send(ros_probe, client, ['key'], [1.0]).get_result_async()
+    _prompt(processes, proc, ros_probe, r"move 'key' to 1\.0000 \(now 0\.0000\)")
+    _say(proc, 'f\n')
+    assert list(ros_probe.wait_future(result_future, 10.0).result.achieved) == [0.0]
+
+
+def test_human_mover_names_are_relative_so_a_namespace_moves_it(processes, ros_probe) -> None:
+    proc, _, client = _setup(processes, ros_probe, '-r', '__ns:=/cabinet1', namespace='/cabinet1')
+    assert 'serving /cabinet1/human_mover/move_joints with joint states from /cabinet1/joint_states' \
+        in processes.output(proc)
+    result_future = _send(ros_probe, client, ['drawer'], [0.0]).get_result_async()
+    _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.0000")
+    _say(proc, '\n')
+    assert ros_probe.wait_future(result_future, 10.0).result.reached
