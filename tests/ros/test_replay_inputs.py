@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import time
 from pathlib import Path
 from typing import Any
 
@@ -153,23 +152,37 @@ def test_record_cli_rejects_custom_data_without_a_value(tmp_path: Path) -> None:
     assert not (tmp_path / 'b').exists()
 
 
+class _FakeClock:
+    """A monotonic clock that moves only when the player sleeps (or a callback says time passed)."""
+
+    def __init__(self) -> None:
+        self.t = 1000.0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        self.t += max(0.0, seconds)
+
+
 def test_player_pauses_for_the_time_taken_before_a_message(tmp_path: Path, ros_probe: RosProbe) -> None:
     bag = _bag(tmp_path / 'five', [('/chatter', 'std_msgs/msg/String', serialize_message(String(data=str(i))))
                                    for i in range(5)], world=None)
+    clock = _FakeClock()
     sent: list[float] = []
 
     def before(message: Any) -> None:
         if message.data == serialize_message(String(data='2')):
-            time.sleep(0.3)
+            clock.sleep(0.3)       # the callback took 0.3 s
 
     def after(message: PlayedMessage) -> None:
-        sent.append(time.monotonic())
+        sent.append(clock.now())
 
-    player = BagPlayer(ros_probe.node, bag)
+    player = BagPlayer(ros_probe.node, bag, now=clock.now, sleep=clock.sleep)
     try:
         player.play(before_message=before, on_message=after)
     finally:
         player.close()
     gaps = [b - a for a, b in zip(sent, sent[1:])]
-    assert gaps[1] == pytest.approx(0.4, abs=0.03)  # 0.1 s of recorded spacing plus the 0.3 s pause
-    assert [gaps[0], *gaps[2:]] == pytest.approx([0.1, 0.1, 0.1], abs=0.03)  # the spacing after it is kept
+    assert gaps[1] == pytest.approx(0.4, abs=1e-9)  # 0.1 s of recorded spacing plus the 0.3 s pause
+    assert [gaps[0], *gaps[2:]] == pytest.approx([0.1, 0.1, 0.1], abs=1e-9)  # the spacing after it is kept
