@@ -49,5 +49,5 @@ def test_action_goal_feedback_and_result_cross_processes(processes, ros_probe) -
     result = ros_probe.wait_future(handle.get_result_async(), 10.0).result
     expected_feedback, expected_result = interface_peer.outcome(goal)
     assert result == expected_result
-    assert ros_probe.spin_until(lambda: bool(feedback), 2.0)
+    assert ros_probe.spin_until(lambda: bool(feedback), 30.0)  # feedback is a topic: it may trail the result
     assert feedback[0] == expected_feedback
