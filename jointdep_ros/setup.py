@@ -32,6 +32,8 @@ setup(
             'belief_node = jointdep_ros.belief_node:main',
             'cpd_node = jointdep_ros.cpd_node:main',
             'maxce_node = jointdep_ros.maxce_node:main',
+            'proprioception_node = jointdep_ros.proprioception_node:main',
+            'arm_mover = jointdep_ros.arm_mover:main',
         ],
     },
 )

@@ -173,10 +173,8 @@ class Pr2World:
         self.lock_force = float(lock_force)
         self.bandwidth = float(bandwidth)
         self._rng = np.random.default_rng(seed)
-        self._noise = np.array([force_noise] * 3 + [torque_noise] * 3, dtype=np.float64)
-        self._bias = np.array([*force_bias, *torque_bias], dtype=np.float64)
-        if self._bias.shape != (6,) or not np.all(np.isfinite(self._bias)) or not np.all(self._noise >= 0.0):
-            raise SimulationError('force/torque noise must be >= 0 and the biases three finite numbers each')
+        self.set_noise(force_noise=force_noise, torque_noise=torque_noise, force_bias=force_bias,
+                       torque_bias=torque_bias)
         self.robot_description = robot_description()
         position, orientation, torso = base_pose(self.grasp)
         frozen = dict(FROZEN)
@@ -217,6 +215,17 @@ class Pr2World:
         self.hand_mass, self._com_in_wrist = _hand_inertia(self._prepared.text)
 
     # ------------------------------------------------------------------ set-up
+
+    def set_noise(self, *, force_noise: float, torque_noise: float, force_bias: Iterable[float],
+                  torque_bias: Iterable[float]) -> None:
+        """Change the F/T sensor model: noise standard deviations and biases of force and torque."""
+        noise = np.array([force_noise] * 3 + [torque_noise] * 3, dtype=np.float64)
+        bias = np.array([*force_bias, *torque_bias], dtype=np.float64)
+        if bias.shape != (6,) or not np.all(np.isfinite(bias)) or not np.all(np.isfinite(noise)) or \
+                not np.all(noise >= 0.0):
+            raise SimulationError(f'F/T noise must be finite and >= 0 and the biases three finite numbers each, '
+                                  f'got noise {force_noise!r}, {torque_noise!r}, bias {bias.tolist()!r}')
+        self._noise, self._bias = noise, bias
 
     def _build_furniture(self, configuration: Mapping[str, float]) -> None:
         """Load the grasped piece; set every joint's start position and motor."""
@@ -346,6 +355,16 @@ class Pr2World:
     def joint_names(self) -> tuple[str, ...]:
         """Every movable joint of the PR2's URDF (what /joint_states names), file order."""
         return self._prepared.movable
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The names of `joint_states` (the robot's joints, not the furniture's: the robot does not know those)."""
+        return self._prepared.movable
+
+    @property
+    def moving(self) -> bool:
+        """Whether the arm is following a trajectory."""
+        return self._trajectory is not None
 
     def joint_states(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Positions, velocities and efforts of `joint_names` (frozen joints: their value, 0, 0)."""

@@ -1,0 +1,315 @@
+"""arm_mover: serves MoveJoints for the furniture joints the gripper holds, by moving the robot's arm.
+
+A goal names furniture joints of the chain that carries the held part (pr2_cabinet: the drawer and
+the key). jointdep_core.kinematics.ArmPlanner turns it into an arm trajectory (a key turn: the wrist
+roll alone; a drawer pull: a Cartesian path along the drawer's axis through inverse kinematics),
+sent on `trajectory_topic` (trajectory_msgs/JointTrajectory, as ros2_control's joint trajectory
+controller takes it). While it runs, every robot joint state gives the furniture's positions
+(forward kinematics) and the wrist wrench since the previous state its efforts (projected, hand's
+weight removed); MotionWatch ends the motion REACHED, or BLOCKED as soon as the effort on a moving
+joint exceeds `force_limit` / `torque_limit` (a lock holds it; the arm is then stopped by an empty
+trajectory, which holds it where it is). Motion time is the robot's joint-state stamps, so a
+simulator running faster than real time is followed at its pace.
+
+Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
+repeated or unknown joint, non-finite, no robot state yet), REJECTED_LIMITS (outside the limits or out
+of the arm's reach), REJECTED_BUSY, BLOCKED, REACHED, CANCELLED, TIMED_OUT (no outcome within
+`timeout` seconds of wall time).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import WrenchStamped
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ServerGoalHandle
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from jointdep_core.kinematics import (
+    PR2_RIGHT_ARM, ArmPlanner, ArmStatus, ArmTrajectory, FurnitureChain, KinematicsError, MotionWatch, Proprioception,
+    RobotModel,
+)
+from jointdep_core.kinematics.proprioception import HandFrames
+from jointdep_core.world import load_world
+from jointdep_msgs.action import MoveJoints
+from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
+from jointdep_node.qos import sensor_qos
+from jointdep_node.spinning import InFlight, spin_node
+from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
+from jointdep_ros.proprioception_node import description_qos, parse_calibration
+from jointdep_ros.validation import Rejection, RejectionCounts, validate_joint_state, validate_wrench
+
+__all__ = ['PARAMETERS', 'ArmMover', 'main']
+
+_RESULT = MoveJoints.Result
+_OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
+             ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
+_KEEP = 2.0       # seconds of F/T samples kept [s]
+
+PARAMETERS: dict[str, Spec] = {
+    **{name: SENSE_PARAMETERS[name] for name in ('world', 'robot_joint_states_topic', 'robot_description_topic',
+                                                 'wrench_topic', 'tool_frame', 'sensor_frame', 'hand_joint',
+                                                 'calibration')},
+    'action_name': Spec('arm_mover/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
+                        read_only=True),
+    'trajectory_topic': Spec('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the arm',
+                             topic_name, read_only=True),
+    'arm_joints': Spec(list(PR2_RIGHT_ARM), 'the arm joints the trajectories move', read_only=True),
+    'roll_joint': Spec('r_wrist_roll_joint', 'the wrist roll that turns a joint held on its axis', non_empty,
+                       read_only=True),
+    'force_limit': Spec(40.0, 'a moving prismatic joint pushed harder than this is blocked [N]', positive),
+    'torque_limit': Spec(4.0, 'a moving revolute joint pushed harder than this is blocked [N m]', positive),
+    'linear_velocity': Spec(0.15, 'default average speed of a prismatic joint [m/s]', positive),
+    'angular_velocity': Spec(1.5, 'default average speed of a revolute joint [rad/s]', positive),
+    'linear_tolerance': Spec(1e-3, 'a prismatic joint within this of its target has reached it [m]', positive),
+    'angular_tolerance': Spec(math.radians(0.5), 'a revolute joint within this has reached it [rad]', positive),
+    'settle_time': Spec(0.5, 'time after the trajectory to come within tolerance [s]', positive),
+    'block_time': Spec(0.02, 'how long the effort must stay beyond its limit to count as blocked [s]', positive),
+    'timeout': Spec(120.0, 'wall seconds a motion may take before it is given up', positive),
+    'feedback_period': Spec(0.1, 'wall seconds between feedback messages', positive, read_only=True),
+}
+
+
+@dataclass
+class _Motion:
+    """The motion underway: its watch, the robot stamp it started at, and the event its end sets."""
+
+    watch: MotionWatch
+    start: float
+    done: threading.Event
+
+
+class ArmMover(Node):
+    """MoveJoints for held furniture joints, carried out by the arm."""
+
+    def __init__(self) -> None:
+        super().__init__('arm_mover')
+        params = declare_all(self, PARAMETERS)
+        self.world = load_world(params['world'])
+        self._chain = FurnitureChain(self.world)
+        self._start = parse_calibration(params['calibration'], self.world)
+        self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
+        self._arm = tuple(params['arm_joints'])
+        self._roll = params['roll_joint']
+        self._lock = threading.Lock()
+        self._sense: Proprioception | None = None
+        self._planner: ArmPlanner | None = None
+        self._robot: dict[str, float] | None = None
+        self._stamp = 0.0
+        self._felt: dict[str, float] = {}
+        self._efforts: dict[str, float] = {}
+        self._motion: _Motion | None = None
+        self._wrench: deque[tuple[float, ...]] = deque()
+        self._in_flight = InFlight()
+        self.rejections = RejectionCounts()
+        self._feedback_period = float(params['feedback_period'])
+        sensing = MutuallyExclusiveCallbackGroup()
+        self._trajectories = self.create_publisher(JointTrajectory, params['trajectory_topic'], 10)
+        self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos(),
+                                 callback_group=sensing)
+        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(20000),
+                                 callback_group=sensing)
+        self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
+                                 sensor_qos(1000), callback_group=sensing)
+        self._server = ActionServer(self, MoveJoints, params['action_name'], self._execute,
+                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
+                                    cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+                                    callback_group=ReentrantCallbackGroup())
+        self.get_logger().info(f"serving {params['action_name']} for {', '.join(self._chain.names)} of "
+                               f"{self.world.name}: trajectories on {self._trajectories.topic_name}")
+
+    def _param(self, name: str) -> float:
+        return float(self.get_parameter(name).value)
+
+    # ------------------------------------------------------------------ sensing
+
+    def _on_description(self, message: String) -> None:
+        try:
+            sense = Proprioception(RobotModel(message.data), self._chain, self._hand)
+            planner = ArmPlanner(sense, self._arm, self._roll)
+        except KinematicsError as exc:
+            self.get_logger().error(f'robot_description unusable: {exc}')
+            return
+        with self._lock:
+            self._sense, self._planner = sense, planner
+
+    def _on_wrench(self, message: WrenchStamped) -> None:
+        sample = validate_wrench(message)
+        if isinstance(sample, Rejection):
+            self.get_logger().warning(f'wrench dropped: {self.rejections.add(sample)}', throttle_duration_sec=5.0)
+            return
+        with self._lock:
+            self._wrench.append((sample.stamp, *sample.force.tolist(), *sample.torque.tolist()))
+            while self._wrench and self._wrench[0][0] < sample.stamp - _KEEP:
+                self._wrench.popleft()
+
+    def _on_joint_state(self, message: JointState) -> None:
+        sample = validate_joint_state(message)
+        if isinstance(sample, Rejection):
+            self.get_logger().warning(f'robot joint state dropped: {self.rejections.add(sample)}',
+                                      throttle_duration_sec=5.0)
+            return
+        robot, stamp = sample.as_dict(), float(sample.stamp)
+        with self._lock:
+            sense = self._sense
+            if sense is None:
+                return
+            try:
+                if not sense.calibrated:
+                    sense.calibrate(robot, self._start)
+                felt, _ = sense.positions(robot)
+                projector = sense.projector(robot, felt)
+            except KinematicsError as exc:
+                self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
+                return
+            rows = [row for row in self._wrench if self._stamp < row[0] <= stamp]
+            if rows:
+                table = np.array(rows)
+                values = projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
+                self._efforts = dict(zip(sense.names, values.tolist()))
+            self._robot, self._stamp, self._felt = robot, stamp, felt
+            motion = self._motion
+            if motion is not None and motion.watch.update(stamp - motion.start, felt, self._efforts) \
+                    is not ArmStatus.MOVING:
+                motion.done.set()
+
+    # ------------------------------------------------------------------ MoveJoints
+
+    def _check(self, names: list[str], positions: list[float]) -> tuple[int, str] | None:
+        """(outcome, reason) of a goal that must not start, or None; call under the lock."""
+        if len(names) != len(positions) or not names:
+            return _RESULT.REJECTED_INVALID, (f'names ({len(names)}) and positions ({len(positions)}) differ in '
+                                              'length or are empty')
+        if len(set(names)) != len(names):
+            return _RESULT.REJECTED_INVALID, f'a joint is named twice: {", ".join(sorted(set(names)))}'
+        unknown = [name for name in names if name not in self._chain.names]
+        if unknown:
+            return _RESULT.REJECTED_INVALID, (f'{unknown[0]!r} is not a joint the gripper can move (it holds '
+                                              f'{self._chain.grasp.joint}; movable: {", ".join(self._chain.names)})')
+        if not all(math.isfinite(value) for value in positions):
+            return _RESULT.REJECTED_INVALID, 'a target is not finite'
+        for name, value in zip(names, positions):
+            lower, upper = self._chain.limits(name)
+            if not lower - 1e-9 <= value <= upper + 1e-9:
+                return _RESULT.REJECTED_LIMITS, (f'target {value:g} of {name} is outside its limits '
+                                                 f'[{lower:g}, {upper:g}]')
+        if self._motion is not None:
+            return _RESULT.REJECTED_BUSY, 'another motion is in progress'
+        if self._robot is None or self._planner is None or not self._felt:
+            return _RESULT.REJECTED_INVALID, 'no robot joint state and robot_description seen yet'
+        return None
+
+    def _send(self, trajectory: ArmTrajectory | None) -> None:
+        """Publish an arm trajectory (from now); None: an empty one, which holds the arm where it is."""
+        message = JointTrajectory()
+        message.joint_names = list(self._arm)
+        if trajectory is not None:
+            for t, row in zip(trajectory.times[1:], trajectory.positions[1:]):
+                point = JointTrajectoryPoint()
+                point.positions = row.tolist()
+                seconds = int(t)
+                point.time_from_start = Duration(sec=seconds, nanosec=int(round((t - seconds) * 1e9)))
+                message.points.append(point)
+        self._trajectories.publish(message)
+
+    def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
+        with self._in_flight.track():
+            return self._move(handle)
+
+    def _move(self, handle: ServerGoalHandle) -> MoveJoints.Result:
+        request = handle.request
+        names, positions = list(request.names), [float(v) for v in request.positions]
+        done = threading.Event()
+        with self._lock:
+            problem = self._check(names, positions)
+            trajectory = None
+            if problem is None:
+                assert self._planner is not None and self._robot is not None
+                speed = request.max_velocity if request.max_velocity > 0.0 else None
+                try:
+                    trajectory = self._planner.plan(
+                        self._robot, self._felt, dict(zip(names, positions)),
+                        linear_velocity=speed or self._param('linear_velocity'),
+                        angular_velocity=speed or self._param('angular_velocity'))
+                except KinematicsError as exc:
+                    problem = (_RESULT.REJECTED_LIMITS, f'out of the arm\'s reach: {exc}')
+            if problem is None and trajectory is not None:
+                watch = MotionWatch(trajectory, revolute=dict(zip(self._chain.names, self._chain.revolute)),
+                                    force_limit=self._param('force_limit'), torque_limit=self._param('torque_limit'),
+                                    linear_tolerance=self._param('linear_tolerance'),
+                                    angular_tolerance=self._param('angular_tolerance'),
+                                    settle_time=self._param('settle_time'), block_time=self._param('block_time'))
+                self._motion = _Motion(watch, self._stamp, done)
+                self._send(trajectory)
+            felt = dict(self._felt)
+        if problem is not None:
+            outcome, reason = problem
+            self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
+            handle.abort()
+            return _RESULT(outcome=outcome, reached=False, achieved=[felt.get(n, math.nan) for n in names],
+                           message=reason)
+        cancelled = timed_out = False
+        waited = 0.0
+        limit = self._param('timeout')
+        try:
+            while not done.wait(self._feedback_period):
+                waited += self._feedback_period
+                if handle.is_cancel_requested:
+                    cancelled = True
+                    break
+                if waited >= limit:
+                    timed_out = True
+                    break
+                with self._lock:
+                    current = [self._felt.get(n, math.nan) for n in names]
+                handle.publish_feedback(MoveJoints.Feedback(current=current))
+        finally:
+            with self._lock:
+                motion, self._motion = self._motion, None
+                if cancelled or timed_out or motion is None or motion.watch.status is not ArmStatus.REACHED:
+                    self._send(None)
+                felt = dict(self._felt)
+        watch = motion.watch if motion is not None else None
+        achieved = [felt.get(n, math.nan) for n in names]
+        if cancelled:
+            handle.canceled()
+            return _RESULT(outcome=_RESULT.CANCELLED, reached=False, achieved=achieved,
+                           message='cancelled by the client')
+        if timed_out or watch is None:
+            handle.abort()
+            return _RESULT(outcome=_RESULT.TIMED_OUT, reached=False, achieved=achieved,
+                           message=f'no outcome after {limit:g} s (are robot joint states arriving?)')
+        outcome = _OUTCOMES[watch.status]
+        reached = watch.status is ArmStatus.REACHED
+        if reached:
+            handle.succeed()
+        else:
+            handle.abort()
+        self.get_logger().info(f'MoveJoints {dict(zip(names, positions))}: {watch.status.value} {watch.message}'
+                               .rstrip())
+        return _RESULT(outcome=outcome, reached=reached, achieved=achieved, message=watch.message)
+
+    def interrupt(self, timeout: float = 2.0) -> None:
+        """Stop a motion in progress (Ctrl-C): hold the arm and let the goal's result be sent."""
+        with self._lock:
+            if self._motion is not None:
+                self._motion.watch.status = ArmStatus.TIMED_OUT
+                self._motion.watch.message = 'arm_mover is shutting down'
+                self._motion.done.set()
+        self._in_flight.wait_idle(timeout)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the arm mover until Ctrl-C."""
+    return spin_node('arm_mover', ArmMover, args, threads=4,
+                     on_interrupt=lambda node: node.interrupt() if isinstance(node, ArmMover) else None)

@@ -1,0 +1,192 @@
+"""proprioception_node: furniture joint states from the robot's own joints, for cpd_node and the rest of the graph.
+
+Inputs, as on a PR2 that runs robot_state_publisher and ros2_control: the robot's joint_states, its
+URDF on robot_description (latched), the wrist wrench on ft/r_gripper_motor. With the world file's
+grasp (which part the gripper holds, where) jointdep_core.kinematics.Proprioception gives, for every
+robot joint state, the positions of the furniture joints that carry the held part (forward
+kinematics, Pinocchio), their velocities (differences of consecutive positions) and their efforts
+(the wrist wrench of the samples since the previous state, hand's weight removed, projected onto
+each joint and averaged). They are published as one sensor_msgs/JointState with the robot's stamp
+on `furniture_joint_states_topic`; run cpd_node with `force_mode: effort` on it.
+
+Calibration: the first robot joint state after the URDF places the furniture, which is then at
+`calibration` (default: every joint at its lower limit, where the world file puts the grasp).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from jointdep_core.kinematics import FurnitureChain, KinematicsError, Proprioception, RobotModel
+from jointdep_core.kinematics.proprioception import HandFrames
+from jointdep_core.world import World, load_world
+from jointdep_node.parameters import Spec, declare_all, non_empty, topic_name
+from jointdep_node.qos import sensor_qos
+from jointdep_node.spinning import spin_node
+from jointdep_ros.validation import Rejection, RejectionCounts, validate_joint_state, validate_wrench
+
+__all__ = ['PARAMETERS', 'ProprioceptionNode', 'description_qos', 'main', 'parse_calibration']
+
+WRENCH_DEPTH = 20000     # 20 s of a 1 kHz F/T stream in the subscription's queue
+_KEEP = 2.0              # seconds of F/T samples kept for states that arrive late [s]
+
+
+def description_qos() -> QoSProfile:
+    """robot_description as robot_state_publisher offers it: reliable, transient local, the latest one."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def parse_calibration(text: str, world: World) -> dict[str, float]:
+    """`name=value, name=value` -> positions; '' -> {} (lower limits). KinematicsError naming the problem."""
+    result: dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(','))):
+        name, equals, value = item.partition('=')
+        name = name.strip()
+        if not equals or name not in world.names:
+            raise KinematicsError(f'calibration: {item!r} is not name=value for a joint of {world.name} '
+                                  f'({", ".join(world.names)})')
+        try:
+            result[name] = float(value)
+        except ValueError:
+            raise KinematicsError(f'calibration: {name}: {value.strip()!r} is not a number') from None
+        joint = world.joint(name)
+        if not (math.isfinite(result[name]) and joint.lower <= result[name] <= joint.upper):
+            raise KinematicsError(f'calibration: {name}={result[name]:g} is outside [{joint.lower:g}, '
+                                  f'{joint.upper:g}]')
+    return result
+
+
+def _calibration(value: object) -> str | None:
+    """A calibration string's shape (the names are checked against the world at start)."""
+    if not isinstance(value, str):
+        return 'must be a string name=value, name=value'
+    return None
+
+
+# Every parameter of the node, with its default and check (the launch file and config use these).
+PARAMETERS: dict[str, Spec] = {
+    'world': Spec('pr2_cabinet', 'built-in world name or world YAML file with a grasp entry', non_empty,
+                  read_only=True),
+    'robot_joint_states_topic': Spec('joint_states', "the robot's sensor_msgs/JointState", topic_name,
+                                     read_only=True),
+    'robot_description_topic': Spec('robot_description', 'std_msgs/String URDF (transient local)', topic_name,
+                                    read_only=True),
+    'wrench_topic': Spec('ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
+                         read_only=True),
+    'furniture_joint_states_topic': Spec('furniture/joint_states', 'sensor_msgs/JointState of the held furniture '
+                                         'joints published', topic_name, read_only=True),
+    'tool_frame': Spec('r_gripper_tool_frame', 'the URDF frame on the grasp point', non_empty, read_only=True),
+    'sensor_frame': Spec('r_wrist_roll_link', 'the URDF frame the wrench is measured in', non_empty,
+                         read_only=True),
+    'hand_joint': Spec('r_wrist_roll_joint', 'the joint beyond which everything is the hand the sensor carries',
+                       non_empty, read_only=True),
+    'calibration': Spec('', 'furniture positions at the first robot joint state, "name=value, ..." ("": the '
+                        'lower limits)', _calibration, read_only=True),
+}
+
+
+class ProprioceptionNode(Node):
+    """Publishes the held furniture's joint states felt through the robot."""
+
+    def __init__(self) -> None:
+        super().__init__('proprioception_node')
+        params = declare_all(self, PARAMETERS)
+        self.world = load_world(params['world'])
+        self._chain = FurnitureChain(self.world)
+        self._start = parse_calibration(params['calibration'], self.world)
+        self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
+        self._sense: Proprioception | None = None
+        self._wrench: deque[tuple[float, float, float, float, float, float, float]] = deque()
+        self._previous: tuple[float, np.ndarray, np.ndarray] | None = None   # stamp, positions, efforts
+        self.rejections = RejectionCounts()
+        self.published = 0
+        self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], 1000)
+        self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos())
+        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(WRENCH_DEPTH))
+        self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
+                                 sensor_qos(1000))
+        self.get_logger().info(f"feeling {', '.join(self._chain.names)} of {self.world.name} through "
+                               f"{self._hand.tool}; publishing {self._pub.topic_name}")
+
+    def _warn(self, text: str) -> None:
+        self.get_logger().warning(text, throttle_duration_sec=5.0)
+
+    def _on_description(self, message: String) -> None:
+        """Build the robot's kinematics from its URDF (a new URDF recalibrates at the next joint state)."""
+        try:
+            self._sense = Proprioception(RobotModel(message.data), self._chain, self._hand)
+        except KinematicsError as exc:
+            self.get_logger().error(f'robot_description unusable: {exc}')
+            return
+        self._previous = None
+        self.get_logger().info(f'robot description: {self._sense.robot}')
+
+    def _on_wrench(self, message: WrenchStamped) -> None:
+        sample = validate_wrench(message)
+        if isinstance(sample, Rejection):
+            self._warn(f'wrench dropped: {self.rejections.add(sample)}')
+            return
+        self._wrench.append((sample.stamp, *sample.force.tolist(), *sample.torque.tolist()))
+        while self._wrench and self._wrench[0][0] < sample.stamp - _KEEP:
+            self._wrench.popleft()
+
+    def _on_joint_state(self, message: JointState) -> None:
+        sense = self._sense
+        if sense is None:
+            self._warn('waiting for robot_description before the first furniture state')
+            return
+        sample = validate_joint_state(message)
+        if isinstance(sample, Rejection):
+            self._warn(f'robot joint state dropped: {self.rejections.add(sample)}')
+            return
+        robot = sample.as_dict()
+        stamp = float(sample.stamp)
+        try:
+            if not sense.calibrated:
+                sense.calibrate(robot, self._start)
+                self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')
+            positions, residual = sense.positions(robot)
+            projector = sense.projector(robot, positions)
+        except KinematicsError as exc:
+            self._warn(f'robot joint state not usable: {exc}')
+            return
+        names = list(sense.names)
+        current = np.array([positions[name] for name in names])
+        previous = self._previous
+        since = previous[0] if previous is not None else stamp - 0.01
+        rows = [row for row in self._wrench if since < row[0] <= stamp]
+        if rows:
+            table = np.array(rows)
+            effort = projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
+        else:
+            effort = previous[2] if previous is not None else np.zeros(len(names))
+        if previous is not None and stamp > previous[0]:
+            velocity = (current - previous[1]) / (stamp - previous[0])
+        else:
+            velocity = np.zeros(len(names))
+        self._previous = (stamp, current, effort)
+        state = JointState()
+        state.header.stamp = message.header.stamp
+        state.name = names
+        state.position = current.tolist()
+        state.velocity = velocity.tolist()
+        state.effort = effort.tolist()
+        self._pub.publish(state)
+        self.published += 1
+        if residual > 1e-3:
+            self._warn(f'the tool frame is {residual:.3g} away from any pose the held part can take: '
+                       'has the grasp slipped, or is the calibration wrong?')
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C."""
+    return spin_node('proprioception_node', ProprioceptionNode, args)

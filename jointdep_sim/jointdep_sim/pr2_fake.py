@@ -1,0 +1,163 @@
+"""fake_pr2 with `robot: pr2`: what the whole simulated PR2 publishes and takes, on the node fake_pr2 runs.
+
+A PR2 publishes its own joints on joint_states (every movable joint of its URDF, 100 Hz), the wrist
+wrench on ft/r_gripper_motor (1 kHz, frame r_wrist_roll_link, the hand's weight in it) and, through
+robot_state_publisher, its URDF on robot_description (std_msgs/String, reliable, transient local);
+it takes arm commands on r_arm_controller/joint_trajectory (trajectory_msgs/JointTrajectory, the
+topic interface of ros2_control's joint trajectory controller). The furniture's true configuration
+goes only to `ground_truth_topic`, for tests; nothing in the exploration graph reads it.
+
+fake_pr2 keeps its clock, rate and lock: `Pr2Ticker` steps the Pr2World by joint-state periods as
+ticks.Ticker does for the gripper, `Pr2Topics` adds the PR2's own topics to the node.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from jointdep_core.world_types import World
+from jointdep_node.parameters import Spec, one_of, topic_name
+from numpy.typing import NDArray
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from jointdep_sim.errors import SimulationError
+from jointdep_sim.pr2_robot import Pr2World
+from jointdep_sim.simulation import WrenchSamples
+
+__all__ = ['GROUND_TRUTH', 'JOINT_STATE_PERIOD', 'PR2_PARAMETERS', 'PR2_TOPICS', 'ROBOTS', 'Pr2Fake', 'Pr2Ticker',
+           'Pr2Topics', 'Tick', 'description_qos']
+
+ROBOTS = ('gripper', 'pr2')
+JOINT_STATE_PERIOD = 0.01   # [s] joint_states at 100 Hz, as on the PR2
+GROUND_TRUTH = 'ground_truth/furniture_joint_states'
+# topic parameters of robot: pr2 (relative names, resolved in the node's namespace)
+PR2_TOPICS = {
+    'trajectory_topic': ('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the right arm taken'),
+    'robot_description_topic': ('robot_description', 'std_msgs/String with the URDF, transient local'),
+    'ground_truth_topic': (GROUND_TRUTH, "sensor_msgs/JointState of the furniture's true configuration (tests only)"),
+}
+
+
+# fake_pr2's parameters for the whole robot (its own parameters keep their meaning: `joint_states_topic` then
+# carries the robot's joints; noise, bias and seed are the F/T sensor's; MoveJoints goals go to arm_mover)
+PR2_PARAMETERS: dict[str, Spec] = {
+    'robot': Spec('gripper', 'gripper: the floating PR2 gripper, furniture joints on joint_states; pr2: the whole PR2 '
+                  'holding the grasp, its own joints on joint_states', one_of(*ROBOTS), read_only=True),
+    **{name: Spec(default, description, topic_name, read_only=True)
+       for name, (default, description) in PR2_TOPICS.items()},
+}
+
+
+def description_qos() -> QoSProfile:
+    """robot_description as robot_state_publisher offers it: reliable, transient local, the latest one."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclass(frozen=True, eq=False)
+class Tick:
+    """One joint-state period (as ticks.Tick): the robot's joint states at its end and the F/T samples of its steps."""
+
+    t: float
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    effort: NDArray[np.float64]
+    wrench: WrenchSamples
+
+
+class Pr2Ticker:
+    """Steps a Pr2World by whole joint-state periods; each tick carries the robot's joint states and F/T samples."""
+
+    def __init__(self, simulation: Pr2World, *, period: float = JOINT_STATE_PERIOD) -> None:
+        steps = round(period / simulation.time_step)
+        if steps < 1 or abs(steps * simulation.time_step - period) > 1e-9:
+            raise SimulationError(f'joint state period {period} s is not a whole number of physics steps of '
+                                  f'{simulation.time_step} s')
+        self.simulation = simulation
+        self.period = period
+        self.steps = steps
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The joint names of every tick's states: the robot's movable joints."""
+        return self.simulation.joint_names
+
+    def tick(self) -> Tick:
+        """Advance one period; the robot's joint states are those after its last step."""
+        samples = self.simulation.step(self.steps)
+        position, velocity, effort = self.simulation.joint_states()
+        return Tick(float(samples.t[-1]), position, velocity, effort, samples)
+
+
+class Pr2Topics:
+    """The PR2's robot_description, arm trajectory input and the ground-truth output, on `node`.
+
+    `lock` is the node's simulation lock: trajectories are handed to the simulation under it.
+    `stamp(header, sim_time)` stamps messages with the node's time for a simulated time.
+    """
+
+    def __init__(self, node: Node, simulation: Pr2World, lock: threading.Lock,
+                 stamp: Callable[[Any, float], None], *, trajectory_topic: str = PR2_TOPICS['trajectory_topic'][0],
+                 robot_description_topic: str = PR2_TOPICS['robot_description_topic'][0],
+                 ground_truth_topic: str = GROUND_TRUTH) -> None:
+        self.node = node
+        self.simulation = simulation
+        self.lock = lock
+        self.stamp = stamp
+        self.rejected = 0
+        self._description = node.create_publisher(String, robot_description_topic, description_qos())
+        self._description.publish(String(data=simulation.robot_description))
+        self._truth = node.create_publisher(JointState, ground_truth_topic, 100)
+        self._trajectories = node.create_subscription(JointTrajectory, trajectory_topic, self._on_trajectory, 10)
+
+    def _on_trajectory(self, message: JointTrajectory) -> None:
+        """Follow a new trajectory from now (as the joint trajectory controller does); empty: hold."""
+        names = list(message.joint_names)
+        times = [point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec for point in message.points]
+        positions = [list(point.positions) for point in message.points]
+        try:
+            if any(len(row) != len(names) or not all(math.isfinite(v) for v in row) for row in positions):
+                raise SimulationError(f'trajectory: every point needs {len(names)} finite positions')
+            with self.lock:
+                self.simulation.follow(names, times, positions)
+        except SimulationError as exc:
+            self.rejected += 1
+            self.node.get_logger().warning(f'{self._trajectories.topic_name}: trajectory ignored: {exc}',
+                                           throttle_duration_sec=5.0)
+
+    def publish_truth(self, sim_time: float) -> None:
+        """The furniture's true configuration at `sim_time` (call under the lock or right after a tick)."""
+        config = self.simulation.raw_configuration()
+        state = JointState()
+        self.stamp(state.header, sim_time)
+        state.name = list(config)
+        state.position = [float(v) for v in config.values()]
+        self._truth.publish(state)
+
+
+class Pr2Fake:
+    """Everything fake_pr2 needs for `robot: pr2`: the simulation, its ticker and the PR2's topics on `node`."""
+
+    def __init__(self, node: Node, world: World, values: dict[str, Any], lock: threading.Lock,
+                 stamp: Callable[[Any, float], None], configuration: dict[str, float] | None = None) -> None:
+        self.simulation = Pr2World(world, seed=int(values['seed']), force_noise=float(values['force_noise']),
+                                   torque_noise=float(values['torque_noise']), force_bias=values['force_bias'],
+                                   torque_bias=values['torque_bias'], configuration=configuration)
+        self.ticker = Pr2Ticker(self.simulation)
+        self.topics = Pr2Topics(node, self.simulation, lock, stamp, trajectory_topic=values['trajectory_topic'],
+                                robot_description_topic=values['robot_description_topic'],
+                                ground_truth_topic=values['ground_truth_topic'])
+
+    @staticmethod
+    def goal_problem() -> str:
+        """Why fake_pr2 does not move furniture joints itself with the whole robot."""
+        return 'robot pr2: furniture joints are moved by the arm: send MoveJoints to arm_mover'
