@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Collection, Iterable, Mapping, Sequence
 
@@ -9,7 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jointdep_core.errors import JointdepError
-from jointdep_core.hypotheses import INDEPENDENT, MAX_MASTERS, Hypotheses, HypothesisError, format_candidate
+from jointdep_core.hypotheses import (INDEPENDENT, MAX_MASTERS, Hypotheses, HypothesisError, format_candidate,
+                                      parse_candidate)
 from jointdep_core.observations import Observation
 from jointdep_core.prior import EXTRA_MASTER_PENALTY, INDEPENDENT_PRIOR, master_set_prior
 from jointdep_core.segments import Segmentation
@@ -199,6 +201,16 @@ class Belief:
         """Add observations in order."""
         for observation in observations:
             self.add(observation)
+
+    def copy(self) -> Belief:
+        """An independent belief with the same settings, segmentations and observations (for look-ahead)."""
+        clone = copy.copy(self)
+        clone._observations = list(self._observations)
+        clone._configs = list(self._configs)
+        clone._segmentations = dict(self._segmentations)
+        for name in ('_weights', '_counts', '_log_likelihood', '_slave', '_seen', '_shares'):
+            setattr(clone, name, getattr(self, name).copy())
+        return clone
 
     def set_segmentation(self, segmentation: Segmentation) -> None:
         """Use new border probabilities for one joint (a change-point update) and re-derive the posterior.
@@ -435,15 +447,19 @@ def entropy_rows(probabilities: NDArray[np.float64]) -> NDArray[np.float64]:
 def classification_correct(belief: Belief, truth: Mapping[str, str | Collection[str] | None]) -> int:
     """How many joints have probability >= 0.5 on their true master set (None: independence), Sec. IV-C.
 
-    A truth is a master's name, a collection of master names, or None; a set larger than the belief's
-    `max_masters` cannot be found, so that joint counts as not correct.
+    A truth is None, a collection of master names, or a name: a joint's or a candidate name such as
+    'a+b' or 'independent' (`World.truth_labels`). A set larger than the belief's `max_masters` cannot
+    be found, so that joint counts as not correct.
     """
     correct = 0
     for joint in belief.names:
         if joint not in truth:
             raise BeliefError(f'truth: lacks the master of {joint!r}')
         master = truth[joint]
-        members = frozenset() if master is None else frozenset([master] if isinstance(master, str) else master)
+        if isinstance(master, str):
+            members = frozenset([master]) if master in belief.names else parse_candidate(master) or frozenset()
+        else:
+            members = frozenset(master or ())
         if joint in members or not members <= set(belief.names):
             raise BeliefError(f'truth: master {master!r} of {joint!r} is not another joint of the belief')
         if len(members) <= belief.max_masters:

@@ -13,7 +13,7 @@ from jointdep_core.candidates import candidate_configurations
 from jointdep_core.errors import JointdepError
 
 __all__ = ['DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError', 'choose_action',
-           'expect_motion_failures', 'score_candidates']
+           'expect_motion_failures', 'motion_failure_probability', 'score_candidates']
 
 STRATEGIES = ('maxce', 'entropy', 'random')
 OBJECTIVES = ('kl', 'cross_entropy')
@@ -122,6 +122,17 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
     return kl + prior_entropy if objective == 'cross_entropy' else kl
 
 
+def motion_failure_probability(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """P(the motion to each row fails) as a (K,) array: the moved joint of a one-joint move is locked now.
+
+    Row 0 of `configs` is the current configuration; it and every row that moves nothing cannot fail.
+    """
+    current = configs[0]
+    moved = configs != current[None, :]
+    locked_now = np.einsum('jh,jh->j', belief.hypothesis_locked(current[None, :])[0], belief.posterior_matrix())
+    return np.where(moved.any(axis=1), locked_now[moved.argmax(axis=1)], 0.0)
+
+
 def expect_motion_failures(belief: Belief, configs: NDArray[np.float64],
                            scores: NDArray[np.float64]) -> NDArray[np.float64]:
     """Scores of one-joint moves weighted by whether the move can happen, as a (K, N) array.
@@ -131,16 +142,17 @@ def expect_motion_failures(belief: Belief, configs: NDArray[np.float64],
     is worth row 0's score. So each row becomes (1 - P(m locked now)) * its score + P(m locked now) *
     row 0's. Without this a planner keeps choosing targets behind a lock it already believes in.
     """
-    current = configs[0]
-    moved = configs != current[None, :]
-    locked_now = np.einsum('jh,jh->j', belief.hypothesis_locked(current[None, :])[0], belief.posterior_matrix())
-    p_fail = np.where(moved.any(axis=1), locked_now[moved.argmax(axis=1)], 0.0)[:, None]
+    p_fail = motion_failure_probability(belief, configs)[:, None]
     return (1.0 - p_fail) * scores + p_fail * scores[0][None, :]
 
 
 def choose_action(belief: Belief, current_config: Mapping[str, float], *, strategy: str,
-                  rng: np.random.Generator, candidates: int = DEFAULT_CANDIDATES, objective: str = 'kl') -> Action:
-    """The next action of `strategy` among `candidates` configurations; ties are broken with `rng`."""
+                  rng: np.random.Generator, candidates: int = DEFAULT_CANDIDATES, objective: str = 'kl',
+                  p_wrong: float = 0.0) -> Action:
+    """The next action of `strategy` among `candidates` configurations; ties are broken with `rng`.
+
+    `p_wrong` is the probability that the coming answer will be flipped (see `score_candidates`).
+    """
     if strategy not in STRATEGIES:
         raise StrategyError(f"strategy: {strategy!r} is not one of {', '.join(STRATEGIES)}")
     if objective not in OBJECTIVES:
@@ -152,7 +164,7 @@ def choose_action(belief: Belief, current_config: Mapping[str, float], *, strate
         score = 0.0
     else:
         scores = expect_motion_failures(belief, configs, score_candidates(
-            belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy'))
+            belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy', p_wrong=p_wrong))
         gain = scores if strategy == 'maxce' else -scores
         best = gain.max()
         ties = np.flatnonzero(gain.ravel() >= best - _TIE * max(1.0, abs(best)))

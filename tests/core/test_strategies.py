@@ -30,6 +30,45 @@ def test_scores_equal_brute_force_augmented_posteriors(seed: int) -> None:
                 assert scores[objective][row, joint] == pytest.approx(value, abs=1e-9), (objective, row, joint)
 
 
+@pytest.mark.parametrize(('seed', 'one_joint_moves'), [(0, True), (1, True), (2, False)])
+def test_scores_over_master_pairs_equal_brute_force(seed: int, one_joint_moves: bool) -> None:
+    rng = np.random.default_rng(200 + seed)
+    case = random_case(rng, 12, max_masters=2, joints=4)
+    joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
+    if one_joint_moves:                    # the candidate layout: row 0 stays, every other row moves one joint
+        configs = np.tile(rng.uniform(0.0, 1.0, 4), (5, 1))
+        configs[np.arange(1, 5), rng.permutation(4)] = rng.uniform(0.0, 1.0, 4)
+    else:
+        configs = rng.uniform(0.0, 1.0, (3, 4))
+    for objective in ('kl', 'cross_entropy', 'expected_entropy'):
+        scores = score_candidates(belief, configs, objective=objective)
+        for row, config in enumerate(configs):
+            for joint in range(4):
+                expected = brute_scores(joints, observations, borders, {f'j{n}': float(config[n]) for n in range(4)},
+                                        joint, max_masters=2)[objective]
+                assert scores[row, joint] == pytest.approx(expected, abs=1e-9), (objective, row, joint)
+
+
+def test_scores_with_unreliable_answers_treat_the_coming_answer_as_flipped_with_p_wrong() -> None:
+    rng = np.random.default_rng(9)
+    belief = random_case(rng, 10, max_masters=2, joints=4).belief
+    configs = np.tile(rng.uniform(0.0, 1.0, 4), (4, 1))
+    configs[1:, 2] = [0.1, 0.5, 0.9]
+    scores = score_candidates(belief, configs, objective='kl', p_wrong=0.2)
+    posterior = belief.posterior_matrix()
+    locked = 0.8 * belief.hypothesis_locked(configs) + 0.2 * (1.0 - belief.hypothesis_locked(configs))
+    for row in range(4):
+        for joint in range(4):
+            expected = 0.0
+            for answer in (locked[row, joint], 1.0 - locked[row, joint]):
+                outcome = float(answer @ posterior[joint])
+                after = posterior[joint] * answer / outcome
+                mask = posterior[joint] > 0.0
+                expected += outcome * float(np.sum(posterior[joint][mask] * np.log(posterior[joint][mask]
+                                                                                     / after[mask])))
+            assert scores[row, joint] == pytest.approx(expected, abs=1e-12)
+
+
 def test_cross_entropy_is_kl_plus_the_current_entropy() -> None:
     rng = np.random.default_rng(5)
     belief = Belief(small_joints(), segmentations=random_segmentations(rng))
@@ -139,6 +178,7 @@ def test_failed_motion_is_the_moved_joint_locked_where_it_started() -> None:
 
 @pytest.mark.parametrize(('settings', 'message'), [
     ({'strategy': 'greedy'}, "strategy: 'greedy' is not one of maxce, entropy, random"),
+    ({'strategy': 'maxce', 'p_wrong': 0.5}, r'p_wrong: must lie in \[0, 0.5\), got 0.5'),
     ({'strategy': 'maxce', 'objective': 'entropy'}, "objective: 'entropy' is not one of kl, cross_entropy"),
 ])
 def test_unknown_strategy_or_objective_raises(settings: dict[str, str], message: str) -> None:
