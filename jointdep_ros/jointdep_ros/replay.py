@@ -33,7 +33,7 @@ from jointdep_core.world import World, parse_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation
 from jointdep_ros.bag.errors import BagError
 from jointdep_ros.bag.player import BagPlayer
-from jointdep_ros.bag.reader import BagMessage, BagReader
+from jointdep_ros.bag.reader import BagMessage, BagReader, absolute_topic
 from jointdep_ros.conversions import belief_from_msg, segmentation_from_msg
 from jointdep_ros.graph import ProcessGraph
 from jointdep_ros.qos import BELIEF_HISTORY, sensor_qos, state_qos
@@ -82,15 +82,17 @@ def read_recorded(bag: BagReader) -> RecordedRun:
     """Scan the observations, segmentations and beliefs of the bag; BagError if it is damaged."""
     if bag.problem is not None:
         raise bag.problem
-    wanted = [topic for topic in (OBSERVATIONS, SEGMENTS, BELIEF) if topic in bag.topics]
+    # stored name -> our name: a bag may store `jointdep/observations` without the leading slash
+    wanted = {stored: topic for topic in (OBSERVATIONS, SEGMENTS, BELIEF) if (stored := bag.find(topic)) is not None}
     observations: list[int] = []
     segment_stamps: list[int] = []
     borders: dict[str, NDArray[np.float64]] = {}
     belief: DependencyBelief | None = None
     for message in bag.messages(wanted):
-        if message.topic == OBSERVATIONS:
+        topic = wanted[message.topic]
+        if topic == OBSERVATIONS:
             observations.append(message.timestamp)
-        elif message.topic == SEGMENTS:
+        elif topic == SEGMENTS:
             segment_stamps.append(message.timestamp)
             try:
                 segmentation = deserialize_message(message.data, JointSegmentation)
@@ -224,7 +226,7 @@ class Replay:
         except BaseException:
             self.bag.close()
             raise
-        self.topics = [t for t in (*SENSOR_TOPICS, OBSERVATIONS) if t in self.bag.topics]
+        self.topics = [stored for t in (*SENSOR_TOPICS, OBSERVATIONS) if (stored := self.bag.find(t)) is not None]
         if not self.topics:
             self.bag.close()
             raise ReplayError(f'{self.bag.path}: none of {", ".join((*SENSOR_TOPICS, OBSERVATIONS))} is in the '
@@ -297,7 +299,7 @@ class Replay:
     def _before(self, listener: _Listener, message: BagMessage) -> None:
         """Hold an observation until the new cpd_node caught up with the recorded segmentations before it."""
         self._check_nodes()
-        if message.topic != OBSERVATIONS:
+        if absolute_topic(message.topic) != OBSERVATIONS:
             return
         index = self._observation_index
         self._observation_index += 1

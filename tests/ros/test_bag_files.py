@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 from pathlib import Path
 from typing import Any
@@ -73,11 +74,34 @@ def _collect(probe: Any, subscriptions: dict[str, Any]) -> list[tuple[str, bytes
     return received
 
 
-def _play(processes: Any, probe: Any, args: list[str], received: list[Any], expected: int) -> tuple[int, str]:
+def _play(processes: Any, probe: Any, args: list[str], received: list[Any]) -> tuple[int, str]:
+    """Run `jointdep bag play` until it exits, then wait until `received` holds every message it says it played.
+
+    The player waits for the reliable subscribers' acknowledgements before it exits, so what it
+    played is on its way here; nothing is waited for by the clock.
+    """
     player = processes.start(['jointdep', 'bag', 'play', *args, '--wait-subscribers', '15'], name='play')
-    probe.spin_until(lambda: player.poll() is not None and len(received) >= expected, 40.0)
-    probe.spin_until(lambda: False, 0.2)
-    return player.wait(10), processes.output(player)
+    assert probe.spin_until(lambda: player.poll() is not None, 60.0), processes.output(player)
+    output = processes.output(player)
+    played = re.search(r'played (?:the )?(\d+) messages', output)
+    assert played is not None, output
+    assert probe.spin_until(lambda: len(received) >= int(played.group(1)), 20.0), (len(received), output)
+    return player.returncode, output
+
+
+class SimulatedTime:
+    """A monotonic clock that moves only when the player sleeps (or a test callback advances it)."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def monotonic(self) -> float:
+        """The current simulated instant (s)."""
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        """Advance the clock instead of waiting."""
+        self.now += max(0.0, seconds)
 
 
 def test_info_reports_duration_counts_rates_types_and_qos(ros_env: dict[str, str], tmp_path: Path) -> None:
@@ -136,7 +160,7 @@ def test_playing_a_truncated_bag_publishes_what_precedes_the_damage_then_fails(
     mcap = bag / 'cut.mcap'
     os.truncate(mcap, int(mcap.stat().st_size * 0.3))  # inside the one chunk, past the channel records
     received = _collect(ros_probe, {'/chatter': (String, RELIABLE)})
-    code, output = _play(processes, ros_probe, [str(bag)], received, 1)
+    code, output = _play(processes, ros_probe, [str(bag)], received)
     assert code == 1, output
     assert f'jointdep bag play: {mcap}: truncated' in output
     assert 0 < len(received) < len(messages)
@@ -191,7 +215,7 @@ def test_sqlite3_bag_in_older_metadata_versions_plays_with_recorded_qos(
         metapath.write_text(yaml.safe_dump(metadata))
     assert BagReader(bag).version == version
     received = _collect(ros_probe, {'/chatter': (String, RELIABLE), '/latched': (String, LATCHED)})
-    code, output = _play(processes, ros_probe, [str(bag)], received, len(messages))
+    code, output = _play(processes, ros_probe, [str(bag)], received)
     assert code == 0, output
     assert sorted(received) == sorted((t, d + bytes(-len(d) % 4)) for t, _, _, d in messages)
     assert [d for t, d in received if t == '/chatter'] == [d + bytes(-len(d) % 4) for *_, d in messages[:20]]
@@ -207,12 +231,34 @@ def test_player_offers_recorded_qos_and_honours_topics_remaps_offset_and_clock(
     ros_probe.node.create_subscription(Clock, '/clock', lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
                                        QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     code, output = _play(processes, ros_probe, [str(bag), '--topics', '/chatter', '--remap', '/chatter:=/renamed',
-                                                '--start-offset', '0.5', '--clock', '100'], received, 10)
+                                                '--start-offset', '0.5', '--clock', '100'], received)
     assert code == 0, output
     assert [d for _, d in received] == [d + bytes(-len(d) % 4) for *_, d in messages[10:20]]
     assert {t for t, _ in received} == {'/renamed'}
+    # /clock is best effort here, so which ticks arrive is not asserted; the schedule is, below
     assert clock and clock == sorted(clock) and T0 + 500_000_000 <= clock[0] and clock[-1] <= T0 + 950_000_000
-    assert len(clock) >= 30  # 100 Hz over the 0.45 s played, plus one per message
+
+
+def test_clock_ticks_at_its_rate_in_bag_time_and_once_per_message(ros_probe: Any, tmp_path: Path) -> None:
+    bag = tmp_path / 'ticks'
+    messages = _chatter(20, period_ns=50_000_000)
+    _write(bag, messages)
+    time = SimulatedTime()
+    ticks: list[int] = []
+    played: list[tuple[int, float]] = []
+    player = BagPlayer(ros_probe.node, bag, start_offset=0.5, clock_hz=100.0, rate=2.0, now=time.monotonic,
+                       sleep=time.sleep)
+    try:
+        stats = player.play(on_clock=ticks.append, on_message=lambda m: played.append((m.timestamp, time.now)))
+    finally:
+        player.close()
+    assert stats.published == 10 and stats.max_lateness == pytest.approx(0.0, abs=1e-9)
+    # 100 Hz of wall time at rate 2 is a tick every 20 ms of bag time; the messages (50 ms apart) carry their own
+    assert ticks == sorted(set(ticks))
+    expected = sorted({T0 + 500_000_000 + k * 20_000_000 for k in range(23)} | {s for s, _ in played})
+    assert ticks == expected
+    assert [s for s, _ in played] == [s for _, _, s, _ in messages[10:]]
+    assert [t - played[0][1] for _, t in played] == pytest.approx([0.025 * i for i in range(10)], abs=1e-9)
 
 
 def test_loop_plays_the_bag_again_until_interrupted(processes: Any, ros_probe: Any, tmp_path: Path) -> None:

@@ -1,14 +1,18 @@
-"""`jointdep bag record` then `jointdep bag play`: the same bytes, order, topics, types, QoS and timing."""
+"""`jointdep bag record` then `jointdep bag play`: the same bytes, order, topics, types and QoS.
+
+Every wait is for something observable (a publisher's messages acknowledged, a subscriber's count,
+a process's exit); the playback timing is measured by tests/bench/bench_bag_playback.py, not here.
+"""
 
 from __future__ import annotations
 
+import re
 import signal
-import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader
@@ -18,7 +22,8 @@ from jointdep_msgs.msg import DependencyBelief, JointDependency, LockingObservat
 from support import wait_until
 
 RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Deep enough for a burst: a keep-last-1 writer or reader drops what the other side has not taken yet.
+LATCHED = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TOPICS = {  # topic -> (message class, QoS of the publisher in the test)
     '/chatter': (String, RELIABLE),
     '/jointdep/observations': (LockingObservation, RELIABLE),
@@ -41,30 +46,35 @@ def _message(topic: str, index: int) -> Any:
     return DependencyBelief(header=header, observations=index, joints=[joint], entropy_sum=0.69)
 
 
-def _play_and_collect(processes: Any, probe: Any, bag: Path, rate: float, count: int) -> list[tuple[str, bytes, int]]:
-    """Play the bag with a subscriber per topic here; (topic, bytes, DDS receive time in ns) in arrival order."""
-    received: list[tuple[str, bytes, int]] = []
-    subscriptions = []
-    for topic, (cls, qos) in TOPICS.items():
-        subscriptions.append(probe.node.create_subscription(
-            cls, topic, lambda data, info, t=topic: received.append((t, data, info['received_timestamp'])),
-            qos, raw=True))
-    player = processes.start(['jointdep', 'bag', 'play', str(bag), '--rate', str(rate), '--wait-subscribers', '15'],
-                             name=f'play_rate{rate}')
-    assert probe.spin_until(lambda: received, 30.0), processes.output(player)
+def _play_and_collect(processes: Any, probe: Any, bag: Path) -> list[tuple[str, bytes, int]]:
+    """Play the bag to subscribers here; every (topic, bytes, source stamp) in arrival order.
+
+    The player waits for subscribers, so its publishers are inspected before any subscription
+    exists; then the subscriptions start the playback, and after the player's exit the test waits
+    for as many messages as it says it played.
+    """
+    player = processes.start(['jointdep', 'bag', 'play', str(bag), '--wait-subscribers', '60'], name='play')
+    assert probe.spin_until(lambda: all(probe.node.get_publishers_info_by_topic(t) for t in TOPICS), 30.0), \
+        processes.output(player)
     publishers = {t: probe.node.get_publishers_info_by_topic(t) for t in TOPICS}
-    assert probe.spin_until(lambda: len(received) >= count or player.poll() is not None, 30.0)
-    probe.spin_until(lambda: len(received) >= count, 2.0)
-    assert player.wait(10) == 0, processes.output(player)
-    for subscription in subscriptions:
-        probe.node.destroy_subscription(subscription)
     durability = {t: {i.qos_profile.durability for i in infos} for t, infos in publishers.items()}
     assert durability['/jointdep/belief'] == {DurabilityPolicy.TRANSIENT_LOCAL}, durability
     assert durability['/chatter'] == {DurabilityPolicy.VOLATILE}, durability
+    received: list[tuple[str, bytes, int]] = []
+    subscriptions = [probe.node.create_subscription(
+        cls, topic, lambda data, info, t=topic: received.append((t, data, info['source_timestamp'])), qos, raw=True)
+        for topic, (cls, qos) in TOPICS.items()]
+    assert probe.spin_until(lambda: player.poll() is not None, 60.0), processes.output(player)
+    assert player.returncode == 0, processes.output(player)
+    played = re.search(r'played (\d+) messages', processes.output(player))
+    assert played is not None, processes.output(player)
+    assert probe.spin_until(lambda: len(received) >= int(played.group(1)), 20.0), processes.output(player)
+    for subscription in subscriptions:
+        probe.node.destroy_subscription(subscription)
     return received
 
 
-def test_record_then_play_returns_every_message_byte_identical_in_order_and_on_time(
+def test_record_then_play_returns_every_message_byte_identical_and_in_order(
         processes: Any, ros_probe: Any, tmp_path: Path) -> None:
     node = ros_probe.node
     publishers = {topic: node.create_publisher(cls, topic, qos) for topic, (cls, qos) in TOPICS.items()}
@@ -76,17 +86,16 @@ def test_record_then_play_returns_every_message_byte_identical_in_order_and_on_t
     recorder = processes.start(['jointdep', 'bag', 'record', str(bag), '--topics', *TOPICS], name='record')
     assert wait_until(lambda: all(p.get_subscription_count() >= 1 for p in publishers.values()), 30.0), \
         processes.output(recorder)
-    time.sleep(0.2)
+    assert publishers['/jointdep/belief'].wait_for_all_acked(Duration(seconds=10))  # the recorder has it first
 
-    rng = np.random.default_rng(7)
     names = list(TOPICS)
-    for index in range(1, 81):  # ~2 s of irregular traffic over the three topics
+    for index in range(1, 81):  # a burst over the three topics
         topic = names[index % 3]
         data = serialize_message(_message(topic, index))
         publishers[topic].publish(data)
         sent.append((topic, data))
-        time.sleep(float(rng.uniform(0.012, 0.038)))
-    time.sleep(0.5)
+    for topic, publisher in publishers.items():  # every message reached the recorder, which drains on stop
+        assert publisher.wait_for_all_acked(Duration(seconds=30)), topic
     for publisher in publishers.values():  # or their latched belief would reach the playback subscribers
         node.destroy_publisher(publisher)
     assert processes.stop(recorder) == 0, processes.output(recorder)
@@ -105,20 +114,22 @@ def test_record_then_play_returns_every_message_byte_identical_in_order_and_on_t
     assert types == TYPE_NAMES
     assert 'MSG: jointdep_msgs/JointDependency' in definitions['/jointdep/belief']
     assert 'float64[] positions' in definitions['/jointdep/observations']
-    # DDS delivers the CDR payload padded to a multiple of 4 bytes; the bag keeps exactly what arrived.
-    assert [(t, d) for t, d, _ in recorded] == [(t, d + bytes(-len(d) % 4)) for t, d in sent]
-    assert all(deserialize_message(d, TOPICS[t][0]) == deserialize_message(e, TOPICS[t][0])
-               for (t, d, _), (_, e) in zip(recorded, sent, strict=True))
+    # DDS delivers the CDR payload padded to a multiple of 4 bytes; the bag keeps exactly what arrived, per
+    # topic in the order sent (across topics, the order is the recorder's order of arrival).
+    for topic, (cls, _) in TOPICS.items():
+        mine = [d for t, d, _ in recorded if t == topic]
+        theirs = [d for t, d in sent if t == topic]
+        assert mine == [d + bytes(-len(d) % 4) for d in theirs], topic
+        assert [deserialize_message(d, cls) for d in mine] == [deserialize_message(d, cls) for d in theirs]
+    assert len(recorded) == len(sent)
 
-    for rate in (1.0, 2.0):
-        played = _play_and_collect(processes, ros_probe, bag, rate, len(sent))
-        assert [(t, d) for t, d, _ in played] == [(t, d) for t, d, _ in recorded], f'rate {rate}'
-        expected = (np.array([s for _, _, s in recorded]) - recorded[0][2]) / 1e9 / rate
-        arrived = (np.array([s for _, _, s in played]) - played[0][2]) / 1e9
-        error = np.abs(arrived - expected)
-        print(f'rate {rate}: span {arrived[-1]:.3f} s (bag {expected[-1]:.3f} s), timing error mean '
-              f'{error.mean() * 1e3:.3f} ms, max {error.max() * 1e3:.3f} ms over {len(error)} messages')
-        assert error.max() < 0.005, f'rate {rate}: worst timing error {error.max() * 1e3:.2f} ms'
+    played = _play_and_collect(processes, ros_probe, bag)
+    assert len(played) == len(recorded)
+    # Subscriptions of different topics are served in any order here, so the player's order is the order of
+    # the publishers' source stamps; per topic it is also the order of arrival.
+    assert [(t, d) for t, d, _ in sorted(played, key=lambda m: m[2])] == [(t, d) for t, d, _ in recorded]
+    for topic in TOPICS:
+        assert [d for t, d, _ in played if t == topic] == [d for t, d, _ in recorded if t == topic], topic
 
 
 def test_sigterm_during_recording_leaves_a_complete_readable_bag(processes: Any, ros_probe: Any,
@@ -132,8 +143,7 @@ def test_sigterm_during_recording_leaves_a_complete_readable_bag(processes: Any,
         data = serialize_message(String(data=f'message {index}'))
         publisher.publish(data)
         sent.append(data + bytes(-len(data) % 4))
-        time.sleep(0.01)
-    time.sleep(0.3)
+    assert publisher.wait_for_all_acked(Duration(seconds=10))  # all 60 reached the recorder, which drains on stop
     recorder.send_signal(signal.SIGTERM)
     assert recorder.wait(10) == 0, processes.output(recorder)
     with Reader(bag) as reader:

@@ -1,7 +1,8 @@
 """A bag's summary as `ros2 bag info` prints it: files, size, duration, start/end, topics with counts.
 
 The per-topic rate needs each topic's first and last timestamps, so the messages are scanned once;
-that scan also finds damage the metadata does not show.
+that scan also finds damage the metadata does not show. Counts, start and end are those of the
+messages read; where metadata.yaml says otherwise, the summary lists both values.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 
 from rosbags.interfaces import QosDurability, QosReliability
 
+from .compare import Disagreement
 from .errors import BagError
 from .reader import BagReader
 
@@ -36,7 +38,7 @@ class TopicSummary:
 
 @dataclass(frozen=True)
 class BagSummary:
-    """The whole bag; `problem` is the damage found while reading, if any."""
+    """The whole bag; `problem` is the damage found while reading, `disagreements` where metadata.yaml differs."""
 
     path: Path
     files: list[Path]
@@ -48,6 +50,7 @@ class BagSummary:
     message_count: int
     topics: list[TopicSummary]
     problem: str | None
+    disagreements: list[Disagreement]
 
     @property
     def duration(self) -> float:
@@ -69,7 +72,7 @@ def summarize(path: Path | str) -> BagSummary:
         try:
             for message in bag.messages():
                 counts[message.topic] = counts.get(message.topic, 0) + 1
-                first.setdefault(message.topic, message.timestamp)
+                first[message.topic] = min(first.get(message.topic, message.timestamp), message.timestamp)
                 last[message.topic] = max(last.get(message.topic, 0), message.timestamp)
         except BagError as exc:
             problem = str(exc)
@@ -88,7 +91,8 @@ def summarize(path: Path | str) -> BagSummary:
         files = [f for f in bag.files if f.is_file()]
         return BagSummary(
             bag.path, files, sum(f.stat().st_size for f in files), bag.storage, bag.version,
-            min(stamps, default=0), max(stamps, default=0), sum(counts.values()), topics, problem)
+            min(stamps, default=0), max(stamps, default=0), sum(counts.values()), topics, problem,
+            list(bag.disagreements))
 
 
 def _size(size: int) -> str:
@@ -105,8 +109,11 @@ def _stamp(ns: int) -> str:
     return f'{time.strftime("%b %d %Y %H:%M:%S", time.localtime(sec))}.{nsec:09d} ({sec}.{nsec:09d})'
 
 
-def format_summary(summary: BagSummary) -> str:
-    """The summary as aligned text lines, in the layout of `ros2 bag info`."""
+def format_summary(summary: BagSummary, *, findings: bool = True) -> str:
+    """The summary as aligned text lines, in the layout of `ros2 bag info`.
+
+    With `findings`, then the metadata's disagreements and the damage (`verify` reports its own).
+    """
     lines = [
         f'Files:             {", ".join(f.name for f in summary.files)}',
         f'Bag size:          {_size(summary.size_bytes)}',
@@ -126,6 +133,10 @@ def format_summary(summary: BagSummary) -> str:
                      f'Count: {topic.count} | Rate: {rate} | QoS: {topic.reliability}, {topic.durability}')
     if not summary.topics:
         lines.append('Topic information: (no topics)')
+    if not findings:
+        return '\n'.join(lines)
+    for index, disagreement in enumerate(summary.disagreements):
+        lines.append(f'{"Metadata differs:  " if index == 0 else " " * 19}{disagreement}')
     if summary.problem:
         lines.append(f'Damaged:           {summary.problem}')
     return '\n'.join(lines)

@@ -31,6 +31,7 @@ __all__ = ['BagPlayer', 'PlayStats', 'PlayedMessage', 'parse_remap']
 
 _NS_PER_S = 1_000_000_000
 _MAX_SLEEP = 0.05  # s; the longest sleep between checks of should_stop and /clock ticks
+_SAME_INSTANT = 1e-6  # s; a /clock tick this close to a message is the message's own /clock
 
 
 def parse_remap(text: str) -> tuple[str, str]:
@@ -71,19 +72,23 @@ class BagPlayer:
     `topics` selects recorded topics (all when empty); `remaps` maps recorded topic -> output topic;
     `start_offset` (s) skips the beginning of the bag; `clock_hz` > 0 also publishes the playback
     time on /clock (rosgraph_msgs/Clock) at that rate and before every message; `qos_overrides`
-    maps output topic -> profile, replacing the recorded QoS.
+    maps output topic -> profile, replacing the recorded QoS. Topic names may be given as the bag
+    stores them or with/without the leading slash. `now` and `sleep` are the monotonic clock the
+    schedule runs on (a test passes a simulated one, so it checks the schedule without wall time).
     """
 
     def __init__(self, node: Node, bag: BagReader | Path | str, *, rate: float = 1.0, loop: bool = False,
                  topics: Collection[str] = (), remaps: Mapping[str, str] | None = None,
                  start_offset: float = 0.0, clock_hz: float = 0.0,
-                 qos_overrides: Mapping[str, QoSProfile] | None = None) -> None:
+                 qos_overrides: Mapping[str, QoSProfile] | None = None,
+                 now: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> None:
         if not (math.isfinite(rate) and rate > 0):
             raise BagError(f'play: rate must be a positive number, got {rate}')
         if not (math.isfinite(start_offset) and start_offset >= 0):
             raise BagError(f'play: start_offset must be >= 0 s, got {start_offset}')
         if not (math.isfinite(clock_hz) and clock_hz >= 0):
             raise BagError(f'play: clock_hz must be >= 0, got {clock_hz}')
+        self._now, self._sleep = now, sleep
         self.bag = bag if isinstance(bag, BagReader) else BagReader(bag)
         try:
             self._setup(node, rate, loop, topics, dict(remaps or {}), start_offset, clock_hz, qos_overrides or {})
@@ -99,14 +104,11 @@ class BagPlayer:
         self._loop = loop
         self._start_ns = self.bag.start_ns + round(start_offset * _NS_PER_S)
         self._clock_period = 1.0 / clock_hz if clock_hz > 0 else 0.0
-        topics = {absolute_topic(name) for name in topics}
-        remaps = {absolute_topic(source): absolute_topic(target) for source, target in remaps.items()}
-        self._selected = [t for t in self.bag.topics if not topics or t in topics]
-        for name, what in ((topics, 'topics'), (remaps, 'remaps')):
-            if unknown := sorted(set(name) - set(self.bag.topics)):
-                raise BagError(f'{self.bag.path}: {what}: {", ".join(unknown)} not in the bag; it has '
-                               f'{", ".join(self.bag.topics) or "no topics"}')
-        self.outputs = {topic: remaps.get(topic, topic) for topic in self._selected}
+        chosen = set(self.bag.select(topics, 'topics'))
+        targets = dict(zip(self.bag.select(list(remaps), 'remaps'), remaps.values()))
+        self._selected = [t for t in self.bag.topics if not chosen or t in chosen]
+        # Output names are absolute: a topic stored as `AAA` is `/AAA` for a player in `/`, as in ros2 bag play.
+        self.outputs = {topic: absolute_topic(targets.get(topic, topic)) for topic in self._selected}
         resolver = TypeResolver()
         classes: dict[str, type[Any]] = {}
         for topic in self._selected:
@@ -121,6 +123,8 @@ class BagPlayer:
             profile = overrides.get(output) or playback_profile(self.bag.topics[topic].offered_qos)
             self.publishers[topic] = node.create_publisher(classes[topic], output, profile)
         self._clock: Publisher | None = None
+        self._tick = 1
+        self._on_clock: Callable[[int], None] | None = None
         if clock_hz > 0:
             self._clock = node.create_publisher(Clock, '/clock', QoSProfile(
                 depth=1, reliability=ReliabilityPolicy.RELIABLE))
@@ -144,6 +148,8 @@ class BagPlayer:
         if self._clock is not None:
             sec, nanosec = divmod(stamp, _NS_PER_S)
             self._clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+            if self._on_clock is not None:
+                self._on_clock(stamp)
 
     def wait_for_acknowledgements(self, *, timeout: float) -> bool:
         """Wait until every reliable subscriber acknowledged every message; False after `timeout` s.
@@ -156,31 +162,44 @@ class BagPlayer:
                    for pub in publishers)
 
     def _wait_until(self, target: float, stamp: int, origin: float, should_stop: Callable[[], bool]) -> bool:
-        """Sleep until monotonic time `target` (bag time `stamp`), ticking /clock; False when asked to stop."""
+        """Sleep until monotonic time `target` (bag time `stamp`), ticking /clock; False when asked to stop.
+
+        Tick k falls at `origin + k / clock_hz` and carries the bag time of that instant; a tick
+        that falls on a message is left out (the message's own /clock stands for it), and ticks
+        missed while the process was not running are skipped, not caught up.
+        """
         while True:
             if should_stop():
                 return False
-            now = time.monotonic()
+            now = self._now()
             if now >= target:
+                self._tick = max(self._tick, self._ticks_through(target - origin))
                 return True
             wake = min(target, now + _MAX_SLEEP)
-            if self._clock is not None:
-                elapsed = now - origin
-                tick = origin + (math.floor(elapsed / self._clock_period) + 1) * self._clock_period
-                if tick < wake:
-                    time.sleep(max(0.0, tick - now))
-                    bag_now = self._start_ns + round((time.monotonic() - origin) * self._rate * _NS_PER_S)
-                    self._publish_clock(min(bag_now, stamp))
+            offset = self._tick * self._clock_period
+            if self._clock is not None and origin + offset < target - _SAME_INSTANT:
+                if origin + offset <= now:
+                    self._publish_clock(min(self._start_ns + round(offset * self._rate * _NS_PER_S), stamp))
+                    self._tick = max(self._tick + 1, self._ticks_through(now - origin))
                     continue
-            time.sleep(wake - now)
+                wake = min(wake, origin + offset)
+            self._sleep(wake - now)
+
+    def _ticks_through(self, elapsed: float) -> int:
+        """The index of the first /clock tick after `elapsed` s of playback (one within 1 us of it counts as passed)."""
+        if self._clock is None:
+            return 1
+        return math.floor((elapsed + _SAME_INSTANT) / self._clock_period) + 1
 
     def play(self, *, on_message: Callable[[PlayedMessage], None] | None = None,
              should_stop: Callable[[], bool] | None = None,
-             before_message: Callable[[BagMessage], None] | None = None) -> PlayStats:
+             before_message: Callable[[BagMessage], None] | None = None,
+             on_clock: Callable[[int], None] | None = None) -> PlayStats:
         """Publish the selected messages (again and again with `loop`) until done or `should_stop()`.
 
         `before_message` runs when a message is due, before it is published; the time it takes
-        pauses the playback (the later messages keep their recorded spacing).
+        pauses the playback (the later messages keep their recorded spacing). `on_clock` gets the
+        bag time (ns) of every /clock published.
         Raises BagError naming the file if the bag is damaged, after publishing what came before.
         """
         context = self._node.context
@@ -188,10 +207,19 @@ class BagPlayer:
         def stop() -> bool:
             return not context.ok() or (should_stop is not None and should_stop())
 
+        self._on_clock = on_clock
+        try:
+            return self._play(stop, on_message, before_message)
+        finally:
+            self._on_clock = None
+
+    def _play(self, stop: Callable[[], bool], on_message: Callable[[PlayedMessage], None] | None,
+              before_message: Callable[[BagMessage], None] | None) -> PlayStats:
         published, passes, worst, total = 0, 0, 0.0, 0.0
         stopped = False
         while not stopped:
-            origin = time.monotonic()
+            origin = self._now()
+            self._tick = 1
             passes += 1
             for message in self.bag.messages(self._selected, start_ns=self._start_ns):
                 target = origin + (message.timestamp - self._start_ns) / _NS_PER_S / self._rate
@@ -199,13 +227,13 @@ class BagPlayer:
                     stopped = True
                     break
                 if before_message is not None:
-                    paused = time.monotonic()
+                    paused = self._now()
                     before_message(message)
-                    shift = time.monotonic() - paused
+                    shift = self._now() - paused
                     origin, target = origin + shift, target + shift
                 self._publish_clock(message.timestamp)
                 self.publishers[message.topic].publish(message.data)
-                lateness = time.monotonic() - target
+                lateness = self._now() - target
                 worst, total = max(worst, lateness), total + lateness
                 if on_message is not None:
                     on_message(PlayedMessage(self.outputs[message.topic], message.topic, message.msgtype,

@@ -96,14 +96,17 @@ def _time(item: dict[str, Any], key: str) -> QosTime:
         raise BagError(f'offered_qos_profiles: {key}: expected {{sec, nsec}}, got {value!r}') from None
 
 
-def parse_offered_qos(text: str) -> list[Qos]:
-    """QoS records from the YAML text a bag stores per topic (both the v8 and the v9 spellings)."""
-    if not text.strip():
+def parse_offered_qos(text: str | list[Any]) -> list[Qos]:
+    """QoS records from what a bag stores per topic: YAML text (v8 and storage files) or a list (v9)."""
+    if isinstance(text, list):
+        items: Any = text
+    elif not text.strip():
         return []
-    try:
-        items = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise BagError(f'offered_qos_profiles: not YAML: {exc}') from exc
+    else:
+        try:
+            items = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise BagError(f'offered_qos_profiles: not YAML: {exc}') from exc
     if not isinstance(items, list) or not all(isinstance(item, dict) for item in items):
         raise BagError(f'offered_qos_profiles: expected a list of profiles, got {items!r}')
     return [

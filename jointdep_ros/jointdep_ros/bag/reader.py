@@ -1,35 +1,36 @@
-"""Opening a rosbag2 bag for playback or inspection, with errors that name the file and the problem.
+"""Opening a rosbag2 bag for playback or inspection: the storage files decide, the metadata is compared.
 
-Reads what `ros2 bag record` writes (sqlite3 or MCAP, metadata versions 1-9) and what we write,
-through rosbags. A bag whose MCAP file lost its end (truncated copy, killed recorder) is opened in
-salvage mode: the readable messages are delivered, then the damage is raised.
+Reads what `ros2 bag record` writes (sqlite3 or MCAP, metadata versions 1-9, split into several
+files, whole-file or per-message zstd) and what we write. Each storage file is opened on its own
+(`storage.py`); topics are paired across files and with metadata.yaml by name and type only, so
+an offered-QoS text spelled differently (Foxy) loses nothing. Counts, start and end are those of
+the stored messages; where metadata.yaml says otherwise, `disagreements` lists it. A damaged MCAP
+file is read up to the damage, then the damage is raised.
 """
 
 from __future__ import annotations
 
-import struct
+import heapq
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
-import apsw
-import yaml
-from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
-from rosbags.rosbag2 import Reader, ReaderError
+from rosbags.interfaces import Qos
 
+from .compare import Disagreement, StoredFacts, StoredTopic, compare
 from .errors import BagError
-from .salvage import MCAP_MAGIC, SalvageScan, salvaged_messages, scan_mcap
+from .metadata import BagMetadata, Compression, read_metadata
+from .storage import StorageFile, StorageKind, StoredChannel
 
 __all__ = ['BagMessage', 'BagReader', 'BagTopic', 'absolute_topic']
 
-# What rosbags raises on a damaged storage file besides its ReaderError (it parses bytes directly).
-_READ_ERRORS = (ReaderError, apsw.Error, OSError, struct.error, ValueError, KeyError, IndexError, TypeError)
+_SERIALIZATION = 'cdr'
 
 
 @dataclass(frozen=True)
 class BagTopic:
-    """A recorded topic: name, type, message count and the QoS profiles its publishers offered."""
+    """A recorded topic: name as stored, type, stored message count, offered QoS profiles, definition."""
 
     name: str
     msgtype: str
@@ -40,7 +41,7 @@ class BagTopic:
 
 @dataclass(frozen=True)
 class BagMessage:
-    """One serialized (CDR) message with its recorded topic, type and timestamp (ns)."""
+    """One serialized (CDR) message with its recorded topic (as stored), type and timestamp (ns)."""
 
     topic: str
     msgtype: str
@@ -49,159 +50,173 @@ class BagMessage:
 
 
 def absolute_topic(name: str) -> str:
-    """A topic name as bags store it: absolute (`chatter` -> `/chatter`, as for a node in `/`)."""
+    """A topic name as a node in `/` resolves it (`chatter` -> `/chatter`); bags may store either form."""
     return name if name.startswith('/') else f'/{name}'
 
 
-def _metadata(path: Path) -> dict[str, object]:
-    """The `rosbag2_bagfile_information` mapping of a bag directory's metadata.yaml."""
-    metapath = path / 'metadata.yaml'
-    if not metapath.is_file():
-        storage = sorted(p.name for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
-        hint = f'; to read a storage file alone, pass it: {path / storage[0]}' if storage else ''
-        raise BagError(f'{metapath}: metadata.yaml is missing, {path} is not a rosbag2 bag{hint}')
-    try:
-        info = yaml.safe_load(metapath.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, TypeError, KeyError) as exc:
-        raise BagError(f'{metapath}: not rosbag2 metadata ({exc})') from exc
-    if not isinstance(info, dict):
-        raise BagError(f'{metapath}: rosbag2_bagfile_information is not a mapping')
-    return info
+def _check_cdr(path: Path, topic: str, fmt: str) -> None:
+    if fmt != _SERIALIZATION:
+        raise BagError(f'{path}: topic {topic}: serialization format {fmt!r} is not supported (only cdr)')
 
 
 class BagReader:
     """A bag opened for reading: its topics, time range and messages in time order.
 
     `path` is a bag directory (with metadata.yaml) or a single `.mcap`/`.db3` storage file.
-    `custom_data` is the metadata's key/value mapping (empty for a storage file alone).
-    `problem` is the damage found when opening (salvage mode) or None; `messages()` raises it after
-    the readable messages.
+    `metadata` is the parsed metadata.yaml (None for a storage file alone), `custom_data` its
+    key/value mapping. `problem` is the damage found when opening or None; `messages()` raises
+    it after the readable messages. `disagreements` lists where metadata.yaml and the storage
+    files differ (the storage files are used).
     """
 
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         if not self.path.exists():
             raise BagError(f'{self.path}: no such bag (neither a bag directory nor a storage file)')
-        self.version: int | None = None
-        self.problem: BagError | None = None
-        self._reader: Reader | None = None
-        self._scans: list[SalvageScan] = []
-        self._closed = False
-        self.custom_data: dict[str, str] = {}
-        if self.path.is_dir():
-            metadata = _metadata(self.path)
-            version = metadata.get('version')
-            self.version = version if isinstance(version, int) else None
-            custom = metadata.get('custom_data')
-            if isinstance(custom, dict):
-                self.custom_data = {str(key): str(value) for key, value in custom.items()}
-            self.storage = str(metadata.get('storage_identifier', ''))
-            names = metadata.get('relative_file_paths') or []
-            self.files = [self.path / Path(str(name)).name for name in names] if isinstance(names, list) else []
-        else:
-            self.storage = {'.mcap': 'mcap', '.db3': 'sqlite3'}.get(self.path.suffix, '')
-            self.files = [self.path]
+        self.metadata: BagMetadata | None = None
+        self._files: list[StorageFile] = []
         try:
-            reader = Reader(self.path)
-            reader.open()
-            self._reader = reader
-        except _READ_ERRORS as exc:
-            if not self._salvage():
-                raise BagError(f'{self.path}: cannot read the bag: {exc}') from exc
-        self.topics = self._topics()
+            self._open()
+        except BaseException:
+            self.close()
+            raise
 
-    def _salvage(self) -> bool:
-        """Scan damaged MCAP files; False when there is nothing to salvage (not MCAP, or no magic)."""
-        files = [f for f in self.files if f.suffix == '.mcap' and f.is_file()]
-        if self.storage != 'mcap' or not files:
-            return False
-        for file in files:
-            with file.open('rb') as handle:
-                if handle.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                    return False
-        self._scans = [scan_mcap(file) for file in files]
-        problems = [scan.problem for scan in self._scans if scan.problem is not None]
-        self.problem = problems[0] if problems else BagError(f'{self.path}: rosbags cannot open the bag')
-        return True
-
-    def _topics(self) -> dict[str, BagTopic]:
-        topics: dict[str, BagTopic] = {}
-        if self._reader is not None:
-            for connection in self._reader.connections:
-                self._add(topics, connection.topic, connection.msgtype, connection.msgcount,
-                          _offered(connection), connection.msgdef.data)
-        for scan in self._scans:
-            for channel_id, channel in scan.channels.items():
-                self._add(topics, channel.topic, channel.msgtype, scan.counts.get(channel_id, 0),
-                          channel.offered_qos, channel.msgdef)
-        return dict(sorted(topics.items()))
-
-    @staticmethod
-    def _add(topics: dict[str, BagTopic], name: str, msgtype: str, count: int,
-             offered: tuple[Qos, ...], msgdef: str) -> None:
-        if name in topics:
-            known = topics[name]
-            topics[name] = BagTopic(name, known.msgtype, known.count + count, known.offered_qos + offered,
-                                    known.msgdef)
+    def _open(self) -> None:
+        compression = Compression.NONE
+        if self.path.is_dir():
+            self.metadata = read_metadata(self.path)
+            kind = StorageKind.of(self.metadata.storage, self.metadata.path)
+            self.files = list(self.metadata.files)
+            compression = self.metadata.compression
+            if missing := [f.name for f in self.files if not f.is_file()]:
+                raise BagError(f'{self.path}: storage files named in metadata.yaml are missing: {", ".join(missing)}')
+            for listed in self.metadata.topics:
+                _check_cdr(self.path, listed.name, listed.serialization_format)
         else:
-            topics[name] = BagTopic(name, msgtype, count, offered, msgdef)
+            found = StorageKind.of_file(self.path)
+            if found is None:
+                raise BagError(f'{self.path}: not a rosbag2 storage file (.mcap or .db3) nor a bag directory')
+            kind = found
+            self.files = [self.path]
+            compression = Compression.FILE if self.path.suffix == '.zstd' else Compression.NONE
+        self.storage = kind.value
+        for file in self.files:
+            try:
+                self._files.append(StorageFile(file, kind, compression=compression))
+            except BagError as exc:
+                raise BagError(f'{self.path}: cannot read the bag: {exc}') from exc
+        problems = [f.problem for f in self._files if f.problem is not None]
+        self.problem: BagError | None = problems[0] if problems else None
+        self._pair()
+        self.disagreements: list[Disagreement] = (
+            compare(self.metadata, self.stored_facts()) if self.metadata is not None else [])
+
+    @property
+    def version(self) -> int | None:
+        """The metadata version (None for a storage file read alone)."""
+        return self.metadata.version if self.metadata is not None else None
+
+    @property
+    def custom_data(self) -> dict[str, str]:
+        """The metadata's custom_data (empty for a storage file alone or before version 6)."""
+        return dict(self.metadata.custom_data) if self.metadata is not None else {}
+
+    def _pair(self) -> None:
+        """Topics by stored name over every file; the metadata's offered QoS where it lists the same type."""
+        first: dict[str, StoredChannel] = {}
+        counts: dict[str, int] = {}
+        self._channels: list[dict[int, str]] = []
+        for file in self._files:
+            ids: dict[int, str] = {}
+            for channel in file.channels.values():
+                _check_cdr(file.path, channel.topic, channel.encoding)
+                known = first.setdefault(channel.topic, channel)
+                if known.msgtype != channel.msgtype:
+                    raise BagError(f'{self.path}: topic {channel.topic} is stored as {known.msgtype} and as '
+                                   f'{channel.msgtype} (in {file.path.name}); one topic needs one type')
+                counts[channel.topic] = counts.get(channel.topic, 0) + channel.count
+                ids[channel.id] = channel.topic
+            self._channels.append(ids)
+        listed = {(t.name, t.msgtype): t for t in self.metadata.topics} if self.metadata is not None else {}
+        self.topics: dict[str, BagTopic] = {}
+        self._stored_qos: dict[str, tuple[Qos, ...]] = {}
+        for name in sorted(first):
+            channel = first[name]
+            meta = listed.get((name, channel.msgtype))
+            offered = meta.offered_qos if meta is not None and meta.offered_qos else channel.offered_qos
+            msgdef = next((c.msgdef for f in self._files for c in f.channels.values()
+                           if c.topic == name and c.msgdef), '')
+            self.topics[name] = BagTopic(name, channel.msgtype, counts[name], offered, msgdef)
+            self._stored_qos[name] = channel.offered_qos
+
+    def stored_facts(self) -> StoredFacts:
+        """What the storage files' own indexes say they hold, for comparing with the metadata."""
+        topics = tuple(StoredTopic(t.name, t.msgtype, t.count, self._stored_qos[t.name]) for t in self.topics.values())
+        return StoredFacts(self.message_count, self.start_ns, self.end_ns, topics,
+                           {f.path.name: (f.count, f.start_ns) for f in self._files})
 
     @property
     def message_count(self) -> int:
-        """Messages in the bag (in salvage mode: the readable ones)."""
-        return sum(topic.count for topic in self.topics.values())
+        """Messages the storage files hold (for a damaged file: the readable ones)."""
+        return sum(f.count for f in self._files)
 
     @property
     def start_ns(self) -> int:
-        """Timestamp of the first message (0 for an empty bag)."""
-        if self._reader is not None:
-            return self._reader.start_time if self._reader.message_count else 0
-        starts = [scan.start_ns for scan in self._scans if scan.counts]
-        return min(starts, default=0)
+        """Timestamp of the first stored message (0 for an empty bag)."""
+        return min((f.start_ns for f in self._files if f.count), default=0)
 
     @property
     def end_ns(self) -> int:
-        """Timestamp of the last message (0 for an empty bag)."""
-        if self._reader is not None:
-            return self._reader.end_time - 1 if self._reader.message_count else 0
-        return max((scan.end_ns for scan in self._scans if scan.counts), default=0)
+        """Timestamp of the last stored message (0 for an empty bag)."""
+        return max((f.end_ns for f in self._files if f.count), default=0)
+
+    @property
+    def storage_files(self) -> list[StorageFile]:
+        """The opened storage files, in the order of the metadata."""
+        return list(self._files)
+
+    def find(self, name: str) -> str | None:
+        """The stored name of topic `name`, given as stored or with/without the leading slash; None if absent."""
+        if name in self.topics:
+            return name
+        wanted = absolute_topic(name)
+        return next((stored for stored in self.topics if absolute_topic(stored) == wanted), None)
+
+    def select(self, names: Collection[str], what: str = 'topics') -> list[str]:
+        """The stored names of `names`; BagError listing the ones the bag lacks and the topics it has."""
+        found = {name: self.find(name) for name in names}
+        if unknown := [name for name, stored in found.items() if stored is None]:
+            raise BagError(f'{self.path}: {what}: {", ".join(unknown)} not in the bag; it has '
+                           f'{", ".join(self.topics) or "no topics"}')
+        return [stored for stored in found.values() if stored is not None]
 
     def messages(self, topics: Collection[str] | None = None, *,
                  start_ns: int | None = None) -> Iterator[BagMessage]:
-        """Messages of `topics` (all when None) at or after `start_ns`, in time order.
+        """Messages of `topics` (all when None; names in either form) at or after `start_ns`, in time order.
 
-        Raises BagError naming the file when the bag turns out damaged, after the messages before it.
+        Split files are merged by timestamp. Raises BagError naming the file when the bag turns
+        out damaged, after the messages before the damage.
         """
-        if self._closed:
+        if not self._files and self.files:
             raise BagError(f'{self.path}: the bag was closed')
-        wanted = set(self.topics) if topics is None else set(topics)
-        if self._reader is not None:
-            yield from self._read(self._reader, wanted, start_ns)
-            return
-        for scan in self._scans:
-            channels = {cid: ch for cid, ch in scan.channels.items() if ch.topic in wanted}
-            for channel_id, timestamp, data in salvaged_messages(scan, set(channels), start_ns):
-                channel = channels[channel_id]
-                yield BagMessage(channel.topic, channel.msgtype, timestamp, data)
-            if scan.problem is not None:
-                raise scan.problem
+        wanted = set(self.topics) if topics is None else {s for n in topics if (s := self.find(n)) is not None}
+        streams = []
+        for file, ids in zip(self._files, self._channels):
+            chosen = {cid: name for cid, name in ids.items() if name in wanted}
+            if chosen:
+                streams.append(self._stream(file, chosen, start_ns))
+        yield from heapq.merge(*streams, key=lambda message: message.timestamp)
 
-    def _read(self, reader: Reader, wanted: set[str], start_ns: int | None) -> Iterator[BagMessage]:
-        connections = [c for c in reader.connections if c.topic in wanted]
-        if not connections:
-            return
-        try:
-            for connection, timestamp, data in reader.messages(connections, start=start_ns):
-                yield BagMessage(connection.topic, connection.msgtype, timestamp, bytes(data))
-        except _READ_ERRORS as exc:
-            raise BagError(f'{self.path}: damaged storage ({type(exc).__name__}: {exc})') from exc
+    def _stream(self, file: StorageFile, chosen: dict[int, str], start_ns: int | None) -> Iterator[BagMessage]:
+        for channel_id, timestamp, data in file.messages(chosen, start_ns):
+            name = chosen[channel_id]
+            yield BagMessage(name, self.topics[name].msgtype, timestamp, data)
 
     def close(self) -> None:
-        """Release the storage files."""
-        self._closed = True
-        reader, self._reader = self._reader, None
-        if reader is not None:
-            reader.close()
+        """Release the storage files; idempotent."""
+        files, self._files = self._files, []
+        for file in files:
+            file.close()
 
     def __enter__(self) -> BagReader:
         return self
@@ -209,8 +224,3 @@ class BagReader:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  traceback: TracebackType | None) -> None:
         self.close()
-
-
-def _offered(connection: Connection) -> tuple[Qos, ...]:
-    ext = connection.ext
-    return tuple(ext.offered_qos_profiles) if isinstance(ext, ConnectionExtRosbag2) else ()

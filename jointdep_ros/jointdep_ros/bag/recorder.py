@@ -62,6 +62,7 @@ class BagRecorder:
         self._on_skip = on_skip
         self._resolver = TypeResolver()
         self._subscriptions: dict[str, Subscription] = {}
+        self._connections: dict[str, Connection] = {}
         self._skipped: set[str] = set()
         self.counts: dict[str, int] = {}
         try:
@@ -119,6 +120,7 @@ class BagRecorder:
             topic, msgtype, msgdef=msgdef, rihs01=hashes.pop() if len(hashes) == 1 else computed_hash,
             offered_qos_profiles=offered)
         self.counts[topic] = 0
+        self._connections[topic] = connection
         self._subscriptions[topic] = self._node.create_subscription(
             message_class, topic, partial(self._on_message, connection, topic),
             subscription_profile(offered, depth=self._depth), raw=True)
@@ -135,10 +137,13 @@ class BagRecorder:
             return
         self._write(connection, data, info)
         subscription = self._subscriptions.get(topic)
-        if subscription is None:
-            return
+        if subscription is not None:
+            self._drain(connection, subscription)
+
+    def _drain(self, connection: Connection, subscription: Subscription) -> None:
+        """Write every message already waiting on `subscription`."""
         with subscription.handle:
-            while self._open:
+            while True:
                 taken = subscription.handle.take_message(subscription.msg_type, True)
                 if taken is None:
                     return
@@ -150,11 +155,19 @@ class BagRecorder:
         self.counts[connection.topic] += 1
 
     def close(self) -> None:
-        """Stop subscribing and finish the bag (summary, index, metadata.yaml); idempotent."""
+        """Write what the subscriptions received but the executor has not handed over, then finish the bag.
+
+        So every message a publisher saw acknowledged before the stop is in the bag. Idempotent.
+        """
         if not self._open:
             return
-        self._open = False
         self._node.destroy_timer(self._timer)
+        for topic, subscription in self._subscriptions.items():
+            try:
+                self._drain(self._connections[topic], subscription)
+            except RuntimeError:  # rclpy's RCLError / InvalidHandle: the context is already shut down
+                break
+        self._open = False
         for subscription in self._subscriptions.values():
             self._node.destroy_subscription(subscription)
         self._subscriptions.clear()

@@ -1,7 +1,8 @@
 """`jointdep bag record|play|info`: what `ros2 bag` does, on machines without ros2cli.
 
 Bags are standard rosbag2 (MCAP, metadata version 9), so `ros2 bag play` plays ours and
-`jointdep bag play` plays theirs (sqlite3 or MCAP).
+`jointdep bag play` plays theirs (sqlite3 or MCAP, metadata versions 1-9, split or not). What the
+storage files hold decides; where metadata.yaml disagrees, both values are reported once.
 """
 
 from __future__ import annotations
@@ -39,17 +40,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     play.add_argument('bag', type=Path, help='bag directory or storage file')
     play.add_argument('--rate', type=float, default=1.0, metavar='R', help='speed factor (default 1)')
     play.add_argument('--loop', action='store_true', help='play again and again until interrupted')
-    play.add_argument('--topics', nargs='+', default=[], metavar='T', help='play only these recorded topics')
+    play.add_argument('--topics', nargs='+', default=[], metavar='T',
+                      help='play only these recorded topics (as the bag stores them, with or without the leading /)')
     play.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO', help='publish topic FROM on TO')
     play.add_argument('--start-offset', type=float, default=0.0, metavar='S',
-                      help='start S seconds into the bag')
+                      help='start S seconds after the first stored message')
     play.add_argument('--clock', type=float, nargs='?', const=40.0, default=0.0, metavar='HZ',
                       help='publish the bag time on /clock (rosgraph_msgs/Clock) at HZ (default 40)')
     play.add_argument('--wait-subscribers', type=float, default=0.0, metavar='S',
                       help='first wait up to S seconds until every played topic has a subscriber')
 
-    info = sub.add_parser('info', help='summarize a bag: duration, topics, counts, rates')
+    info = sub.add_parser('info', help='summarize a bag: duration, topics, counts, rates',
+                          description='Summarize a bag from its stored messages; list where metadata.yaml '
+                                      'disagrees. Exit status 1 when the bag is damaged.')
     info.add_argument('bag', type=Path, help='bag directory or storage file')
+    info.add_argument('--verify', action='store_true',
+                      help='also check every storage file to its end and say whether the bag is complete '
+                           '(exit status 1 when it is not)')
 
 
 def _stop_event() -> threading.Event:
@@ -126,6 +133,9 @@ def _play(args: argparse.Namespace) -> int:
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop, topics=args.topics, remaps=remaps,
                            start_offset=args.start_offset, clock_hz=args.clock)
         try:
+            for disagreement in player.bag.disagreements:
+                print(f'jointdep bag play: warning: {args.bag}: {disagreement}; playing what is stored',
+                      file=sys.stderr, flush=True)
             if args.wait_subscribers > 0 and not player.wait_for_subscribers(timeout=args.wait_subscribers,
                                                                               should_stop=stop.is_set):
                 missing = [t for t, p in player.publishers.items() if p.get_subscription_count() == 0]
@@ -159,10 +169,16 @@ def _play(args: argparse.Namespace) -> int:
 
 def _info(args: argparse.Namespace) -> int:
     from jointdep_ros.bag.info import format_summary, summarize
+    from jointdep_ros.bag.verify import format_verification, verify
 
     summary = summarize(args.bag)
-    print(format_summary(summary), flush=True)
-    return 1 if summary.problem else 0
+    if not args.verify:
+        print(format_summary(summary), flush=True)
+        return 1 if summary.problem else 0
+    result = verify(args.bag)
+    print(format_summary(summary, findings=False), flush=True)
+    print(format_verification(result), flush=True)
+    return 0 if result.complete else 1
 
 
 def main(args: argparse.Namespace) -> int:

@@ -18,8 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The bag, the outputs and the playback settings."""
     from jointdep_ros.replay import DEFAULT_RATE
 
-    parser.add_argument('bag', type=Path, help='bag directory (or .mcap file) with /joint_states, '
-                                               '/ft/r_gripper_motor and /jointdep/observations')
+    parser.add_argument('bag', type=Path, help='bag directory (or .mcap/.db3 file) with /joint_states, '
+                                               '/ft/r_gripper_motor and /jointdep/observations (stored '
+                                               'with or without the leading /)')
     parser.add_argument('--json', type=Path, metavar='OUT',
                         help='write the belief reached in the format of `jointdep posterior --json`')
     parser.add_argument('--segments', type=Path, metavar='SEG.json',
@@ -69,6 +70,9 @@ def _replay(args: argparse.Namespace) -> int:
         run_dir = args.run_dir or Path(stack.enter_context(tempfile.TemporaryDirectory(prefix='jointdep-replay-')))
         replay = Replay(args.bag, run_dir=run_dir, world=world, rate=args.rate, use_changepoints=not args.no_cpd,
                         timeout=args.timeout)
+        for disagreement in replay.bag.disagreements:
+            print(f'jointdep replay: warning: {args.bag}: {disagreement}; replaying what is stored',
+                  file=sys.stderr, flush=True)
         print(f'replaying {args.bag} ({replay.world.name}: {", ".join(replay.topics)}; '
               f'{replay.observation_count} observations) into new '
               f'{"belief_node" if args.no_cpd else "cpd_node and belief_node"} at rate {args.rate:g} on ROS '
