@@ -182,10 +182,12 @@ class HumanMover(Node):
                    MoveJoints.Result.BLOCKED if answer == 'failed' else MoveJoints.Result.TIMED_OUT)
         return MoveJoints.Result(outcome=outcome, reached=reached, achieved=achieved, message=message)
 
-    def interrupt(self, timeout: float = 2.0) -> None:
-        """Give up a pending confirmation (Ctrl-C) and let its result be sent."""
+    def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:
+        """Give up a pending confirmation (Ctrl-C) and let its result be sent (`grace` s after it returns)."""
+        with self._lock:
+            active = self._active is not None
         self._terminal.interrupt()
-        self._in_flight.wait_idle(timeout)
+        self._in_flight.wait_idle(timeout, grace if active else 0.0)
 
 
 def main(args: list[str] | None = None) -> int:

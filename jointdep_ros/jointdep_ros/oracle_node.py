@@ -91,6 +91,7 @@ class OracleNode(Node):
         self._stopping = threading.Event()
         self._terminal: Terminal | None = None
         self._in_flight = InFlight()
+        self._asking = threading.Event()
         if self.backend == 'sim':
             self._client = self.create_client(QueryLockingState, params['sim_service'], qos_profile=service_qos(),
                                               callback_group=self._group)
@@ -141,8 +142,12 @@ class OracleNode(Node):
     def _on_human_query(self, request: QueryLockingState.Request,
                         response: QueryLockingState.Response) -> QueryLockingState.Response:
         with self._in_flight.track():
-            problem = self._check_request(request.joint)
-            answer = _failure(problem) if problem is not None else self._ask_person(request.joint)
+            self._asking.set()
+            try:
+                problem = self._check_request(request.joint)
+                answer = _failure(problem) if problem is not None else self._ask_person(request.joint)
+            finally:
+                self._asking.clear()
         return self._report(request.joint, answer)
 
     def _report(self, joint: str, answer: QueryLockingState.Response) -> QueryLockingState.Response:
@@ -239,12 +244,17 @@ class OracleNode(Node):
         return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions)
 
     # --- shutdown --------------------------------------------------------------------------------
-    def interrupt(self, timeout: float = 2.0) -> None:
-        """Answer a pending human question with a failure (Ctrl-C) and wait until it has been sent."""
+    def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:
+        """Answer a pending human question with a failure (Ctrl-C) and wait until it has been sent.
+
+        The executor sends the answer after the callback returns, so when a question was pending the
+        node waits `grace` seconds more before it is destroyed (a loaded machine needs them).
+        """
         self._stopping.set()
+        asking = self._asking.is_set()
         if self._terminal is not None:
             self._terminal.interrupt()
-        self._in_flight.wait_idle(timeout)
+        self._in_flight.wait_idle(timeout, grace if asking else 0.0)
 
 
 def main(args: list[str] | None = None) -> int:

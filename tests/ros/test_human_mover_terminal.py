@@ -117,11 +117,11 @@ def test_human_mover_needs_a_joint_state_before_it_takes_a_goal(processes, ros_p
     client = ActionClient(ros_probe.node, MoveJoints, '/human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
     assert not _send(ros_probe, client, ['drawer'], [0.3]).accepted
-    assert 'goal rejected: no joint state of drawer yet' in processes.output(proc)
+    _prompt(processes, proc, ros_probe, 'goal rejected: no joint state of drawer yet')
 
 
 def test_human_mover_rejects_bad_joint_states_and_keeps_the_last_good_one(processes, ros_probe) -> None:
-    proc, states, client = _setup(processes, ros_probe, '-p', 'world:=pr2_cabinet')
+    proc, states, client = _setup(processes, ros_probe, '-p', 'world:=pr2_cabinet', '-p', 'warn_period:=0.01')
     publish_until(ros_probe, lambda: states.publish(_state(math.inf, 0.5)),
                   lambda: 'position[0] (drawer) is inf, not a finite number' in processes.output(proc))
     publish_until(ros_probe, lambda: states.publish(JointState(name=['key', 'key'], position=[0.5, 0.6])),

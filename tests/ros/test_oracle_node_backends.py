@@ -103,7 +103,8 @@ def test_human_oracle_refuses_joints_it_has_no_position_of(processes, ros_probe)
 
 
 def test_human_oracle_rejects_bad_joint_states_and_keeps_the_last_good_one(processes, ros_probe) -> None:
-    proc, states, client = _human_with_configuration(processes, ros_probe, 'world:=pr2_cabinet')
+    proc, states, client = _human_with_configuration(processes, ros_probe, 'world:=pr2_cabinet',
+                                                      'warn_period:=0.01')
     bad = JointState(name=['drawer', 'key'], position=[0.2, math.nan])
     publish_until(ros_probe, lambda: states.publish(bad), lambda: 'rejected a joint state' in processes.output(proc))
     far = JointState(name=['drawer', 'key'], position=[5.0, 1.0])
