@@ -4,9 +4,10 @@ A goal names furniture joints of the chain that carries the held part (pr2_cabin
 the key). jointdep_core.kinematics.ArmPlanner turns it into an arm trajectory (a key turn: the wrist
 roll alone; a drawer pull: a Cartesian path along the drawer's axis through inverse kinematics),
 sent on `trajectory_topic` (trajectory_msgs/JointTrajectory, as ros2_control's joint trajectory
-controller takes it). While it runs, every robot joint state gives the furniture's positions
-(forward kinematics) and the wrist wrench since the previous state its efforts (projected, hand's
-weight removed); MotionWatch ends the motion REACHED, or BLOCKED as soon as the effort on a moving
+controller takes it). While it runs, proprioception_node's furniture joint states (positions by
+forward kinematics, efforts from the wrist wrench projected, the hand's weight removed) are what the
+arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motion REACHED, or BLOCKED
+as soon as the effort on a moving
 joint exceeds `force_limit` / `torque_limit` (a lock holds it; the arm is then stopped by an empty
 trajectory, which holds it where it is). Motion time is the robot's joint-state stamps, so a
 simulator running faster than real time is followed at its pace.
@@ -21,12 +22,9 @@ from __future__ import annotations
 
 import math
 import threading
-from collections import deque
 from dataclasses import dataclass
 
-import numpy as np
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import WrenchStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -47,19 +45,18 @@ from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
-from jointdep_ros.validation import Rejection, RejectionCounts, validate_joint_state, validate_wrench
+from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_state
 
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
 
 _RESULT = MoveJoints.Result
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
-_KEEP = 2.0       # seconds of F/T samples kept [s]
 
 PARAMETERS: dict[str, Spec] = {
     **{name: SENSE_PARAMETERS[name] for name in ('world', 'robot_joint_states_topic', 'robot_description_topic',
-                                                 'wrench_topic', 'tool_frame', 'sensor_frame', 'hand_joint',
-                                                 'calibration')},
+                                                 'furniture_joint_states_topic', 'tool_frame', 'sensor_frame',
+                                                 'hand_joint', 'calibration')},
     'action_name': Spec('arm_mover/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
                         read_only=True),
     'trajectory_topic': Spec('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the arm',
@@ -105,11 +102,11 @@ class ArmMover(Node):
         self._sense: Proprioception | None = None
         self._planner: ArmPlanner | None = None
         self._robot: dict[str, float] | None = None
-        self._stamp = 0.0
+        self._robot_stamp = 0.0
         self._felt: dict[str, float] = {}
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
-        self._wrench: deque[tuple[float, ...]] = deque()
+        self._felt_rules = JointRules(known=frozenset(self._chain.names))
         self._in_flight = InFlight()
         self.rejections = RejectionCounts()
         self._feedback_period = float(params['feedback_period'])
@@ -117,9 +114,9 @@ class ArmMover(Node):
         self._trajectories = self.create_publisher(JointTrajectory, params['trajectory_topic'], 10)
         self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos(),
                                  callback_group=sensing)
-        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(20000),
-                                 callback_group=sensing)
         self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
+                                 sensor_qos(1000), callback_group=sensing)
+        self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
                                  sensor_qos(1000), callback_group=sensing)
         self._server = ActionServer(self, MoveJoints, params['action_name'], self._execute,
                                     goal_callback=lambda _goal: GoalResponse.ACCEPT,
@@ -143,44 +140,39 @@ class ArmMover(Node):
         with self._lock:
             self._sense, self._planner = sense, planner
 
-    def _on_wrench(self, message: WrenchStamped) -> None:
-        sample = validate_wrench(message)
-        if isinstance(sample, Rejection):
-            self.get_logger().warning(f'wrench dropped: {self.rejections.add(sample)}', throttle_duration_sec=5.0)
-            return
-        with self._lock:
-            self._wrench.append((sample.stamp, *sample.force.tolist(), *sample.torque.tolist()))
-            while self._wrench and self._wrench[0][0] < sample.stamp - _KEEP:
-                self._wrench.popleft()
-
     def _on_joint_state(self, message: JointState) -> None:
+        """The robot's joints: where trajectories start from (and, the first time, the calibration)."""
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
             self.get_logger().warning(f'robot joint state dropped: {self.rejections.add(sample)}',
                                       throttle_duration_sec=5.0)
             return
-        robot, stamp = sample.as_dict(), float(sample.stamp)
         with self._lock:
-            sense = self._sense
-            if sense is None:
+            if self._sense is None:
                 return
+            robot = sample.as_dict()
             try:
-                if not sense.calibrated:
-                    sense.calibrate(robot, self._start)
-                felt, _ = sense.positions(robot)
-                projector = sense.projector(robot, felt)
+                if not self._sense.calibrated:
+                    self._sense.calibrate(robot, self._start)
             except KinematicsError as exc:
                 self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
                 return
-            rows = [row for row in self._wrench if self._stamp < row[0] <= stamp]
-            if rows:
-                table = np.array(rows)
-                values = projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
-                self._efforts = dict(zip(sense.names, values.tolist()))
-            self._robot, self._stamp, self._felt = robot, stamp, felt
+            self._robot, self._robot_stamp = robot, float(sample.stamp)
+
+    def _on_felt(self, message: JointState) -> None:
+        """The held furniture as proprioception_node feels it: the motion's watch sees each state."""
+        sample = validate_joint_state(message, self._felt_rules)
+        if isinstance(sample, Rejection):
+            self.get_logger().warning(f'furniture joint state dropped: {self.rejections.add(sample)}',
+                                      throttle_duration_sec=5.0)
+            return
+        efforts = sample.efforts if sample.efforts is not None else [0.0] * len(sample.names)
+        with self._lock:
+            self._felt = sample.as_dict()
+            self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
             motion = self._motion
-            if motion is not None and motion.watch.update(stamp - motion.start, felt, self._efforts) \
-                    is not ArmStatus.MOVING:
+            if motion is not None and motion.watch.update(float(sample.stamp) - motion.start, self._felt,
+                                                          self._efforts) is not ArmStatus.MOVING:
                 motion.done.set()
 
     # ------------------------------------------------------------------ MoveJoints
@@ -205,8 +197,9 @@ class ArmMover(Node):
                                                  f'[{lower:g}, {upper:g}]')
         if self._motion is not None:
             return _RESULT.REJECTED_BUSY, 'another motion is in progress'
-        if self._robot is None or self._planner is None or not self._felt:
-            return _RESULT.REJECTED_INVALID, 'no robot joint state and robot_description seen yet'
+        if self._robot is None or self._planner is None or set(self._felt) != set(self._chain.names):
+            return _RESULT.REJECTED_INVALID, ('no robot joint state, robot_description and furniture joint state '
+                                              'seen yet')
         return None
 
     def _send(self, trajectory: ArmTrajectory | None) -> None:
@@ -249,7 +242,7 @@ class ArmMover(Node):
                                     linear_tolerance=self._param('linear_tolerance'),
                                     angular_tolerance=self._param('angular_tolerance'),
                                     settle_time=self._param('settle_time'), block_time=self._param('block_time'))
-                self._motion = _Motion(watch, self._stamp, done)
+                self._motion = _Motion(watch, self._robot_stamp, done)
                 self._send(trajectory)
             felt = dict(self._felt)
         if problem is not None:

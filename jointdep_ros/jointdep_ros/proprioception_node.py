@@ -7,7 +7,9 @@ robot joint state, the positions of the furniture joints that carry the held par
 kinematics, Pinocchio), their velocities (differences of consecutive positions) and their efforts
 (the wrist wrench of the samples since the previous state, hand's weight removed, projected onto
 each joint and averaged). They are published as one sensor_msgs/JointState with the robot's stamp
-on `furniture_joint_states_topic`; run cpd_node with `force_mode: effort` on it.
+on `furniture_joint_states_topic`; run cpd_node with `force_mode: effort` on it. The two input
+streams arrive independently (a 1 kHz stream may lag behind): a state waits until the wrench stream
+has passed its stamp, or `catch_up_time` of wall time, before it is published (`FeltStream`).
 
 Calibration: the first robot joint state after the URDF places the furniture, which is then at
 `calibration` (default: every joint at its lower limit, where the world file puts the grasp).
@@ -16,9 +18,13 @@ Calibration: the first robot joint state after the URDF places the furniture, wh
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -26,14 +32,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from jointdep_core.kinematics import FurnitureChain, KinematicsError, Proprioception, RobotModel
-from jointdep_core.kinematics.proprioception import HandFrames
+from jointdep_core.kinematics.proprioception import HandFrames, WrenchProjector
 from jointdep_core.world import World, load_world
-from jointdep_node.parameters import Spec, declare_all, non_empty, topic_name
+from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import spin_node
 from jointdep_ros.validation import Rejection, RejectionCounts, validate_joint_state, validate_wrench
 
-__all__ = ['PARAMETERS', 'ProprioceptionNode', 'description_qos', 'main', 'parse_calibration']
+__all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
+           'parse_calibration']
 
 WRENCH_DEPTH = 20000     # 20 s of a 1 kHz F/T stream in the subscription's queue
 _KEEP = 2.0              # seconds of F/T samples kept for states that arrive late [s]
@@ -91,7 +98,96 @@ PARAMETERS: dict[str, Spec] = {
                        non_empty, read_only=True),
     'calibration': Spec('', 'furniture positions at the first robot joint state, "name=value, ..." ("": the '
                         'lower limits)', _calibration, read_only=True),
+    'catch_up_time': Spec(1.0, 'wall seconds a state waits for the wrench samples of its period', positive,
+                          read_only=True),
 }
+
+
+@dataclass(frozen=True, eq=False)
+class FeltState:
+    """The held furniture at one robot joint state: stamp [s], positions, velocities, efforts (chain order)."""
+
+    stamp: float
+    header: Any
+    names: tuple[str, ...]
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    effort: NDArray[np.float64]
+
+
+@dataclass
+class _Pending:
+    """A robot state waiting for the wrench samples of its period."""
+
+    stamp: float
+    header: Any
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    projector: WrenchProjector
+    arrived: float
+
+
+class FeltStream:
+    """Pairs each robot joint state with the F/T samples since the previous one; ROS-free, shared by both nodes."""
+
+    def __init__(self, sense: Proprioception, start: dict[str, float], *, keep: float = _KEEP) -> None:
+        self.sense = sense
+        self.start = start
+        self.keep = keep
+        self._wrench: deque[tuple[float, ...]] = deque()
+        self._pending: deque[_Pending] = deque()
+        self._last_stamp: float | None = None
+        self._last_position: NDArray[np.float64] | None = None
+        self._emitted: float | None = None
+        self._effort = np.zeros(len(sense.names))
+        self.latest_wrench = -math.inf
+
+    def add_state(self, stamp: float, header: Any, robot: dict[str, float], arrived: float) -> float:
+        """Take a robot joint state (positions by name) that arrived at `arrived`; the fit residual.
+
+        Raises KinematicsError when the state is unusable (a joint missing from the model, say).
+        """
+        if not self.sense.calibrated:
+            self.sense.calibrate(robot, self.start)
+        positions, residual = self.sense.positions(robot)
+        current = np.array([positions[name] for name in self.sense.names])
+        if self._last_stamp is not None and self._last_position is not None and stamp > self._last_stamp:
+            velocity = (current - self._last_position) / (stamp - self._last_stamp)
+        else:
+            velocity = np.zeros(len(current))
+        self._last_stamp, self._last_position = stamp, current
+        self._pending.append(_Pending(stamp, header, current, velocity, self.sense.projector(robot, positions),
+                                      arrived))
+        return residual
+
+    def add_wrench(self, stamp: float, force: NDArray[np.float64], torque: NDArray[np.float64]) -> None:
+        """Take one F/T sample (sensor frame)."""
+        self._wrench.append((stamp, *force.tolist(), *torque.tolist()))
+        self.latest_wrench = max(self.latest_wrench, stamp)
+        while self._wrench and self._wrench[0][0] < stamp - self.keep:
+            self._wrench.popleft()
+
+    def ready(self, now: float, wait: float) -> list[FeltState]:
+        """States whose wrench samples have all come (or that waited `wait` seconds by `now`), in order.
+
+        A state's effort is the mean projection of the samples since the previous state; without any,
+        the previous effort is repeated.
+        """
+        out = []
+        while self._pending:
+            state = self._pending[0]
+            if state.stamp > self.latest_wrench and now - state.arrived < wait:
+                break
+            self._pending.popleft()
+            since = self._emitted if self._emitted is not None else state.stamp - 0.01
+            rows = [row for row in self._wrench if since < row[0] <= state.stamp]
+            if rows:
+                table = np.array(rows)
+                self._effort = state.projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
+            self._emitted = state.stamp
+            out.append(FeltState(state.stamp, state.header, self.sense.names, state.position, state.velocity,
+                                 self._effort.copy()))
+        return out
 
 
 class ProprioceptionNode(Node):
@@ -104,9 +200,8 @@ class ProprioceptionNode(Node):
         self._chain = FurnitureChain(self.world)
         self._start = parse_calibration(params['calibration'], self.world)
         self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
-        self._sense: Proprioception | None = None
-        self._wrench: deque[tuple[float, float, float, float, float, float, float]] = deque()
-        self._previous: tuple[float, np.ndarray, np.ndarray] | None = None   # stamp, positions, efforts
+        self._stream: FeltStream | None = None
+        self._wait = float(params['catch_up_time'])
         self.rejections = RejectionCounts()
         self.published = 0
         self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], 1000)
@@ -114,6 +209,7 @@ class ProprioceptionNode(Node):
         self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(WRENCH_DEPTH))
         self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
                                  sensor_qos(1000))
+        self.create_timer(0.05, self._flush)
         self.get_logger().info(f"feeling {', '.join(self._chain.names)} of {self.world.name} through "
                                f"{self._hand.tool}; publishing {self._pub.topic_name}")
 
@@ -123,68 +219,57 @@ class ProprioceptionNode(Node):
     def _on_description(self, message: String) -> None:
         """Build the robot's kinematics from its URDF (a new URDF recalibrates at the next joint state)."""
         try:
-            self._sense = Proprioception(RobotModel(message.data), self._chain, self._hand)
+            sense = Proprioception(RobotModel(message.data), self._chain, self._hand)
         except KinematicsError as exc:
             self.get_logger().error(f'robot_description unusable: {exc}')
             return
-        self._previous = None
-        self.get_logger().info(f'robot description: {self._sense.robot}')
+        self._stream = FeltStream(sense, self._start)
+        self.get_logger().info(f'robot description: {sense.robot}')
 
     def _on_wrench(self, message: WrenchStamped) -> None:
         sample = validate_wrench(message)
         if isinstance(sample, Rejection):
             self._warn(f'wrench dropped: {self.rejections.add(sample)}')
             return
-        self._wrench.append((sample.stamp, *sample.force.tolist(), *sample.torque.tolist()))
-        while self._wrench and self._wrench[0][0] < sample.stamp - _KEEP:
-            self._wrench.popleft()
+        if self._stream is not None:
+            self._stream.add_wrench(sample.stamp, sample.force, sample.torque)
+            self._flush()
 
     def _on_joint_state(self, message: JointState) -> None:
-        sense = self._sense
-        if sense is None:
+        stream = self._stream
+        if stream is None:
             self._warn('waiting for robot_description before the first furniture state')
             return
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
             self._warn(f'robot joint state dropped: {self.rejections.add(sample)}')
             return
-        robot = sample.as_dict()
-        stamp = float(sample.stamp)
+        calibrated = stream.sense.calibrated
         try:
-            if not sense.calibrated:
-                sense.calibrate(robot, self._start)
-                self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')
-            positions, residual = sense.positions(robot)
-            projector = sense.projector(robot, positions)
+            residual = stream.add_state(float(sample.stamp), message.header, sample.as_dict(), time.monotonic())
         except KinematicsError as exc:
             self._warn(f'robot joint state not usable: {exc}')
             return
-        names = list(sense.names)
-        current = np.array([positions[name] for name in names])
-        previous = self._previous
-        since = previous[0] if previous is not None else stamp - 0.01
-        rows = [row for row in self._wrench if since < row[0] <= stamp]
-        if rows:
-            table = np.array(rows)
-            effort = projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
-        else:
-            effort = previous[2] if previous is not None else np.zeros(len(names))
-        if previous is not None and stamp > previous[0]:
-            velocity = (current - previous[1]) / (stamp - previous[0])
-        else:
-            velocity = np.zeros(len(names))
-        self._previous = (stamp, current, effort)
-        state = JointState()
-        state.header.stamp = message.header.stamp
-        state.name = names
-        state.position = current.tolist()
-        state.velocity = velocity.tolist()
-        state.effort = effort.tolist()
-        self._pub.publish(state)
-        self.published += 1
+        if not calibrated:
+            self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')
         if residual > 1e-3:
             self._warn(f'the tool frame is {residual:.3g} away from any pose the held part can take: '
                        'has the grasp slipped, or is the calibration wrong?')
+        self._flush()
+
+    def _flush(self) -> None:
+        """Publish the states whose wrench samples are in."""
+        if self._stream is None:
+            return
+        for felt in self._stream.ready(time.monotonic(), self._wait):
+            state = JointState()
+            state.header.stamp = felt.header.stamp
+            state.name = list(felt.names)
+            state.position = felt.position.tolist()
+            state.velocity = felt.velocity.tolist()
+            state.effort = felt.effort.tolist()
+            self._pub.publish(state)
+            self.published += 1
 
 
 def main(args: list[str] | None = None) -> int:

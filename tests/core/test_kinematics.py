@@ -133,5 +133,12 @@ def test_motion_watch_tells_reached_blocked_and_stopped_short() -> None:
     assert watch.message.startswith('drawer is blocked at 0 (target 0.2): effort -41 beyond the limit 40')
     watch = MotionWatch(_trajectory(start, goal), revolute=revolute, force_limit=40.0, torque_limit=4.0)
     assert watch.update(1.2, {'drawer': 0.15, 'key': 1.4}, {'drawer': 30.0}) is ArmStatus.MOVING
-    assert watch.update(1.5, {'drawer': 0.15, 'key': 1.4}, {'drawer': 30.0}) is ArmStatus.BLOCKED
+    assert watch.update(1.6, {'drawer': 0.15, 'key': 1.4}, {'drawer': 30.0}) is ArmStatus.MOVING
+    assert watch.update(1.7, {'drawer': 0.15, 'key': 1.4}, {'drawer': 30.0}) is ArmStatus.BLOCKED
     assert 'drawer stopped at 0.15, not within 0.001 of its target 0.2' in watch.message
+    # an arm that started late is still moving after the planned end: not over yet
+    watch = MotionWatch(_trajectory(start, goal), revolute=revolute, force_limit=40.0, torque_limit=4.0)
+    for step in range(30):
+        t = 1.0 + 0.1 * step
+        assert watch.update(t, {'drawer': 0.005 * step, 'key': 1.4}, {'drawer': 5.0}) is ArmStatus.MOVING
+    assert watch.update(4.0, {'drawer': 0.2, 'key': 1.4}, {'drawer': 5.0}) is ArmStatus.REACHED

@@ -6,7 +6,8 @@ average, 1.5 times that at the peak), and each waypoint's grasp-frame pose becom
 A revolute joint whose axis is the wrist roll's axis (a key held on its axis) is turned by the
 wrist roll alone; anything else (a drawer pulled along its axis) is a Cartesian path through
 inverse kinematics. `MotionWatch` decides from the felt positions and efforts when a motion is
-reached, blocked (the effort on a moving joint beyond its limit: a lock holds it) or timed out.
+reached, blocked (the effort on a moving joint beyond its limit: a lock holds it; or short of the
+goal after the planned end with nothing moving for the settle time) or timed out.
 """
 
 from __future__ import annotations
@@ -138,6 +139,7 @@ class MotionWatch:
         self.settle_time = settle_time
         self.block_time = block_time
         self._over_since: float | None = None
+        self._still: tuple[float, dict[str, float]] | None = None   # since when, and where, nothing has moved
         self.status = ArmStatus.MOVING
         self.message = ''
 
@@ -155,12 +157,17 @@ class MotionWatch:
                                     f'{self.limits[name]:.3g}')
         else:
             self._over_since = None
+        if self._still is None or any(abs(positions[name] - self._still[1][name]) > self.tolerances[name]
+                                      for name in self.goal):
+            self._still = (t, dict(positions))
         if t < self.end:
             return self.status
         off = [name for name in self.goal if abs(positions[name] - self.goal[name]) > self.tolerances[name]]
         if not off:
             return self._finish(ArmStatus.REACHED, '')
-        if t >= self.end + self.settle_time:
+        # short of the goal after the planned end: over once nothing has moved for the settle time (the
+        # arm may have started late: a trajectory still running keeps the joints moving)
+        if t >= self.end + self.settle_time and t - self._still[0] >= self.settle_time:
             name = off[0]
             status = ArmStatus.BLOCKED if name in self.moving else ArmStatus.TIMED_OUT
             return self._finish(status, f'{name} stopped at {positions[name]:.4g}, not within '

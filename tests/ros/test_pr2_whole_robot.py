@@ -1,0 +1,103 @@
+"""The whole PR2 over DDS: fake_pr2 robot:=pr2, proprioception_node and arm_mover against the ground truth."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from ament_index_python.packages import get_package_prefix
+from geometry_msgs.msg import WrenchStamped
+from rclpy.action import ActionClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from jointdep_msgs.action import MoveJoints
+from support import ProcessGroup, RosProbe
+
+RESULT = MoveJoints.Result
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TRUTH = '/ground_truth/furniture_joint_states'
+FELT = '/furniture/joint_states'
+
+
+def _exe(package: str, name: str) -> str:
+    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
+
+
+def _seconds(stamp: Any) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def _move(probe: RosProbe, client: ActionClient, targets: dict[str, float]) -> Any:
+    goal = MoveJoints.Goal(names=list(targets), positions=list(targets.values()), max_velocity=0.0)
+    handle = probe.wait_future(client.send_goal_async(goal), 10.0)
+    assert handle.accepted
+    return probe.wait_future(handle.get_result_async(), 90.0).result
+
+
+def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: ProcessGroup, ros_probe: RosProbe) -> None:
+    probe = ros_probe
+    fake = processes.start([_exe('jointdep_sim', 'fake_pr2'), '--ros-args', '-p', 'world:=pr2_cabinet',
+                            '-p', 'robot:=pr2', '-p', 'rate:=1.0'], name='fake_pr2')
+    processes.start([_exe('jointdep_ros', 'proprioception_node')], name='proprioception_node')
+    mover = processes.start([_exe('jointdep_ros', 'arm_mover')], name='arm_mover')
+    robot: list[JointState] = []
+    felt: list[JointState] = []
+    truth: dict[float, dict[str, float]] = {}
+    wrenches: list[WrenchStamped] = []
+    description: list[str] = []
+    node = probe.node
+    keep = [node.create_subscription(JointState, '/joint_states', lambda m: robot.append(m) if len(robot) < 50
+                                     else None, 1000),
+            node.create_subscription(JointState, FELT, felt.append, 1000),
+            node.create_subscription(JointState, TRUTH, lambda m: truth.__setitem__(
+                round(_seconds(m.header.stamp), 4), dict(zip(m.name, m.position))), 1000),
+            node.create_subscription(WrenchStamped, '/ft/r_gripper_motor',
+                                     lambda m: wrenches.append(m) if len(wrenches) < 500 else None, 10000),
+            node.create_subscription(String, '/robot_description', lambda m: description.append(m.data), LATCHED)]
+    client = ActionClient(node, MoveJoints, '/arm_mover/move_joints')
+    assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
+    assert probe.spin_until(lambda: len(felt) > 20 and description and len(wrenches) >= 500, 120.0), \
+        processes.output(mover)
+    # what a PR2 publishes: its own joints, the wrist wrench with the hand's weight, its URDF
+    names = set(robot[-1].name)
+    assert {'torso_lift_joint', 'r_shoulder_pan_joint', 'r_wrist_roll_joint', 'r_gripper_l_finger_joint'} <= names
+    assert not names & {'drawer', 'key'}
+    assert '<robot name="pr2"' in description[0]
+    assert {w.header.frame_id for w in wrenches} == {'r_wrist_roll_link'}
+    steps = np.diff([_seconds(w.header.stamp) for w in wrenches])
+    np.testing.assert_allclose(steps, 1e-3, atol=1e-6)                          # 1 kHz, none lost
+    weight = np.mean([[w.wrench.force.x, w.wrench.force.y, w.wrench.force.z] for w in wrenches], axis=0)
+    assert np.linalg.norm(weight) > 10.0                                        # 1.46 kg of hand
+    assert set(felt[-1].name) == {'drawer', 'key'}
+    node.destroy_subscription(keep.pop(3))          # a 1 kHz stream is costly for a Python reader: enough seen
+    # the graph's nodes never read the ground truth: only this test subscribes to it
+    subscribers = {info.node_name for info in node.get_subscriptions_info_by_topic(TRUTH)}
+    assert subscribers == {node.get_name()}, subscribers
+    # motions by the arm, with fake_pr2's outcomes
+    plan = [({'drawer': 0.2}, RESULT.BLOCKED), ({'key': 1.45}, RESULT.REACHED), ({'drawer': 0.25}, RESULT.REACHED),
+            ({'key': 2.5}, RESULT.REACHED), ({'drawer': 0.0}, RESULT.BLOCKED)]
+    for targets, outcome in plan:
+        result = _move(probe, client, targets)
+        assert result.outcome == outcome, (targets, result.message)
+        if outcome == RESULT.REACHED:
+            assert result.reached
+            for (name, target), achieved in zip(targets.items(), result.achieved):
+                assert abs(achieved - target) <= (1e-3 if name == 'drawer' else math.radians(0.5))
+    assert _move(probe, client, {'lid': 0.1}).outcome == RESULT.REJECTED_INVALID
+    assert _move(probe, client, {'key': 4.0}).outcome == RESULT.REJECTED_LIMITS
+    probe.spin(0.5)
+    # the felt furniture against the simulator's truth at the same stamps, throughout
+    errors = []
+    for state in felt:
+        true = truth.get(round(_seconds(state.header.stamp), 4))
+        if true is not None:
+            position = dict(zip(state.name, state.position))
+            errors.append((abs(position['drawer'] - true['drawer']), abs(position['key'] - true['key'])))
+    assert len(errors) > 0.9 * len(felt) > 1000
+    worst = np.array(errors).max(axis=0)
+    assert worst[0] < 1e-3 and worst[1] < math.radians(0.5), worst
+    del keep

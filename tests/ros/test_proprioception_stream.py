@@ -1,0 +1,82 @@
+"""FeltStream pairs robot states with the F/T samples of their period, however late the wrench stream comes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from jointdep_core.kinematics import FurnitureChain, KinematicsError, Proprioception, RobotModel
+from jointdep_core.world import load_world
+from jointdep_sim.pr2_mover import Pr2Mover
+from jointdep_sim.pr2_robot import Pr2World
+
+from jointdep_ros.proprioception_node import FeltStream, parse_calibration
+
+
+def _record(seed: int) -> tuple[Pr2World, list[tuple[float, dict[str, float]]], list[tuple[float, np.ndarray]]]:
+    """A key turn in pybullet: robot states every 10 ms and every F/T sample, with the truth."""
+    world = load_world('pr2_cabinet')
+    sim = Pr2World(world, seed=seed)
+    states = [(sim.time, sim.robot_positions())]
+    wrench: list[tuple[float, np.ndarray]] = []
+    mover = Pr2Mover(sim)
+    trajectory = mover.planner.plan(sim.robot_positions(), mover.felt(), {'key': 1.5}, linear_velocity=0.1,
+                                    angular_velocity=1.5)
+    sim.follow(trajectory.joints, trajectory.times[1:].tolist(), trajectory.positions[1:].tolist())
+    while sim.following:
+        samples = sim.step(10)
+        wrench += [(float(t), np.concatenate([f, m])) for t, f, m in zip(samples.t, samples.force, samples.torque)]
+        states.append((sim.time, sim.robot_positions()))
+    return sim, states, wrench
+
+
+def _stream(sim: Pr2World) -> FeltStream:
+    return FeltStream(Proprioception(RobotModel(sim.robot_description), FurnitureChain(sim.world)), {})
+
+
+def test_states_wait_for_a_lagging_wrench_stream_and_get_the_same_efforts() -> None:
+    sim, states, wrench = _record(1)
+    in_order, lagging = _stream(sim), _stream(sim)
+    first: list = []
+    second: list = []
+    for k, (stamp, robot) in enumerate(states):
+        for t, w in wrench[max(0, 10 * k - 10):10 * k]:
+            in_order.add_wrench(t, w[:3], w[3:])
+        in_order.add_state(stamp, None, robot, 0.0)
+        first += in_order.ready(0.0, 10.0)
+        lagging.add_state(stamp, None, robot, 0.0)             # the wrench stream is 0.3 s behind
+        for t, w in wrench[max(0, 10 * k - 310):max(0, 10 * k - 300)]:
+            lagging.add_wrench(t, w[:3], w[3:])
+        second += lagging.ready(0.0, 10.0)
+    for t, w in wrench[-300:]:
+        lagging.add_wrench(t, w[:3], w[3:])
+    second += lagging.ready(0.0, 10.0)
+    assert len(first) == len(second) == len(states)
+    np.testing.assert_allclose([f.effort for f in first[2:]], [f.effort for f in second[2:]])
+    key = [f.effort[1] for f, (stamp, _) in zip(first, states) if 0.3 < f.position[1] < 1.2]
+    assert np.median(key) == pytest.approx(0.05, abs=0.01)      # the key's base friction [N m]
+    sim.close()
+
+
+def test_a_state_without_its_wrench_is_released_after_the_wait_with_the_last_effort() -> None:
+    sim, states, _ = _record(2)
+    stream = _stream(sim)
+    stream.add_state(states[0][0], None, states[0][1], arrived=100.0)
+    assert stream.ready(100.5, 1.0) == []
+    released = stream.ready(101.0, 1.0)
+    assert len(released) == 1 and np.all(released[0].effort == 0.0)
+    sim.close()
+
+
+def test_calibration_text_is_checked_against_the_world() -> None:
+    world = load_world('pr2_cabinet')
+    assert parse_calibration('', world) == {}
+    assert parse_calibration(' key=1.4 , drawer = 0.1', world) == {'key': 1.4, 'drawer': pytest.approx(0.1)}
+    with pytest.raises(KinematicsError, match="calibration: 'lid=1' is not name=value for a joint of pr2_cabinet"):
+        parse_calibration('lid=1', world)
+    with pytest.raises(KinematicsError, match="calibration: key: 'x' is not a number"):
+        parse_calibration('key=x', world)
+    with pytest.raises(KinematicsError, match=r'calibration: key=4 is outside \[0, 3\.1416\]'):
+        parse_calibration(f'key={4.0}', world)
+    assert math.isfinite(parse_calibration('drawer=0.35', world)['drawer'])
