@@ -299,14 +299,15 @@ class Belief:
         partners = np.where(self._hypotheses.pairs[pair_index, 0] == joint, self._hypotheses.pairs[pair_index, 1],
                             self._hypotheses.pairs[pair_index, 0])
         here = self._cumulative[rows, self._bins(point[None, :])[0]]
-        near = np.exp(-np.abs(here[partners] - self._seen[:, partners]))                  # (M, B)
-        mine = (self._slave[:, None] == rows[None, :]).astype(np.float64)                   # (M, N)
-        block = (mine[:, :, None] * near[:, None, :]).reshape(self._slave.size, -1)        # (M, N x B)
-        locked_block = block * np.tile(self._shares[:, pair_index], (1, rows.size))
-        row_weight = np.exp(-np.abs(self._cumulative[joint, moved_bins][:, None] - self._seen[None, :, joint]))
-        total = (row_weight @ block).reshape(targets.size, rows.size, -1)
-        locked = (row_weight @ locked_block).reshape(targets.size, rows.size, -1)
-        result[:, :, 1:] = (self._alpha[1] + locked) / (self._alpha.sum() + total)
+        order = np.argsort(self._slave, kind='stable')
+        slaves, starts = np.unique(self._slave[order], return_index=True)
+        seen = self._seen[order]
+        near = np.exp(-np.abs(here[partners] - seen[:, partners]))                         # (M, B)
+        row_weight = np.exp(-np.abs(self._cumulative[joint, moved_bins][:, None] - seen[None, :, joint]))
+        weight = row_weight[:, :, None] * near[None, :, :]                                   # (R, M, B)
+        total = np.add.reduceat(weight, starts, axis=1)                                      # (R, slaves, B)
+        locked = np.add.reduceat(weight * self._shares[order][:, pair_index][None], starts, axis=1)
+        result[:, slaves, 1:] = (self._alpha[1] + locked) / (self._alpha.sum() + total)
         return result
 
     def predict_locked(self, joint: str, configs: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -414,8 +415,9 @@ class Belief:
                 holding = np.flatnonzero(np.any(pairs == master, axis=1))
                 partner = np.where(pairs[holding, 0] == master, pairs[holding, 1], pairs[holding, 0])
                 row_weight = np.exp(-np.abs(here[rows, master][:, None] - seen[None, :, master]))   # (R, M_j)
-                total[rows[:, None], holding] = row_weight @ near[:, partner]
-                locked[rows[:, None], holding] = row_weight @ (near[:, partner] * shares[:, holding])
+                partner_near = near[:, partner]
+                total[rows[:, None], holding] = np.einsum('rs,sp->rp', row_weight, partner_near)
+                locked[rows[:, None], holding] = np.einsum('rs,sp->rp', row_weight, partner_near * shares[:, holding])
             rest = np.flatnonzero(~simple)
             step = max(1, _CHUNK // (seen.shape[0] * max(pairs.shape[0], here.shape[1])))
             for start in range(0, rest.size, step):

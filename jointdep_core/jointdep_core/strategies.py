@@ -110,8 +110,11 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
     for joint in np.unique(joint_moved[joint_moved >= 0]):
         rows = np.flatnonzero(joint_moved == joint)
         columns = hypotheses.containing(int(joint))
-        fresh = _answered(belief.moved_locked(configs[0], int(joint), configs[rows, joint]), p_wrong)
-        totals[rows] = without[None, :, joint] + _weighted_moments(fresh, posterior[None, :, columns])
+        # every value depends on the target only through its bin: compute once per bin reached
+        bins = belief.segmentation(belief.names[joint]).bin_of(configs[rows, joint])
+        _, first, inverse = np.unique(bins, return_index=True, return_inverse=True)
+        fresh = _answered(belief.moved_locked(configs[0], int(joint), configs[rows[first], joint]), p_wrong)
+        totals[rows] = without[None, :, joint] + _weighted_moments(fresh, posterior[None, :, columns])[inverse]
     p_locked = totals[..., 0]
     outcome = np.stack([1.0 - p_locked, p_locked])
     prior_entropy = entropy_rows(posterior)[None, :]

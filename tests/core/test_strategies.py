@@ -35,9 +35,10 @@ def test_scores_over_master_pairs_equal_brute_force(seed: int, one_joint_moves: 
     rng = np.random.default_rng(200 + seed)
     case = random_case(rng, 12, max_masters=2, joints=4)
     joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
-    if one_joint_moves:                    # the candidate layout: row 0 stays, every other row moves one joint
-        configs = np.tile(rng.uniform(0.0, 1.0, 4), (5, 1))
-        configs[np.arange(1, 5), rng.permutation(4)] = rng.uniform(0.0, 1.0, 4)
+    if one_joint_moves:     # the candidate layout: row 0 stays, every other row moves one joint (twice into a bin)
+        configs = np.tile(rng.uniform(0.0, 1.0, 4), (9, 1))
+        targets = rng.uniform(0.0, 0.98, 4)
+        configs[np.arange(1, 9), np.repeat(np.arange(4), 2)] = np.stack([targets, targets + 0.01], axis=1).ravel()
     else:
         configs = rng.uniform(0.0, 1.0, (3, 4))
     for objective in ('kl', 'cross_entropy', 'expected_entropy'):
