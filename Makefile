@@ -4,7 +4,7 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := help
 
 VENV := .venv
-PACKAGES := jointdep_msgs jointdep_core jointdep_sim jointdep_ros
+PACKAGES := jointdep_msgs jointdep_core jointdep_node jointdep_sim jointdep_ros
 SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 # Everything below runs with the venv active and the workspace sourced (colcon's scripts need `set +u`).
 WITH_WS := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u

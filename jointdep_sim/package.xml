@@ -9,7 +9,10 @@
 
   <exec_depend>jointdep_core</exec_depend>
   <exec_depend>jointdep_msgs</exec_depend>
+  <exec_depend>jointdep_node</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -168,7 +168,7 @@ def _sweep_goals(say: Callable[[str], None], env: dict[str, str]) -> None:
 
 def make_sweep(out: Path, work: Path, say: Callable[[str], None]) -> None:
     """The fake PR2 on pr2_cabinet, its sensor topics recorded while SWEEP runs."""
-    from jointdep_ros.cli.run import find_executable
+    from jointdep_node.processes import find_executable
 
     env = _ros_env()
     processes = Processes(work, env)

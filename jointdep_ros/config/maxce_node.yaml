@@ -1,25 +1,23 @@
-# maxce_node: chooses, moves, asks the oracle, publishes observations (ROS 2 parameter file).
+# maxce_node: drives the core Explorer: chooses, moves, asks the oracle, publishes observations (ROS 2 parameter file).
+# It keeps no belief of its own: it decides on belief_node's state (jointdep/belief_state).
 maxce_node:
   ros__parameters:
     world: pr2_cabinet
     strategy: maxce                    # maxce | entropy | random
     objective: kl                      # kl (expected KL) | cross_entropy (literal eq. 1)
-    use_changepoints: true             # must match belief_node
-    alpha_unlocked: 0.1                # must match belief_node
-    alpha_locked: 0.1
     max_actions: 30
     candidates: 4000
-    seed: 0
-    move_action: /fake_pr2/move_joints # /human_mover/move_joints on a robot without a furniture controller
-    joint_states_topic: /joint_states
+    seed: [0]                          # step k draws from (seed..., k)
+    exploration: ""                    # id written into every observation
+    move_action: fake_pr2/move_joints  # human_mover/move_joints on a robot without a furniture controller
+    joint_states_topic: joint_states
     max_velocity: 0.0                  # 0: the action server's default speed
-    motion_timeout: 60.0               # [s]
+    motion_timeout: 60.0               # [s of ROS time] then the goal is cancelled (timed out: no evidence)
     oracle_timeout: 10.0               # [s] per answer; raise it for a human oracle
-    oracle_attempts: 3                 # then the step is skipped (no observation)
-    server_wait: 60.0                  # [s] for the action server, the oracle and joint states
-    belief_wait_warning: 10.0          # [s] waiting for belief_node before a warning
+    oracle_attempts: 3                 # then the step goes on without an answer
+    server_wait: 60.0                  # [s] for the action server, the oracle, belief_node and joint states
+    learn_timeout: 300.0               # [s] for cpd_node's borders of a motion
     exit_when_done: true
-    initial_sweep: true                # sweep every joint to its upper limit and back before the first action
+    initial_sweep: true                # sweep every joint (upper limit, lower limit, back) before the first action
     source: sim                        # written into every observation
-    segments_wait: 3.0                 # [s] after a motion, for its segmentation from cpd_node (0: no wait)
-    tick: 0.01                         # [s] state-machine timer
+    tick: 0.01                         # [s] state-machine timer (wall clock)

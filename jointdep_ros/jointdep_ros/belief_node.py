@@ -15,20 +15,23 @@ from jointdep_core.observations import (Observation, ObservationError, append_ob
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
-from jointdep_ros.conversions import belief_to_msg, observation_from_msg, same_segmentation, segmentation_from_msg
+from jointdep_msgs.srv import GetBeliefState
+from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
+from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_node.spinning import spin_node
+from jointdep_ros.conversions import (belief_to_msg, observation_from_msg, observation_to_msg, same_segmentation,
+                                      segmentation_from_msg, segmentation_to_msg)
 from jointdep_ros.errors import ConversionError
 from jointdep_ros.markers import belief_markers
-from jointdep_ros.parameters import Spec, declare_all, non_empty, positive, topic_name
-from jointdep_ros.qos import BELIEF_HISTORY, observation_qos, state_qos
-from jointdep_ros.spinning import spin_node
 
 __all__ = ['PARAMETERS', 'BeliefNode', 'archive_name', 'main', 'repair_log']
 
-OBSERVATIONS = '/jointdep/observations'
-SEGMENTS = '/jointdep/segments'
-BELIEF = '/jointdep/belief'
-MARKERS = '/jointdep/belief_markers'
-RESET = '/jointdep/reset'
+OBSERVATIONS = 'jointdep/observations'
+SEGMENTS = 'jointdep/segments'
+BELIEF = 'jointdep/belief'
+MARKERS = 'jointdep/belief_markers'
+RESET = 'jointdep/reset'
+STATE = 'jointdep/belief_state'
 
 
 def repair_log(path: Path) -> int:
@@ -44,6 +47,19 @@ def repair_log(path: Path) -> int:
         stream.flush()
         os.fsync(stream.fileno())
     return len(data) - keep
+
+
+def archived_logs(path: Path) -> int:
+    """How many resets have archived the log at `path` so far (`<stem>.1<suffix>`, `<stem>.2<suffix>`, ...)."""
+    return archive_number(path) - 1
+
+
+def archive_number(path: Path) -> int:
+    """The number of the first free archive name next to `path`."""
+    number = 1
+    while path.with_name(f'{path.stem}.{number}{path.suffix}').exists():
+        number += 1
+    return number
 
 
 def archive_name(path: Path) -> Path:
@@ -69,6 +85,8 @@ PARAMETERS: dict[str, Spec] = {
         'marker_threshold': Spec(0.1, 'draw an arrow for masters at least this probable', positive),
         'warn_period': Spec(5.0, 'seconds between warnings about rejected messages', positive),
         'segments_topic': Spec(SEGMENTS, 'segmentations from the change-point node', topic_name, read_only=True),
+        'exploration': Spec('', 'id of the exploration whose observations are taken ("": any); others are '
+                            'ignored with a warning', read_only=True),
 }
 
 class BeliefNode(Node):
@@ -81,8 +99,11 @@ class BeliefNode(Node):
         self._settings = {'use_changepoints': bool(params['use_changepoints']),
                           'alpha': (float(params['alpha_unlocked']), float(params['alpha_locked']))}
         self.log_path = Path(params['log']).expanduser().resolve()
+        self.exploration = str(params['exploration'])
         self.rejected = 0
+        self.revision = 0
         self._segmentations: dict[str, Segmentation] = {}
+        self._motions: dict[str, int] = {}
         self._belief = Belief(self.world, **self._settings)
         self._seen: set[str] = set()
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
@@ -92,10 +113,12 @@ class BeliefNode(Node):
                                  state_qos(64))
         self.create_subscription(LockingObservation, OBSERVATIONS, self._on_observation, observation_qos())
         self.create_service(Trigger, RESET, self._on_reset)
+        self.create_service(GetBeliefState, STATE, self._on_state)
         self._publish()
 
     def _load(self) -> None:
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self.epoch = archived_logs(self.log_path)
         cut = repair_log(self.log_path)
         if cut:
             self.get_logger().warning(f'{self.log_path}: removed a partly written last line ({cut} bytes)')
@@ -135,6 +158,10 @@ class BeliefNode(Node):
         except ConversionError as exc:
             self._reject(str(exc))
             return
+        if self.exploration and observation.exploration != self.exploration:
+            self._reject(f'observation of step {observation.step} belongs to exploration '
+                         f'{observation.exploration!r}, not {self.exploration!r}: ignored')
+            return
         key = observation.to_json()
         if key in self._seen:
             self.get_logger().debug(f'observation of step {observation.step} is already in the log')
@@ -161,8 +188,10 @@ class BeliefNode(Node):
         except (ConversionError, BeliefError) as exc:
             self._reject(f'segmentation: {exc}')
             return
-        if same_segmentation(self._segmentations.get(segmentation.joint), segmentation):
+        if (same_segmentation(self._segmentations.get(segmentation.joint), segmentation)
+                and self._motions.get(segmentation.joint) == msg.motions):
             return
+        self._motions[segmentation.joint] = int(msg.motions)
         self._segmentations[segmentation.joint] = segmentation
         self._belief.set_segmentation(segmentation)
         self._publish()
@@ -179,15 +208,32 @@ class BeliefNode(Node):
             return response
         self._belief = Belief(self.world, segmentations=self._segmentations, **self._settings)
         self._seen.clear()
+        self.epoch += 1
         self._publish()
         response.success = True
         response.message = f'new log {self.log_path}; the old one is {archived}'
         self.get_logger().info(response.message)
         return response
 
+    def _on_state(self, _request: GetBeliefState.Request,
+                  response: GetBeliefState.Response) -> GetBeliefState.Response:
+        """Everything the belief is computed from, at the revision last published."""
+        response.revision, response.epoch, response.exploration = self.revision, self.epoch, self.exploration
+        response.use_changepoints = bool(self._settings['use_changepoints'])
+        response.alpha_unlocked, response.alpha_locked = self._belief.alpha
+        response.max_masters = 1
+        response.observations = [observation_to_msg(o) for o in self._belief.observations]
+        response.segmentations = [segmentation_to_msg(self._belief.segmentation(name)) for name in self.world.names
+                                  if name in self._segmentations]
+        for msg in response.segmentations:
+            msg.motions = self._motions.get(msg.joint, 0)
+        return response
+
     def _publish(self) -> None:
+        self.revision += 1
         stamp = self.get_clock().now().to_msg()
         msg = belief_to_msg(self._belief, stamp)
+        msg.revision, msg.epoch, msg.exploration = self.revision, self.epoch, self.exploration
         self._belief_pub.publish(msg)
         self._marker_pub.publish(belief_markers(
             self.world, self._belief.posteriors(), frame=str(self.get_parameter('marker_frame').value),

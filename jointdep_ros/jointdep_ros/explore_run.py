@@ -3,24 +3,23 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
-
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.belief import INDEPENDENT
 from jointdep_core.observations import FAILED_MOTION, SWEEP
 from jointdep_core.world import World
-from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
+from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
+from jointdep_node.context import PrivateNode
+from jointdep_node.processes import Child, ProcessGroup
+from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_ros.conversions import belief_from_msg
 from jointdep_ros.errors import ExploreError
-from jointdep_ros.graph import Child, ProcessGraph
-from jointdep_ros.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_sim.ticks import QUIET_IDLE_RATE
 
-__all__ = ['Exploration', 'ExploreSettings', 'count_correct']
+__all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps']
 
 SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
@@ -41,11 +40,33 @@ class ExploreSettings:
     log: Path
     run_dir: Path
     timeout: float
+    rate: float = 1.0
+    sim_seed: int = 0
+    namespace: str = ''
+    exploration: str = ''
+    seed_entropy: tuple[int, ...] = field(default=())
 
 
-def count_correct(belief: dict[str, dict[str, float]], truth: dict[str, str | None]) -> int:
+def graph_remaps(namespace: str) -> dict[str, str]:
+    """Remaps that move a whole graph into `namespace`, its simulated /clock included."""
+    if not namespace:
+        return {}
+    ns = '/' + namespace.strip('/')
+    return {'__ns': ns, '/clock': f'{ns}/clock'}
+
+
+def truth_name(value: object) -> str:
+    """The belief's candidate name of a true master (a name, a set of names, or None for independence)."""
+    if value is None:
+        return INDEPENDENT
+    if isinstance(value, str):
+        return value
+    return '+'.join(sorted(str(v) for v in value))  # type: ignore[attr-defined]
+
+
+def count_correct(belief: Mapping[str, Mapping[str, float]], truth: Mapping[str, object]) -> int:
     """Joints whose true master (or independence) has probability >= 0.5 (paper Sec. IV-C)."""
-    return sum(belief[joint].get(master or INDEPENDENT, 0.0) >= 0.5 for joint, master in truth.items())
+    return sum(belief[joint].get(truth_name(master), 0.0) >= 0.5 for joint, master in truth.items())
 
 
 def _seconds(stamp: Any) -> float:
@@ -56,38 +77,37 @@ def _top(belief: dict[str, float]) -> tuple[str, float]:
     return max(belief.items(), key=lambda item: item[1])
 
 
-class _Monitor:
+class _Monitor(PrivateNode):
     """A node in this process that records actions, observations and beliefs (all latched or deep)."""
 
-    def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('jointdep_explore_monitor', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+    def __init__(self, namespace: str) -> None:
+        super().__init__('jointdep_explore_monitor', namespace=namespace)
         self.actions: dict[int, ExplorationAction] = {}
         self.observations: list[LockingObservation] = []
         self.beliefs: dict[int, DependencyBelief] = {}
-        self.node.create_subscription(ExplorationAction, '/jointdep/action',
+        self.latest: DependencyBelief | None = None
+        self.node.create_subscription(ExplorationAction, 'jointdep/action',
                                       lambda m: self.actions.__setitem__(m.step, m), state_qos(ACTION_HISTORY))
-        self.node.create_subscription(LockingObservation, '/jointdep/observations', self.observations.append,
+        self.node.create_subscription(LockingObservation, 'jointdep/observations', self._on_observation,
                                       observation_qos())
-        self.node.create_subscription(DependencyBelief, '/jointdep/belief',
-                                      lambda m: self.beliefs.__setitem__(m.observations, m), state_qos(BELIEF_HISTORY))
+        self.node.create_subscription(DependencyBelief, 'jointdep/belief',
+                                      self._on_belief, state_qos(BELIEF_HISTORY))
+        self.node.create_subscription(JointSegmentation, 'jointdep/segments',
+                                      lambda m: self.segments.__setitem__(m.joint, m), state_qos(64))
+        self.segments: dict[str, JointSegmentation] = {}
+        self._keys: set[tuple[int, str, str, bool]] = set()
 
-    def spin(self, seconds: float) -> None:
-        """Handle messages for about `seconds`."""
-        deadline = time.monotonic() + seconds
-        while True:
-            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, deadline - time.monotonic())))
-            if time.monotonic() >= deadline:
-                return
+    def _on_belief(self, msg: DependencyBelief) -> None:
+        """Keep the first belief after each observation count (the one the next step saw) and the latest."""
+        self.beliefs.setdefault(msg.observations, msg)
+        self.latest = msg
 
-    def close(self) -> None:
-        """Destroy the node and its context."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
+    def _on_observation(self, msg: LockingObservation) -> None:
+        """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
+        key = (msg.step, msg.joint, msg.source, msg.locked)
+        if key not in self._keys:
+            self._keys.add(key)
+            self.observations.append(msg)
 
 
 class Exploration:
@@ -98,7 +118,7 @@ class Exploration:
         self.settings = settings
         self.out = out
         self.truth = world.truth()
-        self.graph = ProcessGraph(settings.run_dir)
+        self.graph = ProcessGroup(settings.run_dir)
         self._monitor: _Monitor | None = None
         self._printed = 0
 
@@ -108,25 +128,35 @@ class Exploration:
         world_file = s.run_dir / 'world.yaml'
         world_file.write_text(self.world.to_yaml(), encoding='utf-8')
         world = str(world_file)
-        self.graph.start(SIM_PACKAGE, 'fake_pr2', {'world': world})
-        if s.use_changepoints:
-            self.graph.start(ROS_PACKAGE, 'cpd_node', {'world': world})
-        self.graph.start(ROS_PACKAGE, 'belief_node',
-                         {'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints})
-        self.graph.start(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle}, terminal=s.oracle == 'human')
-        maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective,
-                 'use_changepoints': s.use_changepoints, 'max_actions': s.actions, 'candidates': s.candidates,
-                 'seed': s.seed, 'source': s.oracle}
-        if s.oracle == 'human':
-            maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
-        return self.graph.start(ROS_PACKAGE, 'maxce_node', maxce)
+        remaps = graph_remaps(s.namespace)
+        sim_time = {'use_sim_time': True}
+        try:
+            self.graph.start_node(SIM_PACKAGE, 'fake_pr2', {'world': world, 'rate': s.rate, 'seed': s.sim_seed,
+                                                            'idle_state_rate': QUIET_IDLE_RATE,
+                                                            'state_file': str(s.run_dir / 'fake_pr2_state.json')},
+                                  remaps=remaps)
+            if s.use_changepoints:
+                self.graph.start_node(ROS_PACKAGE, 'cpd_node', {'world': world} | sim_time, remaps=remaps)
+            self.graph.start_node(ROS_PACKAGE, 'belief_node', {
+                'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints,
+                'exploration': s.exploration} | sim_time, remaps=remaps)
+            self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world} | sim_time,
+                                  remaps=remaps, terminal=s.oracle == 'human')
+            maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective, 'max_actions': s.actions,
+                     'candidates': s.candidates, 'seed': list(s.seed_entropy or (s.seed,)),
+                     'source': s.oracle, 'exploration': s.exploration} | sim_time
+            if s.oracle == 'human':
+                maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
+            return self.graph.start_node(ROS_PACKAGE, 'maxce_node', maxce, remaps=remaps)
+        except (LookupError, OSError) as exc:
+            raise ExploreError(str(exc)) from exc
 
     def run(self) -> dict[str, Any]:
         """Run to the end and return the record; raises ExploreError when a node fails or time runs out."""
         if self.settings.log.exists() and self.settings.log.stat().st_size > 0:
             raise ExploreError(f'{self.settings.log}: the observation log already holds observations; '
                                'choose a new --log (belief_node would continue from it)')
-        self._monitor = _Monitor()
+        self._monitor = _Monitor(self.settings.namespace)
         try:
             maxce = self._start_graph()
             deadline = time.monotonic() + self.settings.timeout
@@ -147,7 +177,7 @@ class Exploration:
             self._print_progress()
             return self.record()
         finally:
-            self.stop()
+            self.graph.stop_all(timeout=10.0)
 
     def _check_children(self, maxce: Child) -> None:
         for child in self.graph.exited():
@@ -192,7 +222,7 @@ class Exploration:
             if failed:
                 moved += f' (failed: {failed[0]} locked)'
             tops = ' | '.join(f'{j}: {m} {p:.2f}' for j, (m, p) in ((j, _top(b)) for j, b in belief.items()))
-            self.out.write(f'step {observation.step + 1:>3}/{self.settings.actions}  target {moved}  '
+            self.out.write(f'step {observation.step:>3}/{self.settings.actions}  target {moved}  '
                            f'{observation.joint} {"locked" if observation.locked else "unlocked"}  '
                            f'entropy {belief_msg.entropy_sum:.3f}  {tops}\n')
             self.out.flush()
@@ -212,6 +242,23 @@ class Exploration:
         return '\n'.join(lines)
 
     # --- the record ----------------------------------------------------------------------------
+    def partial_record(self) -> dict[str, Any]:
+        """What a run that failed saw: the full record if it can be built, else its observations and last belief."""
+        try:
+            return self.record()
+        except ExploreError:
+            pass
+        monitor = self._monitor
+        observations = [] if monitor is None else [
+            {'step': o.step, 'joint': o.joint, 'locked': o.locked, 'source': o.source,
+             'positions': dict(zip(o.names, o.positions))} for o in monitor.observations]
+        last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
+        return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,
+                'truth': {joint: truth_name(master) for joint, master in self.truth.items()},
+                'observations': observations,
+                'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
+                                                    'correct': count_correct(belief_from_msg(last), self.truth)}}
+
     def record(self) -> dict[str, Any]:
         """`{"world", "strategy", "truth", "initial", "steps": [...], "final"}` from what the monitor saw."""
         monitor = self._monitor
@@ -247,25 +294,28 @@ class Exploration:
         if swept not in monitor.beliefs:
             raise ExploreError(f'no belief after the {swept} observations of the initial sweep was published')
         initial = belief_from_msg(monitor.beliefs[swept])
-        last_msg = monitor.beliefs[len(monitor.observations)]
+        last_msg = monitor.latest if monitor.latest is not None else monitor.beliefs[len(monitor.observations)]
         final = belief_from_msg(last_msg)
         learned = {}
         for joint, posterior in final.items():
             value, probability = _top(posterior)
-            true_value = truth[joint] or INDEPENDENT
+            true_value = truth_name(truth[joint])
             learned[joint] = {'value': value, 'probability': probability, 'truth': true_value,
                               'correct': posterior.get(true_value, 0.0) >= 0.5}
         observed = {o.step for o in monitor.observations if o.source not in (FAILED_MOTION, SWEEP)}
         return {
             'world': self.world.name, 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
-            'truth': dict(truth),
+            'truth': {joint: truth_name(master) for joint, master in truth.items()},
             'initial': {'belief': initial, 'entropy_sum': monitor.beliefs[swept].entropy_sum, 'swept': swept,
                         'correct': count_correct(initial, truth)},
             'steps': steps,
+            'borders': {joint: {'lower': m.lower, 'upper': m.upper, 'bin_width': m.bin_width, 'motions': m.motions,
+                                'border_probability': [float(b) for b in m.border_probability]}
+                        for joint, m in sorted(monitor.segments.items())},
             'final': {'belief': final, 'entropy_sum': last_msg.entropy_sum, 'correct': count_correct(final, truth),
                       'joints': len(truth), 'observations': len(monitor.observations), 'learned': learned,
-                      'skipped_steps': sorted(set(range(self.settings.actions)) - observed),
+                      'skipped_steps': sorted(set(range(1, self.settings.actions + 1)) - observed),
                       'latency_s': {'mean': sum(latencies) / len(latencies) if latencies else None,
                                     'max': max(latencies) if latencies else None},
                       'log': str(self.settings.log)},

@@ -1,136 +1,164 @@
-"""The explorer: choose (target, queried joint) with the core strategy, move there, ask the oracle, publish."""
+"""The explorer node: drives the core Explorer's program against the graph, on belief_node's belief.
+
+Every rule of the loop is the core Explorer's (jointdep_core.explorer); this node only carries out
+its commands: `Decide` with a Belief rebuilt from belief_node's state (jointdep/belief_state: the
+observations and segmentations belief_node holds; this node keeps no belief of its own), `Move` as a
+MoveJoints goal whose GoalStatus and outcome say what happened (a goal not finished within
+`motion_timeout` of ROS time is cancelled: TIMED_OUT), `Learn` by waiting until belief_node holds the
+new segmentation of each moved joint, `Query` through the oracle service, `Record` by publishing the
+observations and waiting until belief_node's state holds them (republished if belief_node restarted
+without them; a reset of the log, seen as a new epoch, ends the wait).
+
+Restarted over an existing log, it continues after the last step of its exploration found there.
+With `use_sim_time`, motion deadlines follow the simulator's /clock; the state machine itself runs
+on a wall-clock timer, so a stopped simulator cannot freeze it.
+"""
 
 from __future__ import annotations
 
+import enum
 import math
 import time
+from collections.abc import Generator
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
+from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from jointdep_core.belief import Belief, BeliefError
-from jointdep_core.observations import Observation, failed_motion_observation, sweep_observation
-from jointdep_core.segments import Segmentation
-from jointdep_core.strategies import OBJECTIVES, STRATEGIES, Action, choose_action
+from jointdep_core.belief import Belief
+from jointdep_core.explorer import (Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, MotionOutcome, Move,
+                                    MoveResult, Query, QueryResult, Record, resume_point)
+from jointdep_core.strategies import OBJECTIVES, STRATEGIES
 from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
-from jointdep_msgs.srv import QueryLockingState
-from jointdep_ros.conversions import (belief_from_msg, observation_to_msg, same_segmentation,
-                                      segmentation_from_msg)
+from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
+from jointdep_msgs.srv import GetBeliefState, QueryLockingState
+from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
+                                      topic_name)
+from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
+from jointdep_node.spinning import StopNode, spin_node
+from jointdep_ros.conversions import observation_from_msg, observation_to_msg, segmentation_from_msg
 from jointdep_ros.errors import ConversionError
-from jointdep_ros.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
-                                     topic_name)
-from jointdep_ros.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
-from jointdep_ros.spinning import StopNode, spin_node
 
 __all__ = ['PARAMETERS', 'MaxceNode', 'main']
 
-ACTION = '/jointdep/action'
-OBSERVATIONS = '/jointdep/observations'
-SEGMENTS = '/jointdep/segments'
-BELIEF = '/jointdep/belief'
-ORACLE = '/jointdep/oracle/query'
-SYNC_TOLERANCE = 1e-9
-REACHED, BLOCKED, ABORTED = 'reached', 'blocked', 'aborted'
+ACTION = 'jointdep/action'
+OBSERVATIONS = 'jointdep/observations'
+BELIEF = 'jointdep/belief'
+STATE = 'jointdep/belief_state'
+ORACLE = 'jointdep/oracle/query'
+STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
+REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
 
 
-@dataclass
-class _Step:
-    """What the current step has done so far."""
+class _Phase(enum.Enum):
+    """Where the node is: waiting for the graph, carrying out the program, or finished."""
 
-    number: int
-    start: dict[str, float] | None = None
-    samples: dict[str, int] | None = None
-    action: Action | None = None
-    chosen_at: float = 0.0
-    deadline: float = 0.0
-    goal: Future | None = None
-    result: Future | None = None
-    query: Future | None = None
-    attempts: int = 0
-    retry_at: float = 0.0
-
-
-@dataclass
-class _SweepLeg:
-    """One motion of the initial sweep: a joint to its upper limit (`first`), or back to where it started."""
-
-    joint: str
-    target: float
-    first: bool
+    STARTING = 'starting'
+    RUNNING = 'running'
+    DONE = 'done'
 
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
-        'world': Spec('pr2_cabinet', 'built-in world name or world YAML file', non_empty, read_only=True),
-        'strategy': Spec('maxce', 'maxce | entropy | random', one_of(*STRATEGIES)),
-        'objective': Spec('kl', 'maxce objective: kl (expected KL) | cross_entropy (literal eq. 1)',
-                          one_of(*OBJECTIVES)),
-        'use_changepoints': Spec(True, 'use /jointdep/segments (must match belief_node)', read_only=True),
-        'alpha_unlocked': Spec(0.1, 'Dirichlet parameter, unlocked (must match belief_node)', positive,
-                               read_only=True),
-        'alpha_locked': Spec(0.1, 'Dirichlet parameter, locked (must match belief_node)', positive,
-                             read_only=True),
-        'max_actions': Spec(30, 'number of exploration steps', integer_at_least(1)),
-        'candidates': Spec(4000, 'candidate configurations scored per step', integer_at_least(1)),
-        'seed': Spec(0, 'seed of the candidate and tie-breaking generator', integer_at_least(0), read_only=True),
-        'move_action': Spec('/fake_pr2/move_joints', 'MoveJoints action server', topic_name, read_only=True),
-        'joint_states_topic': Spec('/joint_states', 'current configuration', topic_name, read_only=True),
-        'max_velocity': Spec(0.0, 'speed limit sent with every goal; 0 = the server default', at_least(0.0)),
-        'motion_timeout': Spec(60.0, 'seconds before a motion goal is cancelled', positive),
-        'oracle_timeout': Spec(10.0, 'seconds to wait for one oracle answer', positive),
-        'oracle_attempts': Spec(3, 'oracle calls per step before the step is skipped', integer_at_least(1)),
-        'server_wait': Spec(60.0, 'seconds to wait for the action server, the oracle and joint states',
-                            positive),
-        'belief_wait_warning': Spec(10.0, 'seconds of waiting for belief_node before warning', positive),
-        'exit_when_done': Spec(True, 'stop the node after max_actions steps'),
-        'initial_sweep': Spec(True, 'before the first action, sweep every joint to its upper limit and back '
-                              '(F/T profiles for cpd_node, and whether each joint moves at the start)', read_only=True),
-        'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty),
-        'segments_wait': Spec(3.0, 'seconds to wait after a motion for its segmentation from cpd_node (0: do not wait)',
-                          at_least(0.0)),
-    'tick': Spec(0.01, 'period of the state-machine timer [s]', positive, read_only=True),
+    'world': Spec('pr2_cabinet', 'built-in world name or world YAML file', non_empty, read_only=True),
+    'strategy': Spec('maxce', 'maxce | entropy | random', one_of(*STRATEGIES), read_only=True),
+    'objective': Spec('kl', 'maxce objective: kl (expected KL) | cross_entropy (literal eq. 1)',
+                      one_of(*OBJECTIVES), read_only=True),
+    'max_actions': Spec(30, 'number of exploration steps', integer_at_least(0), read_only=True),
+    'candidates': Spec(4000, 'candidate configurations scored per step', integer_at_least(1), read_only=True),
+    'seed': Spec([0], 'seed of the random stream (integers; step k uses (seed..., k))', read_only=True),
+    'exploration': Spec('', 'id written into every observation (belief_node may accept only its own)',
+                        read_only=True),
+    'move_action': Spec('fake_pr2/move_joints', 'MoveJoints action server', topic_name, read_only=True),
+    'joint_states_topic': Spec('joint_states', 'current configuration', topic_name, read_only=True),
+    'max_velocity': Spec(0.0, 'speed limit sent with every goal; 0 = the server default', at_least(0.0)),
+    'motion_timeout': Spec(60.0, 'seconds of ROS time before a motion goal is cancelled (timed out)', positive),
+    'oracle_timeout': Spec(10.0, 'seconds to wait for one oracle answer', positive),
+    'oracle_attempts': Spec(3, 'oracle calls per step before the step goes on without an answer',
+                            integer_at_least(1)),
+    'server_wait': Spec(60.0, 'seconds to wait for the action server, the oracle, belief_node and joint states',
+                        positive),
+    'learn_timeout': Spec(300.0, 'seconds to wait for the borders of a motion before going on without them (a '
+                          'slow cpd_node is waited for: every choice must see the borders of the motions before it)',
+                          positive),
+    'exit_when_done': Spec(True, 'stop the node after the last step'),
+    'initial_sweep': Spec(True, 'before the first action, sweep every joint (upper limit, lower limit, back)',
+                          read_only=True),
+    'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty, read_only=True),
+    'tick': Spec(0.01, 'period of the state-machine timer [s, wall]', positive, read_only=True),
 }
 
+
+def _seed(value: Any) -> tuple[int, ...]:
+    """The seed parameter as a tuple of integers (a single integer is accepted too)."""
+    values = value if isinstance(value, (list, tuple)) else [value]
+    return tuple(int(v) for v in values)
+
+
+@dataclass
+class _Waiting:
+    """The command being carried out and what it waits for."""
+
+    command: Command
+    since: float
+    future: Future | None = None
+    result: Future | None = None
+    deadline: Time | None = None
+    attempts: int = 0
+    retry_at: float = 0.0
+    published: float = 0.0
+    keys: frozenset[str] = frozenset()
+    epoch: int = -1
+
+
 class MaxceNode(Node):
-    """A state machine driven by a timer: sync with the published belief, choose, move, query, publish."""
+    """Carries out the Explorer's commands with timers and futures; see the module docstring."""
 
     def __init__(self) -> None:
         super().__init__('maxce_node')
         params = declare_all(self, PARAMETERS)
         self.world: World = load_world(params['world'])
-        self._belief = Belief(self.world, use_changepoints=bool(params['use_changepoints']),
-                              alpha=(float(params['alpha_unlocked']), float(params['alpha_locked'])))
-        self._segmentations: dict[str, Segmentation] = {}
-        self._awaiting: dict[str, int] = {}
-        self._awaiting_until = 0.0
-        self._rng = np.random.default_rng(int(params['seed']))
-        self._published: DependencyBelief | None = None
+        self.settings = ExplorerSettings(
+            strategy=str(params['strategy']), objective=str(params['objective']),
+            actions=int(params['max_actions']), candidates=int(params['candidates']), seed=_seed(params['seed']),
+            sweep=bool(params['initial_sweep']), source=str(params['source']),
+            exploration=str(params['exploration']))
+        self.explorer = Explorer(self.world, self.settings)
         self._config: dict[str, float] = {}
-        self.rejected = 0
-        self._state = 'waiting_servers'
-        self._since = time.monotonic()
-        self._last_note = self._since
-        self._step = _Step(0)
-        self._sweep: list[_SweepLeg] = []
-        self._sweep_pending = bool(params['initial_sweep'])
+        self._phase = _Phase.STARTING
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._started = time.monotonic()
+        self._last_note = self._started
+        self._program: Generator[Command, object, None] | None = None
+        self._waiting: _Waiting | None = None
+        self._state: GetBeliefState.Response | None = None
+        self._state_future: Future | None = None
+        self._state_asked = 0.0
+        self._revision_seen = -1
+        self._state_revision = -2
+        self._before: dict[str, int] = {}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
         self._oracle = self.create_client(QueryLockingState, ORACLE)
+        self._belief_state = self.create_client(GetBeliefState, STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
         self._observation_pub = self.create_publisher(LockingObservation, OBSERVATIONS, observation_qos())
-        self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state, latest_qos())
-        self.create_subscription(JointSegmentation, SEGMENTS, self._on_segmentation, state_qos(64))
+        # only until the program starts: from then on the configuration comes from motion results and oracle
+        # answers, and 100 Hz of joint states (1 kHz at 10 x real time) would only cost CPU
+        self._joint_states = self.create_subscription(JointState, params['joint_states_topic'],
+                                                      self._on_joint_state, latest_qos())
         self.create_subscription(DependencyBelief, BELIEF, self._on_belief, state_qos())
-        self.create_timer(float(params['tick']), self._advance)
-        self.get_logger().info(f"exploring {self.world.name} with {params['strategy']} for "
-                               f"{params['max_actions']} actions (seed {params['seed']})")
+        self.create_timer(float(params['tick']), self._advance, clock=self._wall)
+        self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
+                               f'{self.settings.actions} actions (seed {list(self.settings.seed)})')
 
     # --- inputs --------------------------------------------------------------------------------
     def _param(self, name: str) -> Any:
@@ -138,287 +166,298 @@ class MaxceNode(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         if len(msg.name) != len(msg.position):
-            self.rejected += 1
             return
         for name, position in zip(msg.name, msg.position):
             if name in self.world.names and math.isfinite(position):
                 self._config[name] = float(position)
 
-    def _on_segmentation(self, msg: JointSegmentation) -> None:
-        if not self._belief.use_changepoints:
-            return
-        try:
-            segmentation = segmentation_from_msg(msg)
-            self._belief.index(segmentation.joint)
-        except (ConversionError, BeliefError) as exc:
-            self.rejected += 1
-            self.get_logger().warning(f'segmentation rejected: {exc}', throttle_duration_sec=5.0)
-            return
-        if self._awaiting.get(segmentation.joint, segmentation.samples) < segmentation.samples:
-            del self._awaiting[segmentation.joint]
-        if not same_segmentation(self._segmentations.get(segmentation.joint), segmentation):
-            self._segmentations[segmentation.joint] = segmentation
-            self._belief.set_segmentation(segmentation)
-        self._advance()
-
     def _on_belief(self, msg: DependencyBelief) -> None:
-        self._published = msg
-        self._advance()
+        self._revision_seen = int(msg.revision)
 
-    # --- the state machine ---------------------------------------------------------------------
-    def _enter(self, state: str) -> None:
-        self._state = state
-        self._since = self._last_note = time.monotonic()
+    # --- belief_node's state ---------------------------------------------------------------------
+    def _refresh_state(self) -> GetBeliefState.Response | None:
+        """The latest state; asks again when belief_node published a new revision or STATE_POLL has passed."""
+        future = self._state_future
+        if future is not None and future.done():
+            self._state_future = None
+            if future.result() is not None:
+                self._state = future.result()
+                self._state_revision = self._state.revision
+        if self._state_future is None:
+            now = time.monotonic()
+            stale = self._state is None or self._revision_seen != self._state_revision
+            if (stale or now - self._state_asked >= STATE_POLL) and self._belief_state.service_is_ready():
+                self._state_asked = now
+                self._state_future = self._belief_state.call_async(GetBeliefState.Request())
+        return self._state
 
+    def _belief(self, state: GetBeliefState.Response) -> Belief:
+        """The belief of belief_node's state, rebuilt (not kept: belief_node is its one owner)."""
+        segmentations = {}
+        for msg in state.segmentations:
+            segmentation = segmentation_from_msg(msg)
+            segmentations[segmentation.joint] = segmentation
+        belief = Belief(self.world, segmentations=segmentations, use_changepoints=state.use_changepoints,
+                        alpha=(state.alpha_unlocked, state.alpha_locked))
+        belief.extend(observation_from_msg(msg, self.world.names) for msg in state.observations)
+        return belief
+
+    # --- the program -----------------------------------------------------------------------------
     def _advance(self) -> None:
-        handler = getattr(self, f'_do_{self._state}')
-        handler()
+        if self._phase is _Phase.STARTING:
+            self._start()
+            return
+        if self._phase is _Phase.RUNNING and self._waiting is not None:
+            answer = self._work(self._waiting)
+            if answer is not _PENDING:
+                self._waiting = None
+                self._next(answer)
 
-    def _do_waiting_servers(self) -> None:
+    def _start(self) -> None:
         missing = [what for what, ready in (
             (f'action server {self._move_name}', self._move.server_is_ready()),
-            (f'service {ORACLE}', self._oracle.service_is_ready()),
+            (f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
+            (f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
             ('joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),
              all(n in self._config for n in self.world.names)),
+            ('the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
         ) if not ready]
+        state = self._refresh_state() if not missing else None
         now = time.monotonic()
-        if not missing:
-            self.get_logger().info('action server, oracle and joint states are there')
-            self._enter('syncing')
+        if not missing and state is not None:
+            observations = [observation_from_msg(m, self.world.names) for m in state.observations]
+            first = resume_point(observations, self.settings.exploration)
+            if first is not None:
+                self.get_logger().info(f'belief_node holds {len(observations)} observations: continuing at step '
+                                       f'{first}')
+            self._program = self.explorer.program(self._configuration(), first_step=first)
+            self.destroy_subscription(self._joint_states)
+            self._phase = _Phase.RUNNING
+            self._next(None)
             return
-        waited = now - self._since
+        waited = now - self._started
         if waited > float(self._param('server_wait')):
-            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing)}')
+            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing) or "belief_node"}')
         if now - self._last_note >= 5.0:
             self._last_note = now
-            self.get_logger().info(f'waiting for {"; ".join(missing)} ({waited:.0f} s of '
-                                   f'{float(self._param("server_wait")):.0f} s)')
+            self.get_logger().info(f'waiting for {"; ".join(missing) or "the state of belief_node"} '
+                                   f'({waited:.0f} s of {float(self._param("server_wait")):.0f} s)')
 
-    def _synced(self) -> tuple[bool, str]:
-        """Whether the published belief is exactly the one this node would choose with."""
-        msg = self._published
-        count = len(self._belief.observations)
-        if self._awaiting and time.monotonic() < self._awaiting_until:
-            return False, f'waiting for the segmentation of {", ".join(self._awaiting)} after its motion'
-        self._awaiting.clear()
-        if msg is None:
-            return False, 'no belief published yet'
-        if msg.observations != count:
-            return False, f'published belief has {msg.observations} observations, expected {count}'
-        try:
-            published = belief_from_msg(msg)
-        except ConversionError as exc:
-            return False, str(exc)
-        mine = self._belief.posteriors()
-        if set(published) != set(mine):
-            return False, f'published belief is about {", ".join(published)}, not {", ".join(mine)}'
-        gap = max(abs(published[j].get(c, math.inf) - p) for j, row in mine.items() for c, p in row.items())
-        if gap > SYNC_TOLERANCE:
-            return False, f'published belief differs by up to {gap:.3g} (segments still arriving?)'
-        return True, ''
+    def _configuration(self) -> dict[str, float]:
+        return {name: self._config[name] for name in self.world.names}
 
-    def _do_syncing(self) -> None:
-        synced, reason = self._synced()
-        if synced and self._sweep_pending:
-            self._sweep_pending = False
-            if not self._belief.observations:  # a restarted explorer continuing a log has swept already
-                self._start_sweep()
+    def _next(self, answer: object) -> None:
+        """Send `answer` to the program and start its next command (answered at once where possible)."""
+        assert self._program is not None
+        while True:
+            try:
+                command = self._program.send(answer)
+            except StopIteration:
+                self._finish()
                 return
-        if synced and self._step.number < int(self._param('max_actions')):
-            self._enter('choosing')
-            self._advance()
-            return
-        if synced:
-            self.get_logger().info(f'exploration finished after {self._step.number} steps')
-            if bool(self._param('exit_when_done')):
-                raise StopNode(0, 'exploration finished')
-            self._enter('done')
-            return
-        now = time.monotonic()
-        if now - self._last_note >= float(self._param('belief_wait_warning')):
-            self._last_note = now
-            self.get_logger().warning(f'waiting for belief_node: {reason}')
+            self._waiting = _Waiting(command, time.monotonic())
+            answer = self._begin(self._waiting)
+            if answer is _PENDING:
+                return
+            self._waiting = None
 
-    def _do_choosing(self) -> None:
-        step = self._step
-        action = choose_action(self._belief, self._config, strategy=str(self._param('strategy')), rng=self._rng,
-                               candidates=int(self._param('candidates')), objective=str(self._param('objective')))
-        step.action, step.chosen_at, step.start = action, time.monotonic(), dict(self._config)
-        step.samples = {name: seg.samples for name, seg in self._segmentations.items()}
-        msg = ExplorationAction(step=step.number, strategy=str(self._param('strategy')),
-                                names=list(action.target), target=list(action.target.values()),
-                                query_joint=action.query_joint, score=float(action.score))
+    def _finish(self) -> None:
+        self._phase = _Phase.DONE
+        self.get_logger().info(f'exploration finished after {self.settings.actions} steps')
+        if bool(self._param('exit_when_done')):
+            raise StopNode(0, 'exploration finished')
+
+    # --- commands ----------------------------------------------------------------------------------
+    def _begin(self, waiting: _Waiting) -> object:
+        """Start carrying out a command; its answer, or _PENDING."""
+        command = waiting.command
+        if isinstance(command, Chosen):
+            self._announce(command)
+            return None
+        if isinstance(command, Move):
+            state = self._state
+            self._before = {m.joint: int(m.motions) for m in state.segmentations} if state is not None else {}
+            goal = MoveJoints.Goal(names=list(command.targets), positions=list(command.targets.values()),
+                                   max_velocity=float(self._param('max_velocity')))
+            waiting.future = self._move.send_goal_async(goal)
+            waiting.deadline = self.get_clock().now() + Duration(seconds=float(self._param('motion_timeout')))
+            return _PENDING
+        if isinstance(command, Record):
+            for observation in command.observations:
+                self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
+            waiting.published = time.monotonic()
+            waiting.keys = frozenset(o.to_json() for o in command.observations)
+            waiting.epoch = self._state.epoch if self._state is not None else -1
+            self._state_asked = 0.0
+            self._report(command)
+        return self._work(waiting)
+
+    def _work(self, waiting: _Waiting) -> object:
+        """Progress of the command in flight: its answer, or _PENDING."""
+        command = waiting.command
+        if isinstance(command, Move):
+            return self._moving(waiting, command)
+        if isinstance(command, Query):
+            return self._querying(waiting, command)
+        state = self._refresh_state()
+        if state is None:
+            return _PENDING
+        if isinstance(command, Decide):
+            return self._belief(state)
+        if isinstance(command, Learn):
+            return self._learned(waiting, command, state)
+        if isinstance(command, Record):
+            return self._recorded(waiting, command, state)
+        raise StopNode(1, f'the explorer sent an unknown command {command!r}')
+
+    def _announce(self, command: Chosen) -> None:
+        action = command.action
+        msg = ExplorationAction(step=command.step, strategy=self.settings.strategy, names=list(action.target),
+                                target=list(action.target.values()), query_joint=action.query_joint,
+                                score=float(action.score))
         msg.header.stamp = self.get_clock().now().to_msg()
         self._action_pub.publish(msg)
-        self.get_logger().info(
-            f'step {step.number}: move {", ".join(f"{n} to {action.target[n]:.4f}" for n in action.moved) or "nothing"}'
-            f', query {action.query_joint} (score {action.score:.4f})')
-        if not action.moved:
-            self._enter('querying')
-            self._advance()
-            return
-        goal = MoveJoints.Goal(names=list(action.moved), positions=[action.target[n] for n in action.moved],
-                               max_velocity=float(self._param('max_velocity')))
-        step.goal = self._move.send_goal_async(goal)
-        step.deadline = time.monotonic() + float(self._param('motion_timeout'))
-        self._enter('moving')
+        moves = ', '.join(f'{n} to {action.target[n]:.4f}' for n in action.moved) or 'nothing'
+        self.get_logger().info(f'step {command.step}: move {moves}, query {action.query_joint} '
+                               f'(score {action.score:.4f})')
 
-    def _do_moving(self) -> None:
-        step = self._step
-        outcome = self._motion_outcome(step, f'step {step.number}')
-        if outcome is None:
-            return
-        if outcome == BLOCKED and step.action is not None and len(step.action.moved) == 1 and step.start is not None:
-            # a one-joint motion that failed shows that joint locked where it started (as the batch experiment does)
-            self._publish_observation(failed_motion_observation(
-                step.number, step.action.moved[0], {name: step.start[name] for name in self.world.names}))
-        self._enter('querying')
-        self._advance()
-
-    # --- the initial sweep -----------------------------------------------------------------------
-    def _start_sweep(self) -> None:
-        """Queue every joint to its upper limit and back to its start, in world order."""
-        self._sweep = []
-        for joint in self.world.joints:
-            self._sweep += [_SweepLeg(joint.name, joint.upper, True),
-                            _SweepLeg(joint.name, self._config[joint.name], False)]
-        self.get_logger().info(f'initial sweep of {", ".join(self.world.names)}')
-        self._enter('sweeping')
-        self._send_sweep_leg()
-
-    def _send_sweep_leg(self) -> None:
-        leg, step = self._sweep[0], self._step
-        step.start = dict(self._config)
-        step.samples = {name: seg.samples for name, seg in self._segmentations.items()}
-        goal = MoveJoints.Goal(names=[leg.joint], positions=[leg.target],
-                               max_velocity=float(self._param('max_velocity')))
-        step.goal, step.result = self._move.send_goal_async(goal), None
-        step.deadline = time.monotonic() + float(self._param('motion_timeout'))
-
-    def _do_sweeping(self) -> None:
-        step, leg = self._step, self._sweep[0]
-        outcome = self._motion_outcome(step, f'sweep of {leg.joint}')
-        if outcome is None:
-            return
-        self._sweep.pop(0)
-        if leg.first and outcome != ABORTED and step.start is not None:
-            start = {name: step.start[name] for name in self.world.names}
-            self._publish_observation(sweep_observation(leg.joint, outcome == REACHED, start))
-            self.get_logger().info(f'sweep: {leg.joint} {"moves" if outcome == REACHED else "is locked"} at the start')
-        if leg.first and outcome != REACHED:
-            self._sweep.pop(0)  # it did not get away: nothing to bring back
-        self._await_segments(step, dict(self._config))
-        if self._sweep:
-            self._send_sweep_leg()
-            return
-        self._step = _Step(0)
-        self._enter('syncing')
-
-    def _motion_outcome(self, step: _Step, what: str) -> str | None:
-        """REACHED, BLOCKED (the server could not reach the target) or ABORTED (rejected, timed out,
-        no result: no evidence either way) for the goal in flight; None while it runs."""
-        if time.monotonic() > step.deadline:
-            self.get_logger().warning(f'{what}: not finished after {float(self._param("motion_timeout")):g} s; '
-                                      'cancelling it')
-            if step.goal is not None and step.goal.done() and step.goal.result() is not None:
-                step.goal.result().cancel_goal_async()
-            return ABORTED
-        if step.result is None:
-            if step.goal is None or not step.goal.done():
-                return None
-            handle = step.goal.result()
+    def _moving(self, waiting: _Waiting, command: Move) -> object:
+        what = f'step {command.step}' if not command.sweep else f'sweep of {", ".join(command.targets)}'
+        if waiting.result is None:
+            if waiting.future is None or not waiting.future.done():
+                return _PENDING
+            handle = waiting.future.result()
             if handle is None or not handle.accepted:
-                self.get_logger().warning(f'{what}: motion goal rejected')
-                return ABORTED
-            step.result = handle.get_result_async()
-        if not step.result.done():
+                self.get_logger().warning(f'{what}: the motion goal was rejected by {self._move_name}')
+                return self._moved(command, MotionOutcome.REJECTED_INVALID, 'goal rejected by the server')
+            waiting.result = handle.get_result_async()
+        if not waiting.result.done():
+            if waiting.deadline is not None and self.get_clock().now() > waiting.deadline:
+                self.get_logger().warning(f'{what}: not finished after {float(self._param("motion_timeout")):g} s; '
+                                          'cancelling it (timed out: no evidence)')
+                handle = waiting.future.result() if waiting.future is not None else None
+                if handle is not None:
+                    handle.cancel_goal_async()
+                return self._moved(command, MotionOutcome.TIMED_OUT, 'timed out')
+            return _PENDING
+        wrapped = waiting.result.result()
+        if wrapped is None:
+            return self._moved(command, MotionOutcome.TIMED_OUT, 'no result')
+        result = wrapped.result
+        if wrapped.status == GoalStatus.STATUS_CANCELED:
+            outcome = MotionOutcome.CANCELLED
+        elif wrapped.status in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
+            try:
+                outcome = MotionOutcome(int(result.outcome))
+            except ValueError:
+                outcome = MotionOutcome.REJECTED_INVALID
+            if wrapped.status == GoalStatus.STATUS_SUCCEEDED and outcome is not MotionOutcome.REACHED:
+                outcome = MotionOutcome.REJECTED_INVALID
+        else:
+            outcome = MotionOutcome.TIMED_OUT
+        if len(result.achieved) == len(command.targets):
+            for name, position in zip(command.targets, result.achieved):
+                if math.isfinite(position):
+                    self._config[name] = float(position)
+        if outcome is not MotionOutcome.REACHED:
+            self.get_logger().info(f'{what}: {outcome.name.lower()}' + (f' ({result.message})' if result.message
+                                                                      else ''))
+        return self._moved(command, outcome, result.message)
+
+    def _moved(self, command: Move, outcome: MotionOutcome, message: str) -> MoveResult:
+        if not outcome.is_evidence and outcome is not MotionOutcome.REACHED:
+            self.get_logger().warning(f'motion of {", ".join(command.targets)}: {outcome.name.lower()} '
+                                      f'({message}); no observation is made of it')
+        return MoveResult(outcome, self._configuration(), message)
+
+    def _learned(self, waiting: _Waiting, command: Learn, state: GetBeliefState.Response) -> object:
+        motions = {m.joint: int(m.motions) for m in state.segmentations}
+        if not state.use_changepoints:
             return None
-        wrapped = step.result.result()
-        result = wrapped.result if wrapped is not None else None
-        if result is None:
-            return ABORTED
-        if not result.reached:
-            self.get_logger().info(f'{what}: target not reached' + (f' ({result.message})' if result.message else ''))
-        return REACHED if result.reached else BLOCKED
+        missing = [j for j in command.joints if motions.get(j, 0) <= self._before.get(j, 0)]
+        if not missing:
+            return None
+        if time.monotonic() - waiting.since > float(self._param('learn_timeout')):
+            self.get_logger().warning(f'no new borders of {", ".join(missing)} from cpd_node within '
+                                      f'{float(self._param("learn_timeout")):g} s; going on without them')
+            return None
+        return _PENDING
 
-    def _do_querying(self) -> None:
-        step = self._step
+    def _querying(self, waiting: _Waiting, command: Query) -> object:
         now = time.monotonic()
-        if step.query is None:
-            if now < step.retry_at:
-                return
-            step.attempts += 1
-            step.query = self._oracle.call_async(QueryLockingState.Request(joint=step.action.query_joint))
-            step.deadline = now + float(self._param('oracle_timeout'))
-            return
-        if not step.query.done():
-            if now <= step.deadline:
-                return
-            self._oracle.remove_pending_request(step.query)
-            self._oracle_failed(f'no answer within {float(self._param("oracle_timeout")):g} s')
-            return
-        answer = step.query.result()
+        if waiting.future is None:
+            if now < waiting.retry_at:
+                return _PENDING
+            waiting.attempts += 1
+            waiting.future = self._oracle.call_async(QueryLockingState.Request(joint=command.joint))
+            waiting.retry_at = now + float(self._param('oracle_timeout'))
+            return _PENDING
+        if not waiting.future.done():
+            if now <= waiting.retry_at:
+                return _PENDING
+            self._oracle.remove_pending_request(waiting.future)
+            return self._oracle_failed(waiting, command, f'no answer within {float(self._param("oracle_timeout")):g} s')
+        answer = waiting.future.result()
         if answer is None or not answer.success:
-            self._oracle_failed(answer.message if answer is not None else 'the call failed')
-            return
-        self._observe(answer)
-
-    def _oracle_failed(self, reason: str) -> None:
-        step = self._step
-        attempts = int(self._param('oracle_attempts'))
-        step.query = None
-        if step.attempts < attempts:
-            self.get_logger().warning(f'step {step.number}: oracle attempt {step.attempts} of {attempts} failed: '
-                                      f'{reason}; asking again')
-            step.retry_at = time.monotonic() + 1.0
-            return
-        self.get_logger().error(f'step {step.number}: skipped, the oracle did not answer after {attempts} '
-                                f'attempts ({reason}); no observation is published')
-        self._next_step()
-
-    def _observe(self, answer: QueryLockingState.Response) -> None:
-        step = self._step
-        positions = dict(self._config)
+            return self._oracle_failed(waiting, command, answer.message if answer is not None else 'the call failed')
+        positions = self._configuration()
         if len(answer.names) == len(answer.positions):
             positions.update({n: float(p) for n, p in zip(answer.names, answer.positions)
                               if n in self.world.names and math.isfinite(p)})
-        configuration = {name: positions[name] for name in self.world.names}
-        observation = Observation(step.number, step.action.query_joint, bool(answer.locked), configuration,
-                                  str(self._param('source')))
-        self._await_segments(step, configuration)
-        self._publish_observation(observation)
-        self.get_logger().info(
-            f'step {step.number}: {observation.joint} is {"locked" if observation.locked else "unlocked"}; '
-            f'observation published {time.monotonic() - step.chosen_at:.3f} s after the action was chosen')
-        self._next_step()
+        return QueryResult(bool(answer.locked), positions)
 
-    def _publish_observation(self, observation: Observation) -> None:
-        self._belief.add(observation)
-        self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
+    def _oracle_failed(self, waiting: _Waiting, command: Query, reason: str) -> object:
+        attempts = int(self._param('oracle_attempts'))
+        waiting.future = None
+        if waiting.attempts < attempts:
+            self.get_logger().warning(f'step {command.step}: oracle attempt {waiting.attempts} of {attempts} '
+                                      f'failed: {reason}; asking again')
+            waiting.retry_at = time.monotonic() + 1.0
+            return _PENDING
+        self.get_logger().error(f'step {command.step}: the oracle did not answer after {attempts} attempts '
+                                f'({reason}); no observation of {command.joint}')
+        return None
 
-    def _await_segments(self, step: _Step, reached: dict[str, float]) -> None:
-        """Before the next choice, wait for cpd_node's update of every joint that moved more than two bins."""
-        wait = float(self._param('segments_wait'))
-        if not self._belief.use_changepoints or wait <= 0.0 or step.start is None or step.samples is None:
-            return
-        for name in self.world.names:
-            if abs(reached[name] - step.start[name]) <= 2.0 * self._belief.segmentation(name).bin_width:
+    def _recorded(self, waiting: _Waiting, command: Record, state: GetBeliefState.Response) -> object:
+        if waiting.epoch >= 0 and state.epoch != waiting.epoch:
+            self.get_logger().warning('the observation log was reset: going on from the new log')
+            return None
+        held = set()
+        for msg in state.observations:
+            try:
+                held.add(observation_from_msg(msg).to_json())
+            except ConversionError:
                 continue
-            before = step.samples.get(name, 0)
-            current = self._segmentations[name].samples if name in self._segmentations else 0
-            if current <= before:
-                self._awaiting[name] = before
-        self._awaiting_until = time.monotonic() + wait
+        missing = waiting.keys - held
+        if not missing:
+            return None
+        if time.monotonic() - waiting.published > REPUBLISH_AFTER:
+            self.get_logger().warning(f'belief_node does not hold {len(missing)} observations of step '
+                                      f'{_step(command)} yet: publishing them again')
+            for observation in command.observations:
+                if observation.to_json() in missing:
+                    self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
+            waiting.published = time.monotonic()
+        return _PENDING
 
-    def _next_step(self) -> None:
-        self._step = _Step(self._step.number + 1)
-        self._enter('syncing')
-        self._advance()
+    def _report(self, command: Record) -> None:
+        for observation in command.observations:
+            self.get_logger().info(f'step {observation.step}: {observation.joint} is '
+                                   f'{"locked" if observation.locked else "unlocked"} ({observation.source})')
 
-    def _do_done(self) -> None:
-        if self._step.number < int(self._param('max_actions')):
-            self._enter('syncing')  # max_actions was raised while idle
+
+def _step(command: Record) -> int:
+    return command.report.step if command.report is not None else 0
+
+
+class _Pending:
+    """The answer of a command still in flight."""
+
+
+_PENDING = _Pending()
+
 
 def main(args: list[str] | None = None) -> int:
     """Run the explorer until it has done max_actions steps (or Ctrl-C)."""
     return spin_node('maxce_node', MaxceNode, args)
+

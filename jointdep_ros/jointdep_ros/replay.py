@@ -35,8 +35,8 @@ from jointdep_ros.bag.errors import BagError
 from jointdep_ros.bag.player import BagPlayer
 from jointdep_ros.bag.reader import BagMessage, BagReader, absolute_topic
 from jointdep_ros.conversions import belief_from_msg, segmentation_from_msg
-from jointdep_ros.graph import ProcessGraph
-from jointdep_ros.qos import BELIEF_HISTORY, sensor_qos, state_qos
+from jointdep_node.processes import ProcessGroup
+from jointdep_node.qos import BELIEF_HISTORY, sensor_qos, state_qos
 
 __all__ = ['BELIEF', 'DEFAULT_RATE', 'OBSERVATIONS', 'SEGMENTS', 'SENSOR_TOPICS', 'WORLD_KEY', 'RecordedRun',
            'Replay', 'ReplayError', 'ReplayResult', 'describe', 'read_recorded', 'world_of_bag']
@@ -236,7 +236,7 @@ class Replay:
         self.use_changepoints = use_changepoints
         self.timeout = timeout if timeout is not None else self.duration / rate + 120.0
         self.sync_timeout = sync_timeout
-        self.graph = ProcessGraph(run_dir)
+        self.graph = ProcessGroup(run_dir)
         self._listener: _Listener | None = None
         self._deadline = math.inf
         self._synced = use_changepoints and bool(self.recorded.segment_stamps)
@@ -263,10 +263,10 @@ class Replay:
             raise ReplayError(f'{log}: the run folder already holds an observation log; choose a new folder')
         try:
             if self.use_changepoints:
-                self.graph.start(PACKAGE, 'cpd_node', {'world': str(world_file)})
-            self.graph.start(PACKAGE, 'belief_node', {
+                self.graph.start_node(PACKAGE, 'cpd_node', {'world': str(world_file)})
+            self.graph.start_node(PACKAGE, 'belief_node', {
                 'world': str(world_file), 'log': str(log), 'use_changepoints': self.use_changepoints})
-        except JointdepError as exc:
+        except (JointdepError, LookupError, OSError) as exc:
             raise ReplayError(str(exc)) from exc
 
     def _check_nodes(self) -> None:

@@ -1,147 +1,179 @@
-"""fake_pr2: the simulated robot in real time: joint states, the wrist F/T stream, MoveJoints, ground truth.
+"""fake_pr2: the simulated robot: joint states, the wrist F/T stream, MoveJoints, ground truth, and /clock.
 
-Physics runs in a timer every `physics_period` seconds, as many 1 kHz steps as wall time asks for,
-and every sample of the batch is published on the wrench topic (stamped with its own simulated
-time), so the stream keeps its rate while Python only wakes up at 100 Hz. Goals and services run
-in a reentrant callback group on a multi-threaded executor; one lock guards the simulation.
+Physics runs in whole joint-state periods (ticks, see ticks.py) from a wall-clock timer: `rate` ticks'
+worth of simulated time per second of wall time (1 = real time, as on a robot; 10 = ten times faster),
+and /clock carries the simulated time, so every node started with `use_sim_time` runs on it. The
+wrench samples of every physics step are published, stamped with their own simulated time, whenever
+someone subscribes to the wrench topic. Goals and services run in a reentrant callback group on a
+multi-threaded executor; one lock guards the simulation, and motions start only between ticks.
 
-MoveJoints: every goal is accepted (an action rejection carries no text). A goal with an unknown
-joint, a target outside the limits, names and positions of different lengths or a repeated joint
-is then aborted at once with `reached = false` and a `message` naming the problem, which is what a
-client reads. Only one motion runs at a time: a goal arriving during another one is aborted with
-a message saying so. Cancelling stops the joint where it is (result: canceled, reached = false).
+MoveJoints: every goal is accepted (an action rejection carries no text), and the result's `outcome`
+says what happened: REJECTED_INVALID (unknown joint, lengths differ, a repeated joint, non-finite),
+REJECTED_LIMITS (a target outside the limits), REJECTED_BUSY (another motion in progress) abort at once
+without moving; BLOCKED (a joint held by a lock did not reach its target), REACHED, or CANCELLED (the
+joint stops where it is).
+
+With `state_file`, the configuration is saved after every motion and restored at start, so a restarted
+fake_pr2 does not teleport the furniture back to its limits.
 
 Signs: the wrench is the one the hand applies to the grasped part, in `wrench_frame`; the effort on
-/joint_states is that wrench projected on the driven joint (0 for the others).
+joint_states is that wrench projected on the driven joint (0 for the others).
 """
 
 from __future__ import annotations
 
+import json
 import math
-import sys
 import threading
 import time
-from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
-import rclpy
 from geometry_msgs.msg import WrenchStamped
-from jointdep_core.errors import JointdepError
 from jointdep_core.world import load_world
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
+from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
+from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
+from jointdep_sim.pr2_fake import PR2_PARAMETERS, Pr2Fake
 from jointdep_sim.simulation import Simulation, WrenchSamples
+from jointdep_sim.ticks import Ticker, idle_every
 
 __all__ = ['PARAMETERS', 'FakePr2', 'main']
 
-_MAX_BATCH = 0.1    # at most this much simulated time per physics tick [s]; more is dropped as lag
-
-# name -> (default, description, read-only). Noise and bias may change while running.
-PARAMETERS: dict[str, tuple[Any, str, bool]] = {
-    'world': ('pr2_cabinet', 'built-in world name or path of a world YAML file', True),
-    'seed': (0, 'seed of the sensor noise', True),
-    'joint_states_topic': ('/joint_states', 'sensor_msgs/JointState of the furniture joints', True),
-    'wrench_topic': ('/ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor', True),
-    'wrench_frame': ('r_wrist_roll_link', 'frame_id of the wrench', True),
-    'move_action': ('/fake_pr2/move_joints', 'jointdep_msgs/action/MoveJoints served', True),
-    'locking_state_service': ('/fake_pr2/locking_state', 'jointdep_msgs/srv/QueryLockingState served', True),
-    'joint_state_rate': (100.0, 'joint state messages per second [Hz]', True),
-    'wrench_rate': (1000.0, 'wrench messages per second [Hz], at most the physics rate', True),
-    'feedback_rate': (10.0, 'MoveJoints feedback messages per second [Hz]', True),
-    'time_step': (0.001, 'physics time step [s]', True),
-    'physics_period': (0.01, 'wall time between physics batches [s]', True),
-    'force_limit': (40.0, "the arm's force limit on prismatic joints [N]", True),
-    'torque_limit': (4.0, "the arm's torque limit on revolute joints [N m]", True),
-    'force_noise': (0.05, 'standard deviation of each force component [N]', False),
-    'torque_noise': (0.002, 'standard deviation of each torque component [N m]', False),
-    'force_bias': ([0.0, 0.0, 0.0], 'constant offset of the force [N]', False),
-    'torque_bias': ([0.0, 0.0, 0.0], 'constant offset of the torque [N m]', False),
-}
-_NOISE = ('force_noise', 'torque_noise', 'force_bias', 'torque_bias')
-_RATES = ('joint_state_rate', 'wrench_rate', 'feedback_rate', 'time_step', 'physics_period',
-          'force_limit', 'torque_limit')
+# Publisher histories: reliable readers that fall behind (1 kHz of joint states at 10 x real time) must
+# not lose samples, so the writer keeps several seconds of wall time of each stream.
+JOINT_STATE_DEPTH = 5000
+WRENCH_DEPTH = 20000
+_MAX_TICKS = 200     # at most this many ticks per timer callback, so goals and queries are served in between
+_OUTCOME = MoveJoints.Result
 
 
-def _problem(name: str, value: Any) -> str | None:
-    """Why `value` is not acceptable for parameter `name`, or None."""
-    if name in _RATES or name in ('force_noise', 'torque_noise'):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            return 'need a finite number'
-        if value < 0.0 or (name in _RATES and value == 0.0):
-            return 'need a value > 0' if name in _RATES else 'need a value >= 0'
-    if name in ('force_bias', 'torque_bias'):
-        if len(value) != 3 or not all(math.isfinite(v) for v in value):
-            return 'need three finite numbers'
-    if name.endswith(('_topic', '_action', '_service')) and not str(value).startswith('/'):
-        return 'need an absolute name starting with /'
+def _triple(value: Any) -> str | None:
+    """Three finite numbers."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or any(finite(v) for v in value):
+        return 'need three finite numbers'
     return None
 
 
+# Every parameter, with its default and check. Noise and bias may change while running.
+PARAMETERS: dict[str, Spec] = {
+    'world': Spec('pr2_cabinet', 'built-in world name or path of a world YAML file', non_empty, read_only=True),
+    'seed': Spec(0, 'seed of the sensor noise', read_only=True),
+    'rate': Spec(1.0, 'simulated seconds per wall second (1: real time; 10: ten times faster)', positive,
+                 read_only=True),
+    'joint_states_topic': Spec('joint_states', 'sensor_msgs/JointState of the furniture joints', topic_name,
+                               read_only=True),
+    'wrench_topic': Spec('ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
+                         read_only=True),
+    'wrench_frame': Spec('r_wrist_roll_link', 'frame_id of the wrench', non_empty, read_only=True),
+    'move_action': Spec('fake_pr2/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
+                        read_only=True),
+    'locking_state_service': Spec('fake_pr2/locking_state', 'jointdep_msgs/srv/QueryLockingState served',
+                                  topic_name, read_only=True),
+    'state_file': Spec('', 'JSON file the configuration is saved to after every motion and restored from at '
+                       'start ("": start at the lower limits)', read_only=True),
+    'idle_state_rate': Spec(100.0, 'joint state messages per simulated second while no motion runs [Hz]: 100 (every '
+                            'tick, as a PR2) or a divisor of it; 10 keeps fast simulations cheap for subscribers',
+                            positive, read_only=True),
+    'feedback_rate': Spec(10.0, 'MoveJoints feedback messages per wall second [Hz]', positive, read_only=True),
+    'physics_period': Spec(0.01, 'wall time between physics batches [s]', positive, read_only=True),
+    'clock_period': Spec(0.02, 'wall time between /clock messages [s] (every node with use_sim_time reads them)',
+                         positive, read_only=True),
+    'force_limit': Spec(40.0, "the arm's force limit on prismatic joints [N]", positive, read_only=True),
+    'torque_limit': Spec(4.0, "the arm's torque limit on revolute joints [N m]", positive, read_only=True),
+    'force_noise': Spec(0.05, 'standard deviation of each force component [N]', at_least(0.0)),
+    'torque_noise': Spec(0.002, 'standard deviation of each torque component [N m]', at_least(0.0)),
+    'force_bias': Spec([0.0, 0.0, 0.0], 'constant offset of the force [N]', _triple),
+    'torque_bias': Spec([0.0, 0.0, 0.0], 'constant offset of the torque [N m]', _triple),
+    **PR2_PARAMETERS,    # robot: gripper | pr2 (the whole PR2, see pr2_fake.py) and the PR2's own topics
+}
+_NOISE = ('force_noise', 'torque_noise', 'force_bias', 'torque_bias')
+
+
 class FakePr2(Node):
-    """The simulated PR2 and furniture of one world, in real time."""
+    """The simulated PR2 and furniture of one world, at `rate` times real time."""
 
     def __init__(self) -> None:
         super().__init__('fake_pr2')
+        values = declare_all(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set)
-        for name, (default, description, read_only) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description,
-                                                                      read_only=read_only))
-        values = {name: self.get_parameter(name).value for name in PARAMETERS}
-        for name, value in values.items():
-            problem = _problem(name, value)
-            if problem is not None:
-                raise SimulationError(f'parameter {name}={value!r}: {problem}')
-        if values['wrench_rate'] * values['time_step'] > 1.0 + 1e-9:
-            raise SimulationError(f"parameter wrench_rate={values['wrench_rate']}: above the physics rate "
-                                  f"{1.0 / values['time_step']:g} Hz")
         world = load_world(values['world'])
-        self._sim = Simulation(world, seed=values['seed'], time_step=values['time_step'],
-                               force_noise=values['force_noise'], torque_noise=values['torque_noise'],
-                               force_bias=values['force_bias'], torque_bias=values['torque_bias'],
-                               force_limit=values['force_limit'], torque_limit=values['torque_limit'])
+        self._state_file = Path(values['state_file']).expanduser() if values['state_file'] else None
+        start = self._restored(world.names)
         self._lock = threading.Lock()
+        self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, start) if values['robot'] == 'pr2' else None
+        if self._pr2 is not None:
+            self._sim, self._ticker = self._pr2.simulation, self._pr2.ticker   # type: ignore[assignment]
+        else:
+            self._sim = Simulation(world, seed=values['seed'], force_noise=values['force_noise'],
+                                   torque_noise=values['torque_noise'], force_bias=values['force_bias'],
+                                   torque_bias=values['torque_bias'], force_limit=values['force_limit'],
+                                   torque_limit=values['torque_limit'], configuration=start)
+            self._ticker = Ticker(self._sim, idle_every=idle_every(float(values['idle_state_rate'])))
         self._closed = False
         self._frame = values['wrench_frame']
-        self._dt = values['time_step']
-        self._every = max(1, round(1.0 / (values['wrench_rate'] * self._dt)))
-        self._state_period = 1.0 / values['joint_state_rate']
-        self._feedback_period = 1.0 / values['feedback_rate']
-        self._next_state = self._state_period
+        self._rate = float(values['rate'])
+        self._feedback_period = 1.0 / float(values['feedback_rate'])
         self._done: threading.Event | None = None
-        self._lagged = 0
-        self._joint_states = self.create_publisher(JointState, values['joint_states_topic'], 10)
-        self._wrenches = self.create_publisher(WrenchStamped, values['wrench_topic'], 100)
+        self._epoch_ns = self.get_clock().now().nanoseconds   # simulated time 0 is the wall time at start
+        self._joint_states = self.create_publisher(JointState, values['joint_states_topic'], JOINT_STATE_DEPTH)
+        self._wrenches = self.create_publisher(WrenchStamped, values['wrench_topic'], WRENCH_DEPTH)
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=10,
+                                                                          reliability=ReliabilityPolicy.BEST_EFFORT))
         group = ReentrantCallbackGroup()
         self._server = ActionServer(self, MoveJoints, values['move_action'], self._execute,
                                     goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                     cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         self.create_service(QueryLockingState, values['locking_state_service'], self._on_query,
                             callback_group=group)
-        self._epoch_ns = self.get_clock().now().nanoseconds
-        self._start = time.monotonic()
-        self.create_timer(values['physics_period'], self._tick, callback_group=MutuallyExclusiveCallbackGroup())
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._started = time.monotonic()
+        self._ticks = 0
+        self._clock_period = float(values['clock_period'])
+        self._clock_sent = -math.inf
+        self.create_timer(float(values['physics_period']), self._tick, callback_group=MutuallyExclusiveCallbackGroup(),
+                          clock=self._wall)
         self.get_logger().info(
-            f"world {world.name} ({len(world.names)} joints) in real time: {values['joint_states_topic']} at "
-            f"{values['joint_state_rate']:g} Hz, {values['wrench_topic']} at {values['wrench_rate']:g} Hz; "
-            f"serving {values['move_action']} and {values['locking_state_service']}")
+            f"world {world.name} ({len(world.names)} joints) at {self._rate:g} x real time"
+            f"{' from ' + str(self._state_file) if start else ''}: publishing {self._joint_states.topic_name} "
+            f"at 100 Hz, {self._wrenches.topic_name} at 1 kHz and /clock; serving {values['move_action']} and "
+            f"{values['locking_state_service']}")
 
-    def _on_set(self, params: Sequence[Parameter]) -> SetParametersResult:
-        """Check every set; noise and bias take effect at once."""
-        for param in params:
-            problem = _problem(param.name, param.value)
-            if problem is not None:
-                return SetParametersResult(successful=False, reason=f'{param.name}={param.value!r}: {problem}')
+    def _restored(self, names: tuple[str, ...]) -> dict[str, float] | None:
+        """The configuration saved by an earlier run, or None; SimulationError if the file is unusable."""
+        if self._state_file is None or not self._state_file.exists():
+            return None
+        try:
+            saved = json.loads(self._state_file.read_text(encoding='utf-8'))
+            config = {name: float(saved[name]) for name in names}
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise SimulationError(f'state_file {self._state_file}: cannot restore the configuration: {exc!r}; '
+                                  'remove it to start at the lower limits') from exc
+        return config
+
+    def _save(self, config: dict[str, float]) -> None:
+        """Write the configuration atomically to the state file, if there is one."""
+        if self._state_file is None:
+            return
+        partial = self._state_file.with_suffix('.tmp')
+        partial.write_text(json.dumps(config), encoding='utf-8')
+        partial.replace(self._state_file)
+
+    def _on_set(self, params: list[Any]) -> Any:
+        """Noise and bias take effect at once (declare_all has checked the values)."""
+        from rcl_interfaces.msg import SetParametersResult
+
         noise = {param.name: param.value for param in params if param.name in _NOISE}
         if noise and hasattr(self, '_sim'):
             current = {name: self.get_parameter(name).value for name in _NOISE}
@@ -151,86 +183,107 @@ class FakePr2(Node):
                                        for name, value in current.items()})
         return SetParametersResult(successful=True)
 
-    # ------------------------------------------------------------------ real-time physics
+    # ------------------------------------------------------------------ physics and time
 
     def _tick(self) -> None:
-        """Step the physics up to wall time and publish what it measured."""
-        due = int((time.monotonic() - self._start) / self._dt) - round(self._sim.time / self._dt)
-        cap = int(_MAX_BATCH / self._dt)
-        if due > cap:
-            self._lagged += due - cap
-            self._start += (due - cap) * self._dt
-            self.get_logger().warning(f'physics behind wall time: dropped {self._lagged} steps so far',
-                                      throttle_duration_sec=5.0)
-            due = cap
-        while due > 0:
+        """Step the physics up to `rate` x the wall time elapsed and publish what it measured, then /clock."""
+        due = int((time.monotonic() - self._started) * self._rate / self._ticker.period) - self._ticks
+        if due > _MAX_TICKS:
+            # behind: simulated time runs slower than asked; nothing is dropped
+            self._started += (due - _MAX_TICKS) * self._ticker.period / self._rate
+            due = _MAX_TICKS
+        wrench = self._wrenches.get_subscription_count() > 0
+        for _ in range(due):
             with self._lock:
                 if self._closed:
                     return
-                # up to the next joint state time, so a late tick still publishes every state
-                count = min(due, max(1, math.ceil((self._next_state - self._sim.time) / self._dt - 1e-6)))
-                samples = self._sim.step(count)
-                publish_state = self._sim.time >= self._next_state - 1e-9
-                if publish_state:
-                    self._next_state += self._state_period
-                    positions, velocities, efforts = self._sim.joint_states()
+                tick = self._ticker.tick()
+                self._ticks += 1
                 finished = self._done is not None and not self._sim.moving
-            due -= count
-            self._publish_wrenches(samples)
-            if publish_state:
+            if wrench:
+                self._publish_wrenches(tick.wrench)
+            if tick.publish:
                 state = JointState()
-                self._stamp(state.header, float(samples.t[-1]))
+                self._stamp(state.header, tick.t)
                 state.name = list(self._sim.names)
-                state.position, state.velocity = positions.tolist(), velocities.tolist()
-                state.effort = efforts.tolist()
+                state.position, state.velocity, state.effort = (tick.position.tolist(), tick.velocity.tolist(),
+                                                                tick.effort.tolist())
                 self._joint_states.publish(state)
+                if self._pr2 is not None:
+                    self._pr2.topics.publish_truth(tick.t)
             if finished and self._done is not None:
                 self._done.set()
+        now = time.monotonic()
+        if due and now - self._clock_sent >= self._clock_period:
+            self._clock_sent = now
+            clock = ClockMsg()
+            self._stamp(clock, self._sim.time)
+            self._clock_pub.publish(clock)
 
     def _publish_wrenches(self, samples: WrenchSamples) -> None:
-        """Publish the samples whose step number is a multiple of the wrench decimation."""
+        """Publish every sample of the tick."""
         message = WrenchStamped()
         message.header.frame_id = self._frame
         force, torque = message.wrench.force, message.wrench.torque
-        for k in range(-round(float(samples.t[0]) / self._dt) % self._every, len(samples), self._every):
+        for k in range(len(samples)):
             self._stamp(message.header, float(samples.t[k]))
             force.x, force.y, force.z = samples.force[k].tolist()
             torque.x, torque.y, torque.z = samples.torque[k].tolist()
             self._wrenches.publish(message)
 
-    def _stamp(self, header: Any, sim_time: float) -> None:
-        """Stamp `header` with the ROS time at simulated time `sim_time`."""
-        total = self._epoch_ns + int(round(sim_time * 1e9))
-        header.stamp.sec, header.stamp.nanosec = divmod(total, 1_000_000_000)
+    def _stamp(self, message: Any, sim_time: float) -> None:
+        """Stamp a header (or a Clock message) with the ROS time at simulated time `sim_time`."""
+        stamp = message.stamp if hasattr(message, 'stamp') else message.clock
+        stamp.sec, stamp.nanosec = divmod(self._epoch_ns + int(round(sim_time * 1e9)), 1_000_000_000)
 
     # ------------------------------------------------------------------ MoveJoints
 
+    def _check_goal(self, names: list[str], positions: list[float]) -> tuple[int, str] | None:
+        """(outcome, reason) of a goal that must not start, or None; call under the lock."""
+        if self._pr2 is not None:
+            return _OUTCOME.REJECTED_INVALID, self._pr2.goal_problem()
+        world = self._sim.world
+        if len(names) != len(positions):
+            return _OUTCOME.REJECTED_INVALID, f'names ({len(names)}) and positions ({len(positions)}) differ in length'
+        if len(set(names)) != len(names):
+            repeated = sorted(n for n in set(names) if names.count(n) > 1)
+            return _OUTCOME.REJECTED_INVALID, f'a joint is named twice: {", ".join(repeated)}'
+        unknown = [n for n in names if n not in world.names]
+        if unknown:
+            return _OUTCOME.REJECTED_INVALID, (f'unknown joint {unknown[0]!r}; known joints: '
+                                               f'{", ".join(world.names)}')
+        for name, target in zip(names, positions):
+            joint = world.joint(name)
+            if not math.isfinite(target):
+                return _OUTCOME.REJECTED_INVALID, f'target of {name} is not finite'
+            if not joint.lower - 1e-9 <= target <= joint.upper + 1e-9:
+                return _OUTCOME.REJECTED_LIMITS, (f'target {target:g} of {name} is outside its limits '
+                                                  f'[{joint.lower:g}, {joint.upper:g}]')
+        if self._done is not None:
+            return _OUTCOME.REJECTED_BUSY, 'another motion is in progress'
+        return None
+
     def _execute(self, goal: ServerGoalHandle) -> MoveJoints.Result:
-        """Carry out one goal; see the module docstring for what is aborted and why."""
+        """Carry out one goal; see the module docstring for its outcomes."""
         request = goal.request
         names, positions = list(request.names), list(request.positions)
-        problem = None
-        if len(names) != len(positions):
-            problem = f'names ({len(names)}) and positions ({len(positions)}) differ in length'
-        elif len(set(names)) != len(names):
-            problem = f'a joint is named twice: {", ".join(sorted(n for n in set(names) if names.count(n) > 1))}'
         done = threading.Event()
         with self._lock:
-            if problem is None and self._done is not None:
-                problem = 'another motion is in progress'
+            problem = self._check_goal(names, positions)
             if problem is None:
                 try:
                     self._sim.begin_move(dict(zip(names, positions, strict=True)),
                                          max_velocity=request.max_velocity or None)
                     self._done = done
                 except SimulationError as exc:
-                    problem = str(exc)
+                    problem = (_OUTCOME.REJECTED_INVALID, str(exc))
             config = self._sim.configuration()
         if problem is not None:
-            self.get_logger().warning(f'MoveJoints goal aborted: {problem}')
+            outcome, reason = problem
+            self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
             goal.abort()
-            return MoveJoints.Result(reached=False, achieved=[config.get(n, math.nan) for n in names],
-                                     message=problem)
+            return MoveJoints.Result(outcome=outcome, reached=False,
+                                     achieved=[config.get(n, math.nan) for n in names], message=reason)
         cancelled = False
         try:
             if not self._sim.moving:
@@ -246,21 +299,26 @@ class FakePr2(Node):
                 goal.publish_feedback(MoveJoints.Feedback(current=[config[n] for n in names]))
             with self._lock:
                 result = self._sim.result
+                config = self._sim.configuration()
         finally:
             with self._lock:
                 self._done = None
+        self._save(config)
         reached = result is not None and result.reached
-        achieved = result.configuration if result is not None else {}
         message = result.message if result is not None else 'no result'
         if cancelled:
             goal.canceled()
+            outcome = _OUTCOME.CANCELLED
         elif reached:
             goal.succeed()
+            outcome = _OUTCOME.REACHED
         else:
             goal.abort()
+            outcome = _OUTCOME.BLOCKED
         self.get_logger().info(f'MoveJoints {dict(zip(names, positions, strict=True))}: '
                                f'{"reached" if reached else "not reached"} {message}'.rstrip())
-        return MoveJoints.Result(reached=reached, achieved=[achieved[n] for n in names], message=message)
+        return MoveJoints.Result(outcome=outcome, reached=reached, achieved=[config[n] for n in names],
+                                 message=message)
 
     # ------------------------------------------------------------------ ground truth
 
@@ -274,8 +332,9 @@ class FakePr2(Node):
                 response.success = True
             except SimulationError as exc:
                 response.success, response.message = False, str(exc)
-        response.names = list(config)
-        response.positions = list(config.values())
+        if self._pr2 is None:      # robot pr2: only the locking state; the configuration is the robot's to feel
+            response.names = list(config)
+            response.positions = list(config.values())
         return response
 
     def destroy_node(self) -> None:
@@ -287,24 +346,6 @@ class FakePr2(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    """Run the node; a bad world file or parameter value is logged and the process exits with status 1."""
-    rclpy.init(args=args)
-    node: FakePr2 | None = None
-    executor = MultiThreadedExecutor(num_threads=4)
-    failed = False
-    try:
-        node = FakePr2()
-        rclpy.spin(node, executor=executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (JointdepError, InvalidParameterValueException) as exc:
-        rclpy.logging.get_logger('fake_pr2').error(str(exc))
-        failed = True
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if failed:
-        sys.exit(1)
+def main(args: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C; a bad world file or parameter value is logged and the exit status is 2."""
+    return spin_node('fake_pr2', FakePr2, args, threads=4)

@@ -115,7 +115,9 @@ class Simulation:
     at most half the effort limit); `linear_tolerance` [m] / `angular_tolerance` [rad] for a
     target to count as reached; the controller's `bandwidth` [rad/s]; `lock_force` with which a lock
     holds [N | N m]; `configuration`, start positions of some joints (others start at their lower
-    limit). Everything random comes from `numpy.random.default_rng(seed)`.
+    limit). Everything random comes from `numpy.random.default_rng`: seeded by `seed` at reset and by
+    (seed, motion number) at the start of every motion, so a motion feels the same however long the
+    robot idled before it.
     """
 
     def __init__(self, world: World, *, seed: int = 0, time_step: float = 1e-3,
@@ -171,6 +173,8 @@ class Simulation:
         """Rebuild the world at `configuration` (others at their lower limits), time 0, noise seeded by `seed`."""
         start = self._validated(configuration or {}, 'configuration')
         self.close()
+        self._seed = seed
+        self._motions = 0
         self._rng = np.random.default_rng(seed)
         self._steps = 0
         self._plan: _Plan | None = None
@@ -300,6 +304,9 @@ class Simulation:
         if max_velocity is not None and not (math.isfinite(max_velocity) and max_velocity > 0.0):
             raise SimulationError(f'max_velocity: need a finite value > 0 (or None), got {max_velocity!r}')
         self._result = None
+        # each motion's sensor noise depends only on (seed, motion number), not on how long the robot idled
+        self._rng = np.random.default_rng(np.random.SeedSequence([self._seed, self._motions]))
+        self._motions += 1
         self._plan = _Plan(list(checked.items()), max_velocity)
         self._next_drive()
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from jointdep_core.belief import Belief
-from jointdep_core.observations import Observation, failed_motion_observation
+from jointdep_core.explorer import Explorer, ExplorerSettings, Record
+from jointdep_core.ideal import IdealDriver
 from jointdep_core.segments import Segmentation
-from jointdep_core.strategies import choose_action
 from jointdep_core.world import World, load_world
 
 
@@ -25,26 +25,24 @@ def cabinet_belief(world: World) -> Belief:
 
 
 def explore(world: World, belief: Belief, seed: int, actions: int) -> list[tuple[str, float, dict[str, float]]]:
-    """Run MaxCE against the world's ground truth; a motion of a locked joint fails and is evidence too."""
-    rng = np.random.default_rng(seed)
-    config = {'drawer': 0.0, 'key': 0.0}
+    """Run the core Explorer (MaxCE, no sweep) against the world's ground truth: one history line per step."""
     history = []
-    for number in range(1, actions + 1):
-        action = choose_action(belief, config, strategy='maxce', rng=rng)
-        blocked = [joint for joint in action.moved if world.is_locked(joint, config)]
-        if blocked:
-            belief.add(failed_motion_observation(len(belief.observations), blocked[0], config))
-        else:
-            config = action.target
-        locked = world.is_locked(action.query_joint, config)
-        belief.add(Observation(len(belief.observations), action.query_joint, locked, config, 'sim'))
-        line = (f'action {number}: target drawer={action.target["drawer"]:.3f} m key={action.target["key"]:.3f} rad'
-                f'{" (motion failed: " + blocked[0] + " locked)" if blocked else ""}, query {action.query_joint} '
-                f'-> {"locked" if locked else "free"}, score {action.score:.4f}; '
-                f'P(drawer<-key)={belief.posterior("drawer")["key"]:.3f} '
-                f'P(key independent)={belief.posterior("key")["independent"]:.3f}')
+
+    def record(command: Record, current: Belief) -> None:
+        report = command.report
+        if report is None or report.action is None:
+            return
+        line = (f'action {report.step}: target drawer={report.action.target["drawer"]:.3f} m '
+                f'key={report.action.target["key"]:.3f} rad'
+                f'{" (motion failed: " + report.failed_motion + " locked)" if report.failed_motion else ""}, '
+                f'query {report.query} -> {"locked" if report.locked else "free"}, score {report.action.score:.4f}; '
+                f'P(drawer<-key)={current.posterior("drawer")["key"]:.3f} '
+                f'P(key independent)={current.posterior("key")["independent"]:.3f}')
         print(line)
-        history.append((line, belief.posterior('drawer')['key'], belief.posterior('key')))
+        history.append((line, current.posterior('drawer')['key'], current.posterior('key')))
+
+    settings = ExplorerSettings(actions=actions, seed=(seed,), sweep=False, learn_borders=False)
+    IdealDriver(world, belief, on_record=record).run(Explorer(world, settings))
     return history
 
 

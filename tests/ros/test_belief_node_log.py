@@ -14,9 +14,9 @@ from jointdep_core.belief import Belief
 from jointdep_core.observations import Observation, read_observation_log
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief, LockingObservation
-from jointdep_ros.cli.run import find_executable
+from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
-from jointdep_ros.qos import observation_qos, state_qos
+from jointdep_node.qos import observation_qos, state_qos
 from support import wait_until
 
 BELIEF_NODE = str(find_executable('jointdep_ros', 'belief_node'))

@@ -10,9 +10,9 @@ from jointdep_core.belief import Belief
 from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction
-from jointdep_ros.cli.run import find_executable
+from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import belief_from_msg
-from jointdep_ros.qos import ACTION_HISTORY, BELIEF_HISTORY, state_qos
+from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, state_qos
 from support import wait_until
 
 ACTIONS = 8

@@ -11,9 +11,9 @@ from sensor_msgs.msg import JointState
 
 from jointdep_core.segments import Segmentation
 from jointdep_msgs.msg import JointSegmentation
-from jointdep_ros.cli.run import find_executable
+from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import segmentation_from_msg
-from jointdep_ros.qos import state_qos
+from jointdep_node.qos import state_qos
 
 CPD = str(find_executable('jointdep_ros', 'cpd_node'))
 BAND = (1.27, 1.62)          # the pr2_cabinet key's feedback range

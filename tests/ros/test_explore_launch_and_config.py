@@ -12,7 +12,7 @@ import yaml
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
 
-from jointdep_ros.cli.run import find_executable
+from jointdep_node.processes import find_executable
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'jointdep_ros' / 'config'

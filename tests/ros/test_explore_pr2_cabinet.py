@@ -17,7 +17,8 @@ def _explore(processes, tmp_path: Path, strategy: str, seed: int, *extra: str) -
     out = tmp_path / f'{strategy}{seed}.json'
     proc = processes.start(['jointdep', 'explore', '--world', 'pr2_cabinet', '--strategy', strategy,
                             '--actions', '8', '--seed', str(seed), '--json', str(out),
-                            '--run-dir', str(tmp_path / f'{strategy}{seed}'), *extra], name=f'explore_{strategy}{seed}')
+                            '--rate', '10', '--run-dir', str(tmp_path / f'{strategy}{seed}{len(extra)}'), *extra],
+                           name=f'explore_{strategy}{seed}')
     assert wait_until(lambda: proc.poll() is not None, 240.0), processes.output(proc)
     assert proc.returncode == 0, processes.output(proc)
     return json.loads(out.read_text())
@@ -29,8 +30,8 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
     final = record['final']['belief']
     assert final['drawer']['key'] >= 0.9
     assert max(final['key'], key=final['key'].get) == 'independent'
-    assert record['truth'] == {'drawer': 'key', 'key': None}
-    assert [s['step'] for s in record['steps']] == list(range(8))
+    assert record['truth'] == {'drawer': 'key', 'key': 'independent'}
+    assert [s['step'] for s in record['steps']] == list(range(1, 9))
     assert record['final']['correct'] == 2 and record['final']['skipped_steps'] == []
     # every step's record is consistent: belief sums to one, the reached configuration is a full one
     for step in record['steps']:
@@ -47,7 +48,13 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
     sweep = [json.loads(line) for line in lines if json.loads(line)['source'] == 'sweep']
     assert [(o['joint'], o['locked']) for o in sweep] == [('drawer', True), ('key', False)]
     queries = [json.loads(line) for line in lines if json.loads(line)['source'] not in ('failed_motion', 'sweep')]
-    assert [o['step'] for o in queries] == list(range(8))
+    assert [o['step'] for o in queries] == list(range(1, 9))
+    assert {o['exploration'] for o in map(json.loads, lines)} == {record['exploration']}
+    # the learned borders are in the record: the key's feedback band [1.27, 1.62] is found at both ends
+    borders = record['borders']['key']
+    for end in (1.27, 1.62):
+        near = int((end - borders['lower']) / borders['bin_width'])
+        assert max(borders['border_probability'][near - 2:near + 3]) > 0.5
     assert [o['locked'] for o in queries] == [s['locked'] for s in record['steps']]
     failed = {json.loads(line)['step'] for line in lines if json.loads(line)['source'] == 'failed_motion'}
     assert failed == {s['step'] for s in record['steps'] if s['failed_motion']}

@@ -24,7 +24,7 @@ from jointdep_ros.bag import BagPlayer, BagReader, BagRecorder, PlayedMessage
 from jointdep_ros.bag.qos import qos_from_profile
 from jointdep_ros.bag.types import TypeResolver
 from jointdep_ros.conversions import observation_to_msg
-from jointdep_ros.qos import observation_qos
+from jointdep_node.qos import observation_qos
 from jointdep_ros.replay import WORLD_KEY
 from support import RosProbe
 

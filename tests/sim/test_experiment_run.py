@@ -12,14 +12,17 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from jointdep_core.belief import Belief
+from jointdep_core.explorer import Explorer, ExplorerSettings
 from jointdep_core.world import random_environment
 from jointdep_ros.cli import experiment as experiment_verb
 
-from jointdep_sim.experiment.configuration import STRATEGIES, parse_configurations
-from jointdep_sim.experiment.episode import sweep_environment, sweep_observations
+from jointdep_sim.experiment.configuration import STRATEGIES, parse_configurations, profile_seed
+from jointdep_sim.experiment.driver import SimulationDriver
 from jointdep_sim.experiment.errors import ExperimentError
 from jointdep_sim.experiment.runner import run_experiment
 from jointdep_sim.experiment.summary import markdown_table
+from jointdep_sim.simulation import Simulation
 
 ENVS = range(3)
 ACTIONS = 8
@@ -107,7 +110,8 @@ def test_resume_keeps_finished_episodes_and_runs_only_the_missing_ones(small_run
 def test_an_output_directory_of_another_run_is_refused(small_run: Path, tmp_path: Path) -> None:
     other = tmp_path / 'other'
     shutil.copytree(small_run, other)
-    with pytest.raises(ExperimentError, match=r"run\.json: holds a run with \{'seed': 0, 'actions': 8\}"):
+    with pytest.raises(ExperimentError, match=r"run\.json: holds a run with \{'seed': 0, 'actions': 8, 'world': "
+                                              r"'random', 'runner': 'batch'\}"):
         run_experiment(out=other, envs=ENVS, configurations=CONFIGURATIONS, seed=1, actions=ACTIONS, jobs=1)
 
 
@@ -133,22 +137,33 @@ def test_bad_run_settings_are_named(tmp_path: Path, settings: dict[str, Any], me
         run_experiment(**arguments)
 
 
-@pytest.mark.parametrize('env', [0, 1, 2])
-def test_sweep_moves_exactly_the_joints_unlocked_at_the_start(env: int) -> None:
-    world = random_environment(env)
+def test_sweep_line_names_exactly_the_joints_unlocked_at_the_start(small_run: Path) -> None:
+    for line in _lines(small_run / 'episodes.jsonl'):
+        if line['step'] == 0:
+            world = random_environment(line['env'])
+            start = {joint.name: joint.lower for joint in world.joints}
+            assert set(line['swept']) == {name for name in world.names if not world.is_locked(name, start)}
+
+
+def test_sweep_learns_borders_at_both_ends_of_every_free_window_of_a_swept_master() -> None:
+    world = random_environment(0)
+    simulation = Simulation(world, seed=profile_seed(0, 0))
+    belief = Belief(world)
+    settings = ExplorerSettings(actions=0, seed=(0,))
+    with simulation:
+        SimulationDriver(world, simulation, belief).run(Explorer(world, settings))
     start = {joint.name: joint.lower for joint in world.joints}
-    sweep = sweep_environment(env, seed=0)
-    assert set(sweep.swept) == {name for name in world.names if not world.is_locked(name, start)}
-    observations = sweep_observations(world.names, sweep.swept, start)
-    assert [o.locked for o in observations] == [world.is_locked(name, start) for name in world.names]
-    for name in sweep.swept:       # a key or handle sweep crosses its free window: borders near both ends
-        lock = next((lock for lock in world.locks if lock.master == name), None)
-        if lock is not None:
-            segmentation = sweep.segmentations[name]
-            for end in lock.free_when[0]:
-                if world.joint(name).lower < end < world.joint(name).upper:
-                    near = segmentation.bin_of(np.array([end - 0.035, end + 0.035]))
-                    assert segmentation.border_probability[near[0]:near[1] + 1].max() > 0.9
+    checked = 0
+    for lock in world.locks:
+        if world.is_locked(lock.master, start):
+            continue
+        segmentation = belief.segmentation(lock.master)
+        for end in lock.free_when[0]:
+            if world.joint(lock.master).lower < end < world.joint(lock.master).upper:
+                near = segmentation.bin_of(np.array([end - 0.035, end + 0.035]))
+                assert segmentation.border_probability[near[0]:near[1] + 1].max() > 0.9, (lock.master, end)
+                checked += 1
+    assert checked >= 2
 
 
 def test_command_reports_a_bad_strategy_and_exits_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

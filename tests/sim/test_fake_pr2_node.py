@@ -1,8 +1,7 @@
-"""fake_pr2 as a process: topic rates measured from this process, MoveJoints, cancel, the locking-state truth."""
+"""fake_pr2 as a process: streams on simulated time, MoveJoints outcomes, cancel, the locking-state truth."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +11,8 @@ from ament_index_python.packages import get_package_prefix
 from geometry_msgs.msg import WrenchStamped
 from jointdep_core.world import load_world
 from rclpy.action import ActionClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
@@ -41,34 +42,28 @@ def _locking(probe: RosProbe, client: Any, joint: str) -> Any:
     return probe.wait_future(client.call_async(QueryLockingState.Request(joint=joint)), 10.0)
 
 
-def test_fake_pr2_streams_in_real_time_moves_and_tells_the_truth(processes: ProcessGroup, probe: RosProbe) -> None:
-    proc = processes.start([EXECUTABLE, '--ros-args', '-p', 'world:=pr2_cabinet'])
-    stamps: dict[str, list[float]] = {'states': [], 'wrench': []}
-    frames: set[str] = set()
-    last_state: list[JointState] = []
-
-    def on_state(message: JointState) -> None:
-        stamps['states'].append(time.monotonic())
-        last_state[:] = [message]
-
-    def on_wrench(message: WrenchStamped) -> None:
-        stamps['wrench'].append(time.monotonic())
-        frames.add(message.header.frame_id)
-
-    probe.node.create_subscription(JointState, '/joint_states', on_state, 100)
-    probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', on_wrench, 1000)
-    assert probe.spin_until(lambda: stamps['states'] and stamps['wrench'], 30.0), processes.output(proc)
-    probe.spin_until(lambda: False, 1.0)
-    start = time.monotonic()
-    probe.spin_until(lambda: False, 5.0)
-    seconds = time.monotonic() - start
-    states = sum(start <= t < start + seconds for t in stamps['states']) / seconds
-    wrenches = sum(start <= t < start + seconds for t in stamps['wrench']) / seconds
-    print(f'measured over {seconds:.2f} s: /joint_states {states:.1f} Hz, /ft/r_gripper_motor {wrenches:.1f} Hz')
-    assert 95.0 <= states <= 105.0
-    assert wrenches >= 950.0
-    assert frames == {'r_wrist_roll_link'}
-    assert list(last_state[0].name) == ['drawer', 'key'] and len(last_state[0].effort) == 2
+def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes: ProcessGroup,
+                                                                     probe: RosProbe) -> None:
+    proc = processes.start([EXECUTABLE, '--ros-args', '-p', 'world:=pr2_cabinet', '-p', 'rate:=2.0'])
+    states: list[JointState] = []
+    wrenches: list[WrenchStamped] = []
+    clocks: list[float] = []
+    streams = [probe.node.create_subscription(JointState, '/joint_states', states.append, 1000),
+               probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', wrenches.append, 10000),
+               probe.node.create_subscription(Clock, '/clock', lambda m: clocks.append(_seconds(m.clock)),
+                                              QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))]
+    assert probe.spin_until(lambda: len(states) > 50 and len(wrenches) > 500 and len(clocks) > 2, 30.0), \
+        processes.output(proc)
+    # every joint state is one 10 ms tick of simulated time, every wrench sample one 1 ms physics step
+    state_steps = {round(_seconds(b.header.stamp) - _seconds(a.header.stamp), 6) for a, b in zip(states, states[1:])}
+    assert state_steps == {0.01}
+    wrench_t = [_seconds(w.header.stamp) for w in wrenches]
+    assert all(0.0 < b - a <= 0.0011 for a, b in zip(wrench_t[len(wrench_t) // 2:], wrench_t[len(wrench_t) // 2 + 1:]))
+    assert {w.header.frame_id for w in wrenches} == {'r_wrist_roll_link'}
+    assert clocks == sorted(clocks) and clocks[-1] > clocks[0]
+    assert list(states[-1].name) == ['drawer', 'key'] and len(states[-1].effort) == 2
+    for subscription in streams:      # the rest of the test needs this process's executor for the action
+        probe.node.destroy_subscription(subscription)
 
     world = load_world('pr2_cabinet')
     mover = ActionClient(probe.node, MoveJoints, '/fake_pr2/move_joints')
@@ -96,16 +91,32 @@ def test_fake_pr2_streams_in_real_time_moves_and_tells_the_truth(processes: Proc
 
     status, result = _move(probe, mover, ['lid'], [0.1])
     assert status == GoalStatus.STATUS_ABORTED and not result.reached
-    assert "unknown joint 'lid'" in result.message
+    assert result.outcome == MoveJoints.Result.REJECTED_INVALID and "unknown joint 'lid'" in result.message
     status, result = _move(probe, mover, ['drawer'], [0.9])
-    assert status == GoalStatus.STATUS_ABORTED and 'drawer: target 0.9 is outside its limits' in result.message
+    assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.REJECTED_LIMITS
+    assert 'target 0.9 of drawer is outside its limits [0, 0.35]' in result.message
+    status, result = _move(probe, mover, ['drawer'], [0.2])
+    assert result.outcome == MoveJoints.Result.REACHED
+    status, result = _move(probe, mover, ['key'], [0.0])
+    assert result.outcome == MoveJoints.Result.REACHED
+    status, result = _move(probe, mover, ['drawer'], [0.3])
+    assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.BLOCKED
+    assert result.achieved[0] == pytest.approx(0.2, abs=2e-3)
 
-    handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0])), 10.0)
-    probe.spin_until(lambda: False, 0.4)
+    first = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0])), 10.0)
+    status, result = _move(probe, mover, ['key'], [1.0])
+    assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.REJECTED_BUSY
+    assert probe.wait_future(first.get_result_async(), 30.0).result.outcome == MoveJoints.Result.REACHED
+
+    moving: list[Any] = []
+    handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[0.0]),
+                                                     feedback_callback=moving.append), 10.0)
+    assert probe.spin_until(lambda: bool(moving), 30.0)      # the key is on its way back
     probe.wait_future(handle.cancel_goal_async(), 10.0)
     answer = probe.wait_future(handle.get_result_async(), 10.0)
     assert answer.status == GoalStatus.STATUS_CANCELED and not answer.result.reached
-    assert 1.45 < answer.result.achieved[0] < 3.0
+    assert answer.result.outcome == MoveJoints.Result.CANCELLED
+    assert 0.0 < answer.result.achieved[0] < 3.0
 
     answer = _locking(probe, truth, 'drawer')
     assert answer.success
@@ -121,12 +132,16 @@ def test_a_bad_world_file_is_logged_and_exits_non_zero(processes: ProcessGroup, 
     bad.write_text('name: broken\njoints:\n  lid: {type: screw, lower: 0, upper: 1, position: [0, 0, 0]}\n',
                    encoding='utf-8')
     proc = processes.start([EXECUTABLE, '--ros-args', '-p', f'world:={bad}'])
-    assert proc.wait(30) == 1
+    assert proc.wait(30) == 2
     output = processes.output(proc)
     assert 'broken.yaml' in output and 'lid' in output and 'ERROR' in output
 
 
 def test_a_bad_parameter_value_is_logged_and_exits_non_zero(processes: ProcessGroup) -> None:
-    proc = processes.start([EXECUTABLE, '--ros-args', '-p', 'wrench_rate:=5000.0'])
-    assert proc.wait(30) == 1
-    assert 'wrench_rate=5000.0: above the physics rate 1000 Hz' in processes.output(proc)
+    proc = processes.start([EXECUTABLE, '--ros-args', '-p', 'rate:=-1.0'])
+    assert proc.wait(30) == 2
+    assert 'rate' in processes.output(proc) and 'must be > 0' in processes.output(proc)
+
+
+def _seconds(stamp: Any) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)

@@ -39,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
 
     from jointdep_msgs.msg import DependencyBelief
     from jointdep_ros.belief_node import BELIEF
-    from jointdep_ros.qos import state_qos
+    from jointdep_node.qos import state_qos
 
     context = rclpy.Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)

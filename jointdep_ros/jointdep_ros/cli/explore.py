@@ -8,6 +8,7 @@ import re
 import sys
 import tempfile
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--run-dir', type=Path, help='folder for node logs and the world file (default: a new '
                                                      'temporary folder)')
     parser.add_argument('--timeout', type=float, default=900.0, help='seconds before the run is given up')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='simulated seconds per wall second (default 1: real time); every node runs on /clock')
+    parser.add_argument('--namespace', default='', help='ROS namespace of the whole graph (default: none)')
 
 
 def resolve_world(source: str) -> Any:
@@ -47,13 +51,30 @@ def resolve_world(source: str) -> Any:
     return load_world(source)
 
 
+def _write_failed(path: Path | None, exploration: Any, error: str, started: float) -> None:
+    """The record of a run that ended in an error: what was seen up to then, marked with the error."""
+    if path is None:
+        return
+    try:
+        record = exploration.partial_record()
+        record['error'] = error
+        record['wall_time_s'] = time.monotonic() - started
+        path.write_text(json.dumps(record, indent=1) + '\n', encoding='utf-8')
+        print(f'wrote {path} (marked as failed)', file=sys.stderr)
+    except OSError as exc:
+        print(f'jointdep explore: cannot write {path}: {exc}', file=sys.stderr)
+
+
 def main(args: argparse.Namespace) -> int:
     """0 when the exploration ran to the end, 1 when it failed, 130 on Ctrl-C."""
     from jointdep_core.errors import JointdepError
     from jointdep_ros.explore_run import Exploration, ExploreSettings
 
-    if args.actions < 1 or args.candidates < 1 or args.timeout <= 0:
-        print('jointdep explore: --actions and --candidates must be >= 1 and --timeout > 0', file=sys.stderr)
+    if args.actions < 1 or args.candidates < 1 or args.timeout <= 0 or not args.rate > 0:
+        print('jointdep explore: --actions and --candidates must be >= 1, --timeout and --rate > 0', file=sys.stderr)
+        return 2
+    if args.namespace and not re.fullmatch(r'/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*', args.namespace):
+        print(f'jointdep explore: --namespace {args.namespace!r} is not a valid ROS namespace', file=sys.stderr)
         return 2
     try:
         world = resolve_world(args.world)
@@ -65,23 +86,24 @@ def main(args: argparse.Namespace) -> int:
     settings = ExploreSettings(strategy=args.strategy, objective=args.objective, use_changepoints=not args.no_cpd,
                                actions=args.actions, seed=args.seed, candidates=args.candidates,
                                oracle=args.oracle, log=(args.log or run_dir / 'observations.jsonl').resolve(),
-                               run_dir=run_dir.resolve(), timeout=args.timeout)
+                               run_dir=run_dir.resolve(), timeout=args.timeout, rate=args.rate,
+                               namespace=args.namespace, exploration=uuid.uuid4().hex[:12])
     print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
           f'{"" if settings.use_changepoints else " without change points"}, {args.actions} actions, seed '
-          f'{args.seed}; node logs in {run_dir}', flush=True)
+          f'{args.seed}, {args.rate:g} x real time; node logs in {run_dir}', flush=True)
     exploration = Exploration(world, settings, out=sys.stdout)
     started = time.monotonic()
     try:
         record = exploration.run()
-    except KeyboardInterrupt:
-        print('\ninterrupted: stopping the nodes', file=sys.stderr)
+    except (KeyboardInterrupt, JointdepError) as exc:
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        print('\ninterrupted: stopping the nodes' if interrupted else f'jointdep explore: {exc}', file=sys.stderr)
+        _write_failed(args.json, exploration, 'interrupted' if interrupted else str(exc), started)
         exploration.stop()
-        return 130
-    except JointdepError as exc:
-        exploration.stop()
-        print(f'jointdep explore: {exc}', file=sys.stderr)
-        return 1
+        return 130 if interrupted else 1
+    exploration.stop()
     record['final']['wall_time_s'] = time.monotonic() - started
+    record['exploration'] = settings.exploration
     print(exploration.structure_table(record))
     try:
         if args.json is not None:

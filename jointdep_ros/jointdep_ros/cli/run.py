@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
-from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_packages_with_prefixes
+from jointdep_node.processes import find_executable
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,29 +15,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('package', help='package name, looked up in the ament index')
     parser.add_argument('executable', help='executable in <prefix>/lib/<package>/')
     parser.add_argument('argv', nargs=argparse.REMAINDER, help='arguments for the executable, --ros-args included')
-
-
-def executables(package: str) -> list[str]:
-    """Names of the executables a package installs to `<prefix>/lib/<package>/`."""
-    directory = Path(get_package_prefix(package)) / 'lib' / package
-    if not directory.is_dir():
-        return []
-    return sorted(p.name for p in directory.iterdir() if p.is_file() and os.access(p, os.X_OK))
-
-
-def find_executable(package: str, executable: str) -> Path:
-    """Path of `executable` of `package`; raises LookupError with a one-line message listing what exists."""
-    try:
-        prefix = get_package_prefix(package)
-    except PackageNotFoundError:
-        known = ', '.join(sorted(get_packages_with_prefixes())) or 'none'
-        raise LookupError(f"package '{package}' not found; packages: {known}") from None
-    names = executables(package)
-    if executable not in names:
-        raise LookupError(
-            f"no executable '{executable}' in package '{package}' ({prefix}/lib/{package}); "
-            f"executables: {', '.join(names) or 'none'}")
-    return Path(prefix) / 'lib' / package / executable
 
 
 def main(args: argparse.Namespace) -> int:

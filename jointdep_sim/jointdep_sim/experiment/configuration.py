@@ -10,7 +10,7 @@ import numpy as np
 from jointdep_sim.experiment.errors import ExperimentError
 
 __all__ = ['CPD_CHOICES', 'STRATEGIES', 'Configuration', 'parse_configurations', 'profile_seed',
-           'strategy_generator']
+           'strategy_seed']
 
 # Order fixes seeds, file order and table order; never reorder, only append.
 STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-ce')
@@ -51,10 +51,10 @@ def parse_configurations(strategies: Sequence[str], cpd: str) -> tuple[Configura
     return tuple(sorted(chosen, key=lambda c: c.rank))
 
 
-def strategy_generator(seed: int, env: int, configuration: Configuration) -> np.random.Generator:
-    """The episode's generator, from (seed, environment seed, configuration) through a SeedSequence."""
+def strategy_seed(seed: int, env: int, configuration: Configuration) -> tuple[int, ...]:
+    """The entropy of the episode's explorer: (seed, environment seed, configuration rank)."""
     strategy, cpd = configuration.rank
-    return np.random.default_rng(np.random.SeedSequence([seed, env, strategy, cpd]))
+    return (seed, env, strategy, cpd)
 
 
 def profile_seed(seed: int, env: int) -> int:

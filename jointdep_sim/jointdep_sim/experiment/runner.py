@@ -5,22 +5,25 @@ from __future__ import annotations
 import json
 import multiprocessing
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+from jointdep_core.world_types import World
+
 from jointdep_sim.experiment.configuration import Configuration
-from jointdep_sim.experiment.episode import EnvironmentSweep, episode_lines, run_episode, sweep_environment
+from jointdep_sim.experiment.episode import Episode, episode_lines, run_episode
 from jointdep_sim.experiment.errors import ExperimentError
 from jointdep_sim.experiment.figure import plot_fig5
 from jointdep_sim.experiment.progress import Progress
 from jointdep_sim.experiment.store import RunStore
 from jointdep_sim.experiment.summary import summarise
 
-__all__ = ['RunResult', 'run_experiment']
+__all__ = ['EpisodeFunction', 'RunResult', 'run_experiment']
 
 
 @dataclass(frozen=True)
@@ -33,13 +36,20 @@ class RunResult:
     seconds: dict[str, float]
 
 
+EpisodeFunction = Callable[..., Episode]
+
+
 def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[Configuration], seed: int,
-                   actions: int, jobs: int, progress: TextIO | None = None, figure: bool = True) -> RunResult:
+                   actions: int, jobs: int, progress: TextIO | None = None, figure: bool = True,
+                   world: World | None = None, runner: str = 'batch',
+                   episode: EpisodeFunction = run_episode) -> RunResult:
     """Run the missing episodes of `envs` x `configurations` into `out`, then write summary.json and fig5.png.
 
-    Finished episodes already in `out` (same seed and action count) are kept and not rerun. Each
-    environment's initial sweep runs once and is shared by its configurations; it depends only on
-    (seed, environment), so an episode's lines do not depend on scheduling, jobs or resumption.
+    `envs` are random-environment seeds, or with `world` the episode indices of that one world (each
+    its own simulation seed). `episode(env, configuration, seed=, actions=, world=)` runs one episode:
+    `run_episode` in-process, or the node graph's runner (`runner` names it in run.json). Finished
+    episodes already in `out` (same settings) are kept and not rerun; an episode's lines do not depend
+    on scheduling, jobs or resumption.
     """
     if actions < 1:
         raise ExperimentError(f'actions: need at least 1, got {actions}')
@@ -48,49 +58,40 @@ def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[C
     if jobs < 1:
         raise ExperimentError(f'jobs: need at least 1, got {jobs}')
     started = time.monotonic()
-    store = RunStore(out, seed=seed, actions=actions)
-    todo = {env: [c for c in configurations if not store.finished(env, c)] for env in envs}
-    todo = {env: missing for env, missing in todo.items() if missing}
-    bar = Progress(sum(len(missing) for missing in todo.values()), stream=progress)
+    store = RunStore(out, seed=seed, actions=actions, world=world.name if world is not None else 'random',
+                     runner=runner)
+    todo = [(env, c) for env in envs for c in configurations if not store.finished(env, c)]
+    bar = Progress(len(todo), stream=progress)
     try:
         if todo:
             with _executor(jobs) as pool:
-                _schedule(pool, jobs, todo, store, seed=seed, actions=actions, bar=bar)
+                _schedule(pool, jobs, todo, store, partial(episode, seed=seed, actions=actions, world=world), bar)
     finally:
         bar.close()
         store.rewrite()
     summary = summarise(store.all_lines(), envs=envs, actions=actions,
                         labels=[c.label for c in configurations])
+    summary['world'] = world.name if world is not None else 'random'
+    summary['runner'] = runner
     (out / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n', encoding='utf-8')
     if figure:
         plot_fig5(summary, out / 'fig5.png')
     return RunResult(summary, time.monotonic() - started, bar.total, _phase_seconds(store.timings()))
 
 
-def _schedule(pool: Executor, jobs: int, todo: Mapping[int, Sequence[Configuration]], store: RunStore, *,
-              seed: int, actions: int, bar: Progress) -> None:
-    """Keep `jobs` tasks in flight, episodes of swept environments first, sweeps in environment order."""
-    unswept = list(todo)
-    ready: list[tuple[int, Configuration, EnvironmentSweep]] = []
-    running: dict[Future[Any], str] = {}
-    while unswept or ready or running:
-        while len(running) < jobs and (ready or unswept):
-            if ready:
-                env, configuration, sweep = ready.pop(0)
-                running[pool.submit(run_episode, env, configuration, seed=seed, actions=actions,
-                                    sweep=sweep)] = 'episode'
-            else:
-                running[pool.submit(sweep_environment, unswept.pop(0), seed=seed)] = 'sweep'
-        done, _ = wait(running, return_when=FIRST_COMPLETED)
+def _schedule(pool: Executor, jobs: int, todo: Sequence[tuple[int, Configuration]], store: RunStore,
+              episode: Callable[[int, Configuration], Episode], bar: Progress) -> None:
+    """Keep `jobs` episodes in flight, in environment order."""
+    waiting = list(todo)
+    running: set[Future[Episode]] = set()
+    while waiting or running:
+        while len(running) < jobs and waiting:
+            running.add(pool.submit(episode, *waiting.pop(0)))
+        done, running = wait(running, return_when=FIRST_COMPLETED)
         for future in done:
-            kind = running.pop(future)
             result = future.result()
-            if kind == 'sweep':
-                store.add_timing(result.timing())
-                ready += [(result.env, configuration, result) for configuration in todo[result.env]]
-            else:
-                store.add(episode_lines(result), result.timing())
-                bar.advance()
+            store.add(episode_lines(result), result.timing())
+            bar.advance()
 
 
 class _InProcess(Executor):

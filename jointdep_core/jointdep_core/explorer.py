@@ -1,0 +1,284 @@
+"""The exploration policy, written once: the sweep, choosing actions, turning outcomes into evidence.
+
+`Explorer.program` is a generator of commands (`Decide`, `Chosen`, `Move`, `Learn`, `Query`, `Record`): a
+driver carries each one out and sends back its result. The batch experiment drives it against the
+pybullet simulation directly; maxce_node drives it against the node graph (MoveJoints, the oracle,
+belief_node). Every rule of the loop lives here, so both give the same actions for the same inputs:
+
+- the sweep moves every joint to its upper limit, then its lower limit, then back to where it started
+  (legs that would not move are skipped); whether the first leg moved the joint is one locking
+  observation at the start; a leg blocked by a lock ends that joint's sweep;
+- after every motion that moved its joint (more than MIN_TRACKED_BINS bins), the driver waits until
+  that motion is finished and counted by the border learning (`Learn`), which re-learns the joint's
+  borders from the effort along the joint if it moved more than MIN_LEARNED_BINS bins (see
+  changepoint.stream); so every choice sees the borders of every motion before it;
+- a step chooses with the strategy on the belief the driver hands over (`Decide`), with a generator
+  seeded by (seed, step), so a restarted explorer continues the same random stream;
+- only a motion BLOCKED by a lock is evidence (a one-joint motion shows that joint locked where it
+  started); rejected, cancelled and timed-out motions add nothing and are reported;
+- the queried joint's answer is an observation at the configuration the oracle reports.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Generator, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from jointdep_core.belief import Belief
+from jointdep_core.changepoint.learner import default_bin_width
+from jointdep_core.changepoint.stream import tracked
+from jointdep_core.errors import JointdepError
+from jointdep_core.observations import Observation, failed_motion_observation, sweep_observation
+from jointdep_core.strategies import DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action, choose_action
+from jointdep_core.world_types import World
+
+__all__ = ['Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn', 'MotionOutcome',
+           'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport', 'resume_point']
+
+
+class ExplorerError(JointdepError):
+    """The explorer was set up or driven with something it cannot use."""
+
+
+class MotionOutcome(enum.IntEnum):
+    """What happened to a motion goal; the values are MoveJoints.Result's outcome constants."""
+
+    REACHED = 0
+    BLOCKED = 1
+    REJECTED_LIMITS = 2
+    REJECTED_BUSY = 3
+    CANCELLED = 4
+    TIMED_OUT = 5
+    REJECTED_INVALID = 6
+
+    @property
+    def is_evidence(self) -> bool:
+        """Only a motion held by a lock says anything about locking."""
+        return self is MotionOutcome.BLOCKED
+
+    @property
+    def moved(self) -> bool:
+        """Whether the robot may have moved (the motion ran, to its end or until it was stopped)."""
+        return self in (MotionOutcome.REACHED, MotionOutcome.BLOCKED, MotionOutcome.CANCELLED,
+                        MotionOutcome.TIMED_OUT)
+
+
+@dataclass(frozen=True)
+class Move:
+    """Drive `targets` (joint -> position), one joint after another; answered with a MoveResult."""
+
+    targets: dict[str, float]
+    step: int
+    sweep: bool
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """The outcome of a Move and the configuration of every joint afterwards."""
+
+    outcome: MotionOutcome
+    configuration: dict[str, float]
+    message: str = ''
+
+
+@dataclass(frozen=True)
+class Learn:
+    """Wait until the borders of `joints` are re-learned from the motion just made; answered with None."""
+
+    joints: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Query:
+    """Ask the oracle whether `joint` is locked now; answered with a QueryResult, or None if it could not."""
+
+    joint: str
+    step: int
+
+
+@dataclass(frozen=True)
+class QueryResult:
+    """The oracle's answer, the configuration it holds at, and the chance that it is wrong."""
+
+    locked: bool
+    configuration: dict[str, float]
+    p_wrong: float = 0.0
+
+
+@dataclass(frozen=True)
+class Decide:
+    """Choose step `step`'s action: the driver answers with the current Belief (its owner's state)."""
+
+    step: int
+    configuration: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Chosen:
+    """Step `step` will carry out `action` (drivers publish or log it); answered with None."""
+
+    step: int
+    action: Action
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one step did, for the driver's record (the experiment's step line, the node's log)."""
+
+    step: int
+    action: Action | None
+    outcome: MotionOutcome | None
+    failed_motion: str | None
+    query: str | None
+    locked: bool | None
+    positions: dict[str, float] = field(default_factory=dict)
+    message: str = ''
+
+
+@dataclass(frozen=True)
+class Record:
+    """Add `observations` to the belief (the driver returns once its owner holds them); `report` says why."""
+
+    observations: tuple[Observation, ...]
+    report: StepReport | None
+
+
+Command = Move | Learn | Query | Record | Decide | Chosen
+
+
+@dataclass(frozen=True)
+class ExplorerSettings:
+    """The strategy and its budget: what `jointdep explore`, maxce_node and the experiment configure."""
+
+    strategy: str = 'maxce'
+    objective: str = 'kl'
+    actions: int = 30
+    candidates: int = DEFAULT_CANDIDATES
+    seed: tuple[int, ...] = (0,)
+    sweep: bool = True
+    learn_borders: bool = True
+    source: str = 'sim'
+    exploration: str = ''
+
+    def __post_init__(self) -> None:
+        """Reject settings the loop cannot run with, naming them."""
+        if self.strategy not in STRATEGIES:
+            raise ExplorerError(f"strategy: {self.strategy!r} is not one of {', '.join(STRATEGIES)}")
+        if self.objective not in OBJECTIVES:
+            raise ExplorerError(f"objective: {self.objective!r} is not one of {', '.join(OBJECTIVES)}")
+        for label, value in (('actions', self.actions), ('candidates', self.candidates)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if label == 'actions' else 1):
+                raise ExplorerError(f'{label}: need an integer >= {0 if label == "actions" else 1}, got {value!r}')
+        if not self.seed or not all(isinstance(s, int) and s >= 0 for s in self.seed):
+            raise ExplorerError(f'seed: need non-negative integers, got {self.seed!r}')
+
+
+def resume_point(observations: Sequence[Observation], exploration: str = '') -> int | None:
+    """The first step still to do after `observations` of this exploration (None: nothing done, sweep first)."""
+    own = [o for o in observations if not exploration or o.exploration in ('', exploration)]
+    if not own:
+        return None
+    return max(o.step for o in own) + 1
+
+
+class Explorer:
+    """The loop of one exploration of `world`; see the module docstring for its rules."""
+
+    def __init__(self, world: World, settings: ExplorerSettings) -> None:
+        self.world = world
+        self.settings = settings
+        self._bin_width = {joint.name: default_bin_width(joint) for joint in world.joints}
+
+    def generator(self, step: int) -> np.random.Generator:
+        """The random stream of step `step`: the same for a given seed, whoever runs it and whenever."""
+        return np.random.default_rng(np.random.SeedSequence([*self.settings.seed, step]))
+
+    def program(self, configuration: Mapping[str, float], *,
+                first_step: int | None = None) -> Generator[Command, object, None]:
+        """The whole exploration from `configuration`; `first_step` (see resume_point) continues one."""
+        config = dict(configuration)
+        if first_step is None:
+            if self.settings.sweep:
+                config = yield from self._sweep(config)
+            first_step = 1
+        for step in range(max(first_step, 1), self.settings.actions + 1):
+            config = yield from self._step(step, config)
+
+    # --- the sweep -----------------------------------------------------------------------------
+    def _sweep(self, config: dict[str, float]) -> Generator[Command, object, dict[str, float]]:
+        """Every joint to its upper limit, its lower limit and back; one observation per joint."""
+        observations = []
+        for joint in self.world.joints:
+            start = dict(config)
+            moved: bool | None = None
+            for target in (joint.upper, joint.lower, start[joint.name]):
+                if abs(target - config[joint.name]) <= 0.5 * self._bin_width[joint.name]:
+                    continue
+                result = yield from self._move({joint.name: target}, 0, sweep=True, config=config)
+                if moved is None and result.outcome in (MotionOutcome.REACHED, MotionOutcome.BLOCKED):
+                    moved = result.outcome is MotionOutcome.REACHED
+                config = result.configuration
+                if result.outcome is not MotionOutcome.REACHED:
+                    break
+            if moved is not None:
+                observations.append(self._stamped(sweep_observation(joint.name, moved, start)))
+        yield Record(tuple(observations), None)
+        return config
+
+    # --- one step ------------------------------------------------------------------------------
+    def _step(self, step: int, config: dict[str, float]) -> Generator[Command, object, dict[str, float]]:
+        """Choose, move, learn, query, record."""
+        belief = yield Decide(step, dict(config))
+        if not isinstance(belief, Belief):
+            raise ExplorerError(f'step {step}: Decide must be answered with a Belief, got {type(belief).__name__}')
+        s = self.settings
+        action = choose_action(belief, config, strategy=s.strategy, rng=self.generator(step),
+                               candidates=s.candidates, objective=s.objective)
+        yield Chosen(step, action)
+        start = dict(config)
+        outcome: MotionOutcome | None = None
+        message = ''
+        evidence: list[Observation] = []
+        failed: str | None = None
+        if action.moved:
+            result = yield from self._move({n: action.target[n] for n in action.moved}, step, sweep=False,
+                                           config=config)
+            outcome, message, config = result.outcome, result.message, result.configuration
+            if outcome.is_evidence and len(action.moved) == 1:
+                failed = action.moved[0]
+                evidence.append(self._stamped(failed_motion_observation(step, failed, start)))
+        answer = yield Query(action.query_joint, step)
+        locked: bool | None = None
+        if isinstance(answer, QueryResult):
+            config = {name: answer.configuration.get(name, value) for name, value in config.items()}
+            locked = answer.locked
+            evidence.append(Observation(step, action.query_joint, answer.locked, dict(config), s.source,
+                                        s.exploration, answer.p_wrong))
+        elif answer is not None:
+            raise ExplorerError(f'step {step}: Query must be answered with a QueryResult or None')
+        report = StepReport(step, action, outcome, failed, action.query_joint, locked, dict(config),
+                            message if answer is not None else f'{message}; the oracle did not answer'.lstrip('; '))
+        yield Record(tuple(evidence), report)
+        return config
+
+    def _move(self, targets: dict[str, float], step: int, *, sweep: bool,
+              config: dict[str, float]) -> Generator[Command, object, MoveResult]:
+        """Move, then wait for the borders of every joint that moved far enough."""
+        result = yield Move(targets, step, sweep)
+        if not isinstance(result, MoveResult):
+            raise ExplorerError(f'step {step}: Move must be answered with a MoveResult')
+        after = {name: result.configuration.get(name, value) for name, value in config.items()}
+        if self.settings.learn_borders and result.outcome.moved:
+            joints = tuple(name for name in targets if tracked(self._bin_width[name], config[name], after[name]))
+            if joints:
+                yield Learn(joints)
+        return MoveResult(result.outcome, after, result.message)
+
+    def _stamped(self, observation: Observation) -> Observation:
+        """The observation with this exploration's id and the simulator's certainty."""
+        return Observation(observation.step, observation.joint, observation.locked, observation.positions,
+                           observation.source, self.settings.exploration, 0.0)
+

@@ -1,0 +1,76 @@
+"""A node of its own for a command-line verb or a test: private context, node and executor, always cleaned up."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+__all__ = ['PrivateNode']
+
+
+class PrivateNode:
+    """`with PrivateNode('name') as probe:` a node on a private context, spun on demand by this thread.
+
+    rclpy's signal handlers are left alone (`SignalHandlerOptions.NO`), so Ctrl-C stays a
+    KeyboardInterrupt of the caller, which can stop its children in order.
+    """
+
+    def __init__(self, name: str, *, domain_id: int | None = None, namespace: str | None = None,
+                 args: list[str] | None = None) -> None:
+        self.context = rclpy.Context()
+        kwargs: dict[str, Any] = {'context': self.context, 'signal_handler_options': SignalHandlerOptions.NO,
+                                  'args': args}
+        if domain_id is not None:
+            kwargs['domain_id'] = domain_id
+        rclpy.init(**kwargs)
+        try:
+            self.node: Node = rclpy.create_node(name, context=self.context, namespace=namespace or '')
+            self.executor = SingleThreadedExecutor(context=self.context)
+            self.executor.add_node(self.node)
+        except BaseException:
+            self.context.try_shutdown()
+            raise
+
+    def __enter__(self) -> PrivateNode:
+        """The probe itself."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Destroy the node and shut the context down."""
+        self.close()
+
+    def spin(self, seconds: float) -> None:
+        """Handle callbacks for about `seconds`."""
+        deadline = time.monotonic() + seconds
+        while True:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, deadline - time.monotonic())))
+            if time.monotonic() >= deadline:
+                return
+
+    def spin_until(self, predicate: Callable[[], object], timeout: float) -> bool:
+        """Handle callbacks until `predicate()` is true or `timeout` seconds have passed; its last value."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def wait_future(self, future: Any, timeout: float, what: str = 'answer') -> Any:
+        """Spin until an rclpy future is done and return its result; TimeoutError naming `what` if it is not."""
+        if not self.spin_until(future.done, timeout):
+            raise TimeoutError(f'no {what} within {timeout:g} s')
+        return future.result()
+
+    def close(self) -> None:
+        """Destroy the node and shut the private context down (safe to call twice)."""
+        if self.context.ok():
+            self.executor.shutdown()
+            self.node.destroy_node()
+        self.context.try_shutdown()
