@@ -22,9 +22,13 @@ def state_qos(depth: int = 1) -> QoSProfile:
 
 
 def observation_qos() -> QoSProfile:
-    """Observations: reliable with a deep history, transient-local so a restarted belief node gets them again."""
+    """Observations: reliable with a deep history, volatile.
+
+    A restarted belief node does not get old observations replayed (they would undo a reset); the
+    explorer publishes again what belief_node's state does not hold (see maxce_node).
+    """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=OBSERVATION_DEPTH,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
 def sensor_qos(depth: int = 1000) -> QoSProfile:

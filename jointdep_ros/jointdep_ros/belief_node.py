@@ -10,13 +10,14 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import Belief, BeliefError
-from jointdep_core.observations import (Observation, ObservationError, append_observations,
-                                        read_observation_log)
+from jointdep_core.observation_log import (ObservationLogError, append_observations, observation_key, open_log,
+                                           read_resets, reset_log)
+from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
 from jointdep_msgs.srv import GetBeliefState
-from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
+from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import (belief_to_msg, observation_from_msg, observation_to_msg, same_segmentation,
@@ -24,7 +25,7 @@ from jointdep_ros.conversions import (belief_to_msg, observation_from_msg, obser
 from jointdep_ros.errors import ConversionError
 from jointdep_ros.markers import belief_markers
 
-__all__ = ['PARAMETERS', 'BeliefNode', 'archive_name', 'main', 'repair_log']
+__all__ = ['PARAMETERS', 'BeliefNode', 'main']
 
 OBSERVATIONS = 'jointdep/observations'
 SEGMENTS = 'jointdep/segments'
@@ -32,44 +33,6 @@ BELIEF = 'jointdep/belief'
 MARKERS = 'jointdep/belief_markers'
 RESET = 'jointdep/reset'
 STATE = 'jointdep/belief_state'
-
-
-def repair_log(path: Path) -> int:
-    """Cut a partly written last line (a crash during a write); returns the number of bytes removed."""
-    if not path.exists():
-        return 0
-    data = path.read_bytes()
-    if not data or data.endswith(b'\n'):
-        return 0
-    keep = data.rfind(b'\n') + 1
-    with open(path, 'r+b') as stream:
-        stream.truncate(keep)
-        stream.flush()
-        os.fsync(stream.fileno())
-    return len(data) - keep
-
-
-def archived_logs(path: Path) -> int:
-    """How many resets have archived the log at `path` so far (`<stem>.1<suffix>`, `<stem>.2<suffix>`, ...)."""
-    return archive_number(path) - 1
-
-
-def archive_number(path: Path) -> int:
-    """The number of the first free archive name next to `path`."""
-    number = 1
-    while path.with_name(f'{path.stem}.{number}{path.suffix}').exists():
-        number += 1
-    return number
-
-
-def archive_name(path: Path) -> Path:
-    """The first free `<stem>.<n><suffix>` next to `path`, where a reset moves the old log."""
-    number = 1
-    while True:
-        candidate = path.with_name(f'{path.stem}.{number}{path.suffix}')
-        if not candidate.exists():
-            return candidate
-        number += 1
 
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
@@ -81,6 +44,8 @@ PARAMETERS: dict[str, Spec] = {
         'use_changepoints': Spec(True, 'use /jointdep/segments (else the constant baseline)', read_only=True),
         'alpha_unlocked': Spec(0.1, 'Dirichlet parameter of the unlocked state', positive, read_only=True),
         'alpha_locked': Spec(0.1, 'Dirichlet parameter of the locked state', positive, read_only=True),
+        'max_masters': Spec(2, 'largest master set a hypothesis names: 1 = the paper\'s model, 2 = pairs too',
+                            integer_at_least(1), read_only=True),
         'marker_frame': Spec('world', 'frame of the belief markers', non_empty),
         'marker_threshold': Spec(0.1, 'draw an arrow for masters at least this probable', positive),
         'warn_period': Spec(5.0, 'seconds between warnings about rejected messages', positive),
@@ -97,7 +62,8 @@ class BeliefNode(Node):
         params = declare_all(self, PARAMETERS)
         self.world: World = load_world(params['world'])
         self._settings = {'use_changepoints': bool(params['use_changepoints']),
-                          'alpha': (float(params['alpha_unlocked']), float(params['alpha_locked']))}
+                          'alpha': (float(params['alpha_unlocked']), float(params['alpha_locked'])),
+                          'max_masters': int(params['max_masters'])}
         self.log_path = Path(params['log']).expanduser().resolve()
         self.exploration = str(params['exploration'])
         self.rejected = 0
@@ -117,26 +83,25 @@ class BeliefNode(Node):
         self._publish()
 
     def _load(self) -> None:
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self.epoch = archived_logs(self.log_path)
-        cut = repair_log(self.log_path)
-        if cut:
-            self.get_logger().warning(f'{self.log_path}: removed a partly written last line ({cut} bytes)')
-        if not self.log_path.exists():
-            self.log_path.touch()
-            self.get_logger().info(f'new observation log {self.log_path}')
-            return
-        log = read_observation_log(self.log_path)
-        for problem in log.problems:
+        """Open the log durably (ObservationLogError: a folder that cannot be written stops the start)."""
+        loaded = open_log(self.log_path)
+        self.epoch = loaded.epoch
+        self._cleared = set(loaded.cleared)
+        if loaded.damage is not None:
+            self.get_logger().warning(f'{loaded.damage}; reloaded the log up to it')
+        if loaded.finished_reset is not None:
+            self.get_logger().warning(f'finished reset {loaded.finished_reset.epoch} that a crash interrupted')
+        for problem in loaded.problems:
             self.get_logger().warning(f'skipped: {problem}')
-        for observation in log.observations:
+        for observation in loaded.observations:
             problem = self._problem(observation)
             if problem is not None:
                 self.get_logger().warning(f'{self.log_path}: skipped observation of step {observation.step}: {problem}')
                 continue
             self._belief.add(observation)
-            self._seen.add(observation.to_json())
-        self.get_logger().info(f'reloaded {len(self._belief.observations)} observations from {self.log_path}')
+            self._seen.add(observation_key(observation))
+        self.get_logger().info(f'{"new" if loaded.created else "reloaded"} observation log {self.log_path}: '
+                               f'{len(self._belief.observations)} observations, epoch {self.epoch}')
 
     def _problem(self, observation: Observation) -> str | None:
         """Why the belief cannot take the observation, or None."""
@@ -162,9 +127,12 @@ class BeliefNode(Node):
             self._reject(f'observation of step {observation.step} belongs to exploration '
                          f'{observation.exploration!r}, not {self.exploration!r}: ignored')
             return
-        key = observation.to_json()
+        key = observation_key(observation)
         if key in self._seen:
             self.get_logger().debug(f'observation of step {observation.step} is already in the log')
+            return
+        if key in self._cleared:
+            self._reject(f'observation of step {observation.step} was cleared by a reset: not used again')
             return
         problem = self._problem(observation)
         if problem is not None:
@@ -197,21 +165,20 @@ class BeliefNode(Node):
         self._publish()
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        archived = archive_name(self.log_path)
+        """Archive the log durably and start over from the prior (the segmentations are kept)."""
         try:
-            if self.log_path.exists():
-                self.log_path.rename(archived)
-            self.log_path.touch()
-        except OSError as exc:
-            response.success, response.message = False, f'cannot start a new log at {self.log_path}: {exc}'
+            reset = reset_log(self.log_path)
+            self._cleared = set(read_resets(self.log_path).cleared)
+        except ObservationLogError as exc:
+            response.success, response.message = False, f'cannot reset: {exc}'
             self.get_logger().error(response.message)
             return response
         self._belief = Belief(self.world, segmentations=self._segmentations, **self._settings)
         self._seen.clear()
-        self.epoch += 1
+        self.epoch = reset.epoch
         self._publish()
         response.success = True
-        response.message = f'new log {self.log_path}; the old one is {archived}'
+        response.message = f'new log {self.log_path} (epoch {reset.epoch}); the old one is {reset.archive}'
         self.get_logger().info(response.message)
         return response
 
@@ -221,7 +188,7 @@ class BeliefNode(Node):
         response.revision, response.epoch, response.exploration = self.revision, self.epoch, self.exploration
         response.use_changepoints = bool(self._settings['use_changepoints'])
         response.alpha_unlocked, response.alpha_locked = self._belief.alpha
-        response.max_masters = 1
+        response.max_masters = int(self._settings['max_masters'])
         response.observations = [observation_to_msg(o) for o in self._belief.observations]
         response.segmentations = [segmentation_to_msg(self._belief.segmentation(name)) for name in self.world.names
                                   if name in self._segmentations]

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from jointdep_core.belief import INDEPENDENT
 from jointdep_core.observations import FAILED_MOTION, SWEEP
 from jointdep_core.world import World
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
@@ -55,18 +54,9 @@ def graph_remaps(namespace: str) -> dict[str, str]:
     return {'__ns': ns, '/clock': f'{ns}/clock'}
 
 
-def truth_name(value: object) -> str:
-    """The belief's candidate name of a true master (a name, a set of names, or None for independence)."""
-    if value is None:
-        return INDEPENDENT
-    if isinstance(value, str):
-        return value
-    return '+'.join(sorted(str(v) for v in value))  # type: ignore[attr-defined]
-
-
-def count_correct(belief: Mapping[str, Mapping[str, float]], truth: Mapping[str, object]) -> int:
-    """Joints whose true master (or independence) has probability >= 0.5 (paper Sec. IV-C)."""
-    return sum(belief[joint].get(truth_name(master), 0.0) >= 0.5 for joint, master in truth.items())
+def count_correct(belief: Mapping[str, Mapping[str, float]], truth: Mapping[str, str]) -> int:
+    """Joints whose true master set (or independence), as a candidate name, has probability >= 0.5 (Sec. IV-C)."""
+    return sum(belief[joint].get(label, 0.0) >= 0.5 for joint, label in truth.items())
 
 
 def _seconds(stamp: Any) -> float:
@@ -117,7 +107,7 @@ class Exploration:
         self.world = world
         self.settings = settings
         self.out = out
-        self.truth = world.truth()
+        self.truth = world.truth_labels()
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: _Monitor | None = None
         self._printed = 0
@@ -254,7 +244,7 @@ class Exploration:
              'positions': dict(zip(o.names, o.positions))} for o in monitor.observations]
         last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
         return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,
-                'truth': {joint: truth_name(master) for joint, master in self.truth.items()},
+                'truth': dict(self.truth),
                 'observations': observations,
                 'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
                                                     'correct': count_correct(belief_from_msg(last), self.truth)}}
@@ -299,14 +289,14 @@ class Exploration:
         learned = {}
         for joint, posterior in final.items():
             value, probability = _top(posterior)
-            true_value = truth_name(truth[joint])
+            true_value = truth[joint]
             learned[joint] = {'value': value, 'probability': probability, 'truth': true_value,
                               'correct': posterior.get(true_value, 0.0) >= 0.5}
         observed = {o.step for o in monitor.observations if o.source not in (FAILED_MOTION, SWEEP)}
         return {
             'world': self.world.name, 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
-            'truth': {joint: truth_name(master) for joint, master in truth.items()},
+            'truth': dict(truth),
             'initial': {'belief': initial, 'entropy_sum': monitor.beliefs[swept].entropy_sum, 'swept': swept,
                         'correct': count_correct(initial, truth)},
             'steps': steps,

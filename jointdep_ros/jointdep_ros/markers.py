@@ -10,6 +10,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from jointdep_core.belief import INDEPENDENT
+from jointdep_core.hypotheses import parse_candidate
 from jointdep_core.world_types import World
 
 __all__ = ['belief_markers']
@@ -24,14 +25,16 @@ def belief_markers(world: World, posteriors: Mapping[str, Mapping[str, float]], 
     for slave, posterior in posteriors.items():
         end = Point(**dict(zip('xyz', world.joint(slave).position)))
         best, best_p = max(posterior.items(), key=lambda item: item[1])
-        for master, probability in posterior.items():
-            if master == INDEPENDENT or probability < threshold:
+        for candidate, probability in posterior.items():
+            masters = parse_candidate(candidate)
+            if masters is None or probability < threshold:
                 continue
-            start = Point(**dict(zip('xyz', world.joint(master).position)))
-            markers.append(Marker(
-                ns=NAMESPACE, id=len(markers), type=Marker.ARROW, action=Marker.ADD, points=[start, end],
-                scale=Vector3(x=0.01, y=0.02, z=0.03),
-                color=ColorRGBA(r=1.0, g=0.4, b=0.0, a=float(probability))))
+            for master in sorted(masters):      # a pair of masters: an arrow from each
+                start = Point(**dict(zip('xyz', world.joint(master).position)))
+                markers.append(Marker(
+                    ns=NAMESPACE, id=len(markers), type=Marker.ARROW, action=Marker.ADD, points=[start, end],
+                    scale=Vector3(x=0.01, y=0.02, z=0.03),
+                    color=ColorRGBA(r=1.0, g=0.4, b=0.0, a=float(probability))))
         label = f'{slave}: {"independent" if best == INDEPENDENT else "<- " + best} {best_p:.2f}'
         markers.append(Marker(
             ns=NAMESPACE, id=len(markers), type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, text=label,

@@ -198,7 +198,7 @@ class MaxceNode(Node):
             segmentation = segmentation_from_msg(msg)
             segmentations[segmentation.joint] = segmentation
         belief = Belief(self.world, segmentations=segmentations, use_changepoints=state.use_changepoints,
-                        alpha=(state.alpha_unlocked, state.alpha_locked))
+                        alpha=(state.alpha_unlocked, state.alpha_locked), max_masters=max(1, int(state.max_masters)))
         belief.extend(observation_from_msg(msg, self.world.names) for msg in state.observations)
         return belief
 

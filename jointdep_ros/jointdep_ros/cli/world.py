@@ -31,8 +31,8 @@ def main(args: argparse.Namespace) -> int:
             world = load_world(args.world)
             print(world.to_yaml(), end='')
             print('# ground truth (slave <- master):')
-            for joint, master in world.truth().items():
-                print(f'#   {joint} <- {master if master is not None else "independent"}')
+            for joint, master in world.truth_labels().items():
+                print(f'#   {joint} <- {master}')
         else:
             text = random_environment(args.seed, objects=args.objects).to_yaml()
             if args.output:
