@@ -98,7 +98,7 @@ PARAMETERS: dict[str, Spec] = {
                        non_empty, read_only=True),
     'calibration': Spec('', 'furniture positions at the first robot joint state, "name=value, ..." ("": the '
                         'lower limits)', _calibration, read_only=True),
-    'catch_up_time': Spec(1.0, 'wall seconds a state waits for the wrench samples of its period', positive,
+    'catch_up_time': Spec(3.0, 'wall seconds a state waits for the wrench samples of its period', positive,
                           read_only=True),
 }
 
@@ -141,6 +141,7 @@ class FeltStream:
         self._emitted: float | None = None
         self._effort = np.zeros(len(sense.names))
         self.latest_wrench = -math.inf
+        self.late = 0       # states released without the wrench samples of their period (the stream lagged)
 
     def add_state(self, stamp: float, header: Any, robot: dict[str, float], arrived: float) -> float:
         """Take a robot joint state (positions by name) that arrived at `arrived`; the fit residual.
@@ -181,6 +182,8 @@ class FeltStream:
             self._pending.popleft()
             since = self._emitted if self._emitted is not None else state.stamp - 0.01
             rows = [row for row in self._wrench if since < row[0] <= state.stamp]
+            if state.stamp > self.latest_wrench:
+                self.late += 1
             if rows:
                 table = np.array(rows)
                 self._effort = state.projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
@@ -261,6 +264,7 @@ class ProprioceptionNode(Node):
         """Publish the states whose wrench samples are in."""
         if self._stream is None:
             return
+        late = self._stream.late
         for felt in self._stream.ready(time.monotonic(), self._wait):
             state = JointState()
             state.header.stamp = felt.header.stamp
@@ -270,6 +274,9 @@ class ProprioceptionNode(Node):
             state.effort = felt.effort.tolist()
             self._pub.publish(state)
             self.published += 1
+        if self._stream.late > late:
+            self._warn(f'{self._stream.late} furniture states so far published without the wrench samples of '
+                       f'their period (the F/T stream lags more than {self._wait:g} s): their effort is repeated')
 
 
 def main(args: list[str] | None = None) -> int:

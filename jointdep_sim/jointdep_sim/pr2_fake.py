@@ -72,6 +72,7 @@ class Tick:
     velocity: NDArray[np.float64]
     effort: NDArray[np.float64]
     wrench: WrenchSamples
+    publish: bool = True       # a robot publishes its joint states every period, moving or not
 
 
 class Pr2Ticker:
