@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from rclpy.node import Node
@@ -20,10 +19,10 @@ from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_node.spinning import spin_node
-from jointdep_ros.conversions import (belief_to_msg, observation_from_msg, observation_to_msg, same_segmentation,
-                                      segmentation_from_msg, segmentation_to_msg)
-from jointdep_ros.errors import ConversionError
+from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
+from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_observation,
+                                     validate_segmentation)
 
 __all__ = ['PARAMETERS', 'BeliefNode', 'main']
 
@@ -66,12 +65,16 @@ class BeliefNode(Node):
                           'max_masters': int(params['max_masters'])}
         self.log_path = Path(params['log']).expanduser().resolve()
         self.exploration = str(params['exploration'])
-        self.rejected = 0
+        self.rejections = RejectionCounts()
+        self._rules = JointRules.from_world(self.world)
+        self._observation_topic = OBSERVATIONS
+        self._segments_topic = str(params['segments_topic'])
         self.revision = 0
         self._segmentations: dict[str, Segmentation] = {}
         self._motions: dict[str, int] = {}
         self._belief = Belief(self.world, **self._settings)
         self._seen: set[str] = set()
+        self._bins = {name: self._belief.segmentation(name).bins for name in self.world.names}
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
         self._marker_pub = self.create_publisher(MarkerArray, MARKERS, state_qos())
         self._load()
@@ -112,36 +115,46 @@ class BeliefNode(Node):
             return str(exc)
         return None
 
-    def _reject(self, reason: str) -> None:
-        self.rejected += 1
-        self.get_logger().warning(f'rejected ({self.rejected} so far): {reason}',
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        """Count a refused message; one throttled warning naming the topic, the field and the counts so far."""
+        line = self.rejections.add(rejection)
+        self.get_logger().warning(f'{topic}: rejected: {line}',
                                   throttle_duration_sec=float(self.get_parameter('warn_period').value))
 
+    @property
+    def rejected(self) -> int:
+        """How many messages were refused so far."""
+        return self.rejections.total
+
     def _on_observation(self, msg: LockingObservation) -> None:
-        try:
-            observation = observation_from_msg(msg, self.world.names)
-        except ConversionError as exc:
-            self._reject(str(exc))
+        observation = validate_observation(msg, self._rules)
+        if isinstance(observation, Rejection):
+            self._reject(self._observation_topic, observation)
             return
         if self.exploration and observation.exploration != self.exploration:
-            self._reject(f'observation of step {observation.step} belongs to exploration '
-                         f'{observation.exploration!r}, not {self.exploration!r}: ignored')
+            self._reject(self._observation_topic, Rejection(
+                RejectionKind.OTHER_EXPLORATION, f'exploration: observation of step {observation.step} belongs to '
+                f'exploration {observation.exploration!r}, not {self.exploration!r}: ignored'))
             return
         key = observation_key(observation)
         if key in self._seen:
             self.get_logger().debug(f'observation of step {observation.step} is already in the log')
             return
         if key in self._cleared:
-            self._reject(f'observation of step {observation.step} was cleared by a reset: not used again')
+            self._reject(self._observation_topic, Rejection(
+                RejectionKind.CLEARED, f'observation of step {observation.step} was cleared by a reset: '
+                'not used again'))
             return
         problem = self._problem(observation)
         if problem is not None:
-            self._reject(f'observation of step {observation.step}: {problem}')
+            self._reject(self._observation_topic, Rejection(RejectionKind.OUT_OF_RANGE,
+                                                            f'observation of step {observation.step}: {problem}'))
             return
         try:
             append_observations(self.log_path, [observation])
         except ObservationError as exc:
-            self._reject(f'observation of step {observation.step} not logged, so not used: {exc}')
+            self.get_logger().error(f'observation of step {observation.step} not logged, so not used: {exc}',
+                                    throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
         self._seen.add(key)
         self._belief.add(observation)
@@ -150,11 +163,9 @@ class BeliefNode(Node):
     def _on_segmentation(self, msg: JointSegmentation) -> None:
         if not self._settings['use_changepoints']:
             return
-        try:
-            segmentation = segmentation_from_msg(msg)
-            self._belief.index(segmentation.joint)
-        except (ConversionError, BeliefError) as exc:
-            self._reject(f'segmentation: {exc}')
+        segmentation = validate_segmentation(msg, self._bins)
+        if isinstance(segmentation, Rejection):
+            self._reject(self._segments_topic, segmentation)
             return
         if (same_segmentation(self._segmentations.get(segmentation.joint), segmentation)
                 and self._motions.get(segmentation.joint) == msg.motions):

@@ -21,6 +21,8 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from jointdep_core.changepoint.errors import ChangePointError
+from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJournal, read_journal
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation
@@ -29,6 +31,8 @@ from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_le
 from jointdep_node.qos import sensor_qos, state_qos
 from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import segmentation_to_msg
+from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
+                                     validate_joint_state, validate_wrench)
 
 __all__ = ['PARAMETERS', 'CpdNode', 'main']
 
@@ -37,8 +41,6 @@ SEGMENTS = 'jointdep/segments'
 # samples never pushes unread samples out of the queue (a few MB at most).
 WRENCH_DEPTH = 20000
 STATE_DEPTH = 20000      # 200 s of 100 Hz joint states: 20 s of wall time at 10 x real time
-# A stamp this far before the last one starts a new stream (a simulator restart, a looping bag).
-NEW_STREAM_JUMP = 1.0
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
@@ -58,7 +60,11 @@ PARAMETERS: dict[str, Spec] = {
                         integer_at_least(2), read_only=True),
     'catch_up_time': Spec(2.0, 'force_mode sum: seconds of joint states held back for wrench samples on their way',
                           positive),
-    'warn_period': Spec(5.0, 'seconds between warnings about dropped samples', at_least(0.1)),
+    'warn_period': Spec(5.0, 'seconds between warnings about dropped samples', at_least(0.001)),
+    'stamp_horizon': Spec(600.0, 'a sample stamped more than this many seconds after the last one is dropped '
+                          '(several such samples in a row start a new stream)', positive, read_only=True),
+    'journal': Spec('', 'motion journal (JSON lines): finished motions are written to it and relearned from it '
+                    'at start, so a restarted node keeps its profiles ("": none)', read_only=True),
 }
 
 
@@ -74,17 +80,24 @@ class CpdNode(Node):
                                         moving_speed=float(params['moving_speed']),
                                         settle_time=float(params['settle_time']))
         self._index = {name: k for k, name in enumerate(self.world.names)}
-        self.dropped = {'nonfinite_wrench': 0, 'out_of_order_wrench': 0, 'unknown_joint': 0,
-                        'bad_joint_state': 0, 'out_of_order_joint_state': 0}
+        self._rules = JointRules.from_world(self.world)
+        self.rejections = RejectionCounts()
         self.streams = 0
-        self._last_state_t = -math.inf
-        self._last_wrench_t = -math.inf
+        self._state_topic = str(params['joint_states_topic'])
+        self._wrench_topic = str(params['wrench_topic'])
+        self._state_clock = StreamClock(horizon=float(params['stamp_horizon']), topic_field='header.stamp')
+        self._wrench_clock = StreamClock(horizon=float(params['stamp_horizon']), topic_field='header.stamp')
+        self._moving_speed = float(params['moving_speed'])
+        self._moving: str | None = None
+        self._journal = MotionJournal(params['journal']) if params['journal'] else None
         self._names = list(self.world.names)
         self._positions = [joint.lower for joint in self.world.joints]
         self._held: deque[tuple[float, list[float], list[float], list[float]]] = deque()
         self._wrench_sum = 0.0
         self._wrench_count = 0
         self._wrench_last = 0.0
+        if self._journal is not None:
+            self._replay()
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
         if self._mode == 'sum':
             self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
@@ -97,78 +110,113 @@ class CpdNode(Node):
                                f"{params['joint_states_topic']} (force {self._mode})")
 
     # --- input ---------------------------------------------------------------------------------
-    def _drop(self, kind: str, detail: str) -> None:
-        self.dropped[kind] += 1
-        self.get_logger().warning(
-            f'dropped {detail}; so far: ' + ', '.join(f'{k} {v}' for k, v in self.dropped.items() if v),
-            throttle_duration_sec=float(self.get_parameter('warn_period').value))
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        """Count a dropped message; one throttled warning naming the topic, the field and the counts so far."""
+        line = self.rejections.add(rejection)
+        self.get_logger().warning(f'{topic}: dropped: {line}',
+                                  throttle_duration_sec=float(self.get_parameter('warn_period').value))
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        f, m = msg.wrench.force, msg.wrench.torque
-        total = f.x + f.y + f.z + m.x + m.y + m.z
-        if not math.isfinite(total):
-            self._drop('nonfinite_wrench', f'a non-finite wrench sample on {self.get_namespace()} wrench')
+        sample = validate_wrench(msg)
+        if isinstance(sample, Rejection):
+            self._reject(self._wrench_topic, sample)
             return
-        if t <= self._last_wrench_t:
-            if t < self._last_wrench_t - NEW_STREAM_JUMP:
-                self._last_wrench_t = -math.inf
-            else:
-                self._drop('out_of_order_wrench', f'a wrench sample stamped {t:.6f} after {self._last_wrench_t:.6f}')
-                return
-        self._last_wrench_t = t
-        self._wrench_sum += total
+        verdict = self._wrench_clock.check(sample.stamp)
+        if isinstance(verdict, Rejection):
+            self._reject(self._wrench_topic, verdict)
+            return
+        if verdict is StampVerdict.NEW_STREAM:
+            self.get_logger().warning(f'{self._wrench_topic}: header.stamp jumped to {sample.stamp:.3f} s: '
+                                      'starting a new wrench stream (simulator restart or looping bag?)')
+            self._wrench_sum, self._wrench_count = 0.0, 0
+        self._wrench_sum += float(sample.force.sum() + sample.torque.sum())
         self._wrench_count += 1
         self._release()
 
     def _on_joint_state(self, msg: JointState) -> None:
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        count = len(msg.name)
-        if (len(msg.position) != count or (msg.velocity and len(msg.velocity) != count)
-                or (msg.effort and len(msg.effort) != count)):
-            self._drop('bad_joint_state', 'a joint state whose names, positions, velocities and efforts differ '
-                       'in length')
+        sample = validate_joint_state(msg, self._rules)
+        if isinstance(sample, Rejection):
+            self._reject(self._state_topic, sample)
             return
-        if t <= self._last_state_t:
-            if t < self._last_state_t - NEW_STREAM_JUMP:
-                self._new_stream(t)
-            else:
-                self._drop('out_of_order_joint_state', f'a joint state stamped {t:.6f} after {self._last_state_t:.6f}')
-                return
+        verdict = self._state_clock.check(sample.stamp)
+        if isinstance(verdict, Rejection):
+            self._reject(self._state_topic, verdict)
+            return
+        if verdict is StampVerdict.NEW_STREAM:
+            self._new_stream(sample.stamp)
         index = self._index
-        if msg.name == self._names:
-            position, velocity = list(msg.position), list(msg.velocity)
-            effort = list(msg.effort) if msg.effort else [math.nan] * count
-        else:
-            position, velocity, effort = list(self._positions), [0.0] * len(index), [0.0] * len(index)
-            seen = 0
-            for k, name in enumerate(msg.name):
-                j = index.get(name)
-                if j is None:
-                    continue
-                position[j] = msg.position[k]
-                velocity[j] = msg.velocity[k] if msg.velocity else math.nan
-                effort[j] = msg.effort[k] if msg.effort else math.nan
-                seen += 1
-            if seen == 0:
-                self._drop('unknown_joint', f'a joint state naming none of {", ".join(self.world.names)}')
-                return
-        if not all(math.isfinite(q) for q in position) or not all(math.isfinite(v) for v in velocity):
-            self._drop('bad_joint_state', 'a joint state with a non-finite position or velocity')
-            return
-        self._last_state_t = t
+        position = list(self._positions)
+        velocity = [0.0] * len(index)
+        effort = [math.nan] * len(index)
+        velocities = sample.velocities.tolist() if sample.velocities is not None else None
+        efforts = sample.efforts.tolist() if sample.efforts is not None else None
+        for k, (name, q) in enumerate(zip(sample.names, sample.positions.tolist())):
+            j = index[name]
+            position[j] = q
+            if velocities is not None:
+                velocity[j] = velocities[k]
+            if efforts is not None:
+                effort[j] = efforts[k]
         self._positions = position
-        self._held.append((t, position, velocity, effort))
+        self._note_start(velocity)
+        self._held.append((sample.stamp, position, velocity, effort))
         self._release()
 
+    def _note_start(self, velocity: list[float]) -> None:
+        """Journal the joint that starts to move (the tracker's rule), once per motion."""
+        if self._journal is None or self._moving is not None:
+            return
+        speeds = [abs(v) for v in velocity]
+        fastest = max(range(len(speeds)), key=speeds.__getitem__)
+        if speeds[fastest] > self._moving_speed:
+            self._moving = self._names[fastest]
+            self._write(JournalEntry(EntryKind.STARTED, self._moving))
+
+    def _write(self, entry: JournalEntry) -> None:
+        if self._journal is None:
+            return
+        try:
+            self._journal.append(entry)
+        except ChangePointError as exc:
+            self.get_logger().error(f'{exc}; journal off: a restart will not restore the profiles', once=True)
+            self._journal = None
+
     def _new_stream(self, t: float) -> None:
-        """The clock jumped back: forget the motion in progress and start over at `t`."""
+        """The clock jumped (simulator restart, looping bag): forget the motion in progress and start over at `t`."""
         self.streams += 1
-        self.get_logger().warning(f'joint states jumped back to {t:.3f} s from {self._last_state_t:.3f} s: '
-                                  'starting a new stream (simulator restart or looping bag?)')
+        self.get_logger().warning(f'{self._state_topic}: header.stamp jumped to {t:.3f} s: starting a new stream '
+                                  '(simulator restart or looping bag?); the motion in progress is dropped')
         self._learning.tracker.reset()
         self._held.clear()
-        self._last_state_t = -math.inf
+        if self._moving is not None:
+            self._write(JournalEntry(EntryKind.LOST, self._moving))
+            self._learning.motions[self._moving] += 1
+            lost, self._moving = self._moving, None
+            self._publish(lost)
+
+    def _replay(self) -> None:
+        """Relearn every motion of the journal (a restart): the same profiles and motion counts as before."""
+        assert self._journal is not None
+        entries = read_journal(self._journal.path)
+        open_start: str | None = None
+        for entry in entries:
+            if entry.kind is EntryKind.STARTED:
+                open_start = entry.joint
+            elif entry.kind is EntryKind.MOTION and entry.motion is not None and entry.joint in self._index:
+                self._learning.learn(entry.motion)
+                open_start = None
+            elif entry.kind is EntryKind.LOST and entry.joint in self._index:
+                self._learning.motions[entry.joint] += 1
+                open_start = None
+        if open_start is not None and open_start in self._index:
+            self._write(JournalEntry(EntryKind.LOST, open_start))
+            self._learning.motions[open_start] += 1
+        if entries:
+            self.get_logger().warning(
+                f'restored from the motion journal {self._journal.path}: motions '
+                + ', '.join(f'{n} {c}' for n, c in self._learning.motions.items())
+                + (f'; the motion of {open_start} in progress when the node stopped is counted as lost'
+                   if open_start is not None else ''))
 
     def _release(self) -> None:
         """Feed held joint states to the border learning (sum mode: once the wrench stream has passed them)."""
@@ -177,15 +225,18 @@ class CpdNode(Node):
             if self._mode == 'sum':
                 newest = self._held[-1][0]
                 wait = float(self.get_parameter('catch_up_time').value)
-                if self._last_wrench_t < t and newest - t < wait:
+                last_wrench = self._wrench_clock.last if self._wrench_clock.last is not None else -math.inf
+                if last_wrench < t and newest - t < wait:
                     return
                 if self._wrench_count:
                     self._wrench_last = self._wrench_sum / self._wrench_count
                 self._wrench_sum, self._wrench_count = 0.0, 0
                 effort = [self._wrench_last] * len(effort)
             self._held.popleft()
-            for learned in self._learning.add(t, position, velocity, effort):
-                self._report(learned)
+            for motion in self._learning.tracker.add(t, position, velocity, effort):
+                self._write(JournalEntry(EntryKind.MOTION, motion.joint, motion))
+                self._moving = None
+                self._report(self._learning.learn(motion))
 
     def _report(self, learned: LearnedMotion) -> None:
         count = self._learning.motions[learned.joint]

@@ -33,6 +33,7 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from jointdep_core.belief import Belief
+from jointdep_core.observations import Observation
 from jointdep_core.explorer import (Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, MotionOutcome, Move,
                                     MoveResult, Query, QueryResult, Record, resume_point)
 from jointdep_core.strategies import OBJECTIVES, STRATEGIES
@@ -44,8 +45,9 @@ from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_le
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
 from jointdep_node.spinning import StopNode, spin_node
-from jointdep_ros.conversions import observation_from_msg, observation_to_msg, segmentation_from_msg
-from jointdep_ros.errors import ConversionError
+from jointdep_ros.conversions import observation_to_msg
+from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_joint_state,
+                                     validate_observation, validate_segmentation)
 
 __all__ = ['PARAMETERS', 'MaxceNode', 'main']
 
@@ -56,6 +58,8 @@ STATE = 'jointdep/belief_state'
 ORACLE = 'jointdep/oracle/query'
 STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
+WARN_PERIOD = 5.0         # [s] between warnings about ignored messages
+CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
 
 
 class _Phase(enum.Enum):
@@ -112,6 +116,7 @@ class _Waiting:
     future: Future | None = None
     result: Future | None = None
     deadline: Time | None = None
+    sent: Time | None = None
     attempts: int = 0
     retry_at: float = 0.0
     published: float = 0.0
@@ -132,6 +137,8 @@ class MaxceNode(Node):
             sweep=bool(params['initial_sweep']), source=str(params['source']),
             exploration=str(params['exploration']))
         self.explorer = Explorer(self.world, self.settings)
+        self._rules = JointRules.from_world(self.world)
+        self.rejections = RejectionCounts()
         self._config: dict[str, float] = {}
         self._phase = _Phase.STARTING
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -164,14 +171,29 @@ class MaxceNode(Node):
     def _param(self, name: str) -> Any:
         return self.get_parameter(name).value
 
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        """Count a refused message; one throttled warning naming the topic, the field and the counts so far."""
+        line = self.rejections.add(rejection)
+        self.get_logger().warning(f'{topic}: ignored: {line}', throttle_duration_sec=WARN_PERIOD)
+
     def _on_joint_state(self, msg: JointState) -> None:
-        if len(msg.name) != len(msg.position):
+        sample = validate_joint_state(msg, self._rules)
+        if isinstance(sample, Rejection):
+            self._reject(self._joint_states.topic_name, sample)
             return
-        for name, position in zip(msg.name, msg.position):
-            if name in self.world.names and math.isfinite(position):
-                self._config[name] = float(position)
+        self._config.update(sample.as_dict())
 
     def _on_belief(self, msg: DependencyBelief) -> None:
+        exploration = str(msg.exploration)
+        if self.settings.exploration and exploration and exploration != self.settings.exploration:
+            self._reject(BELIEF, Rejection(RejectionKind.OTHER_EXPLORATION,
+                                           f'exploration is {exploration!r}, not {self.settings.exploration!r}'))
+            return
+        names = [joint.joint for joint in msg.joints]
+        if len(names) > len(self.world.names) or any(name not in self.world.names for name in names):
+            self._reject(BELIEF, Rejection(RejectionKind.UNKNOWN_NAME,
+                                           f'joints names {len(names)} joints, not those of {self.world.name}'))
+            return
         self._revision_seen = int(msg.revision)
 
     # --- belief_node's state ---------------------------------------------------------------------
@@ -195,12 +217,31 @@ class MaxceNode(Node):
         """The belief of belief_node's state, rebuilt (not kept: belief_node is its one owner)."""
         segmentations = {}
         for msg in state.segmentations:
-            segmentation = segmentation_from_msg(msg)
+            segmentation = validate_segmentation(msg)
+            if isinstance(segmentation, Rejection):
+                self._reject(STATE, segmentation)
+                continue
             segmentations[segmentation.joint] = segmentation
         belief = Belief(self.world, segmentations=segmentations, use_changepoints=state.use_changepoints,
                         alpha=(state.alpha_unlocked, state.alpha_locked), max_masters=max(1, int(state.max_masters)))
-        belief.extend(observation_from_msg(msg, self.world.names) for msg in state.observations)
+        belief.extend(self._held_observations(state))
         return belief
+
+    def _key(self, observation: Observation) -> str:
+        """The observation as belief_node will hold it (checked and clipped into the limits, as it checks)."""
+        checked = validate_observation(observation_to_msg(observation), self._rules)
+        return (checked if isinstance(checked, Observation) else observation).to_json()
+
+    def _held_observations(self, state: GetBeliefState.Response) -> list[Observation]:
+        """The observations of belief_node's state that pass the checks (others are warned about, left out)."""
+        held = []
+        for msg in state.observations:
+            observation = validate_observation(msg, self._rules)
+            if isinstance(observation, Rejection):
+                self._reject(STATE, observation)
+                continue
+            held.append(observation)
+        return held
 
     # --- the program -----------------------------------------------------------------------------
     def _advance(self) -> None:
@@ -225,7 +266,7 @@ class MaxceNode(Node):
         state = self._refresh_state() if not missing else None
         now = time.monotonic()
         if not missing and state is not None:
-            observations = [observation_from_msg(m, self.world.names) for m in state.observations]
+            observations = self._held_observations(state)
             first = resume_point(observations, self.settings.exploration)
             if first is not None:
                 self.get_logger().info(f'belief_node holds {len(observations)} observations: continuing at step '
@@ -280,13 +321,14 @@ class MaxceNode(Node):
             goal = MoveJoints.Goal(names=list(command.targets), positions=list(command.targets.values()),
                                    max_velocity=float(self._param('max_velocity')))
             waiting.future = self._move.send_goal_async(goal)
-            waiting.deadline = self.get_clock().now() + Duration(seconds=float(self._param('motion_timeout')))
+            waiting.sent = self.get_clock().now()
+            waiting.deadline = waiting.sent + Duration(seconds=float(self._param('motion_timeout')))
             return _PENDING
         if isinstance(command, Record):
             for observation in command.observations:
                 self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
             waiting.published = time.monotonic()
-            waiting.keys = frozenset(o.to_json() for o in command.observations)
+            waiting.keys = frozenset(self._key(o) for o in command.observations)
             waiting.epoch = self._state.epoch if self._state is not None else -1
             self._state_asked = 0.0
             self._report(command)
@@ -323,8 +365,18 @@ class MaxceNode(Node):
 
     def _moving(self, waiting: _Waiting, command: Move) -> object:
         what = f'step {command.step}' if not command.sweep else f'sweep of {", ".join(command.targets)}'
+        now = self.get_clock().now()
+        if waiting.sent is not None and now < waiting.sent - Duration(seconds=CLOCK_JUMP):
+            self.get_logger().warning(f'{what}: the clock jumped back from {waiting.sent.nanoseconds * 1e-9:.3f} s to '
+                                      f'{now.nanoseconds * 1e-9:.3f} s: the simulator restarted and the motion goal '
+                                      'is lost (timed out: no evidence)')
+            return self._moved(command, MotionOutcome.TIMED_OUT, 'the simulator restarted')
         if waiting.result is None:
             if waiting.future is None or not waiting.future.done():
+                if waiting.deadline is not None and now > waiting.deadline:
+                    self.get_logger().warning(f'{what}: the goal was not even accepted within '
+                                              f'{float(self._param("motion_timeout")):g} s (timed out: no evidence)')
+                    return self._moved(command, MotionOutcome.TIMED_OUT, 'not accepted')
                 return _PENDING
             handle = waiting.future.result()
             if handle is None or not handle.accepted:
@@ -332,7 +384,7 @@ class MaxceNode(Node):
                 return self._moved(command, MotionOutcome.REJECTED_INVALID, 'goal rejected by the server')
             waiting.result = handle.get_result_async()
         if not waiting.result.done():
-            if waiting.deadline is not None and self.get_clock().now() > waiting.deadline:
+            if waiting.deadline is not None and now > waiting.deadline:
                 self.get_logger().warning(f'{what}: not finished after {float(self._param("motion_timeout")):g} s; '
                                           'cancelling it (timed out: no evidence)')
                 handle = waiting.future.result() if waiting.future is not None else None
@@ -422,12 +474,7 @@ class MaxceNode(Node):
         if waiting.epoch >= 0 and state.epoch != waiting.epoch:
             self.get_logger().warning('the observation log was reset: going on from the new log')
             return None
-        held = set()
-        for msg in state.observations:
-            try:
-                held.add(observation_from_msg(msg).to_json())
-            except ConversionError:
-                continue
+        held = {observation.to_json() for observation in self._held_observations(state)}
         missing = waiting.keys - held
         if not missing:
             return None
@@ -435,7 +482,7 @@ class MaxceNode(Node):
             self.get_logger().warning(f'belief_node does not hold {len(missing)} observations of step '
                                       f'{_step(command)} yet: publishing them again')
             for observation in command.observations:
-                if observation.to_json() in missing:
+                if self._key(observation) in missing:
                     self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
             waiting.published = time.monotonic()
         return _PENDING

@@ -67,6 +67,8 @@ class RejectionKind(Enum):
     BAD_STAMP = 'bad_stamp'                # a stamp that is not a time (negative, nanosec >= 1e9)
     FUTURE_STAMP = 'future_stamp'          # a sample stamped far ahead of its stream
     OUT_OF_ORDER = 'out_of_order'          # a sample stamped before the last one of its stream
+    OTHER_EXPLORATION = 'other_exploration'  # an observation of another exploration than the node's
+    CLEARED = 'cleared'                    # an observation a reset of the log has cleared
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
 from jointdep_node.qos import observation_qos, state_qos
 from support import wait_until
+from waits import publish_until
 
 BELIEF_NODE = str(find_executable('jointdep_ros', 'belief_node'))
 WORLD = load_world('pr2_cabinet')
@@ -45,6 +46,12 @@ class _Peer:
         self.lines_when_published.append((msg.observations, lines))
         self.beliefs.append(msg)
 
+    def send(self, msg: LockingObservation, count: int) -> DependencyBelief:
+        """Publish `msg` (observations are volatile) until belief_node has published a belief of `count`."""
+        publish_until(self.probe, lambda: self.pub.publish(msg),
+                      lambda: any(b.observations == count for b in self.beliefs))
+        return self.wait_for(count)
+
     def wait_for(self, count: int, timeout: float = 20.0) -> DependencyBelief:
         assert self.probe.spin_until(lambda: any(b.observations == count for b in self.beliefs), timeout), \
             [b.observations for b in self.beliefs]
@@ -61,8 +68,8 @@ def test_belief_node_logs_before_publishing_and_matches_the_core(processes, ros_
     _start(processes, log)
     peer = _Peer(ros_probe, log)
     peer.wait_for(0)
-    for observation in OBSERVATIONS:
-        peer.pub.publish(observation_to_msg(observation))
+    for count, observation in enumerate(OBSERVATIONS, start=1):
+        peer.send(observation_to_msg(observation), count)
     final = peer.wait_for(len(OBSERVATIONS))
     # every published belief was conditioned only on observations already in the log
     assert all(lines >= count for count, lines in peer.lines_when_published)
@@ -81,14 +88,14 @@ def test_bad_observations_are_rejected_and_leave_the_belief_alone(processes, ros
     proc = _start(processes, log)
     peer = _Peer(ros_probe, log)
     peer.wait_for(0)
+    assert ros_probe.spin_until(lambda: peer.pub.get_subscription_count() > 0, 20.0)
     peer.pub.publish(LockingObservation(step=0, joint='door', names=['drawer', 'key'], positions=[0.0, 1.0]))
     peer.pub.publish(LockingObservation(step=0, joint='drawer', names=['drawer', 'key'], positions=[0.0]))
-    peer.pub.publish(observation_to_msg(OBSERVATIONS[0]))
-    peer.wait_for(1)
+    peer.send(observation_to_msg(OBSERVATIONS[0]), 1)
     assert [b.observations for b in peer.beliefs] == [0, 1]
     assert read_observation_log(log).observations == (OBSERVATIONS[0],)
     output = processes.output(proc)
-    assert "observation of unknown joint 'door'" in output
+    assert "jointdep/observations: rejected: joint 'door' is not a joint of this world" in output
     assert proc.poll() is None
 
 
@@ -97,8 +104,8 @@ def test_restarted_belief_node_republishes_the_same_belief_and_logs_nothing_twic
     log = tmp_path / 'obs.jsonl'
     first = _start(processes, log)
     peer = _Peer(ros_probe, log)
-    for observation in OBSERVATIONS[:3]:
-        peer.pub.publish(observation_to_msg(observation))
+    for count, observation in enumerate(OBSERVATIONS[:3], start=1):
+        peer.send(observation_to_msg(observation), count)
     before = peer.wait_for(3)
     first.send_signal(signal.SIGKILL)
     assert wait_until(lambda: first.poll() is not None, 10.0)
@@ -107,9 +114,9 @@ def test_restarted_belief_node_republishes_the_same_belief_and_logs_nothing_twic
     after = peer.wait_for(3)
     assert belief_from_msg(after) == belief_from_msg(before)
     assert after.entropy_sum == before.entropy_sum
-    # the observations the probe still holds (transient-local) reached the new node: none is logged twice
-    peer.pub.publish(observation_to_msg(OBSERVATIONS[3]))
-    peer.wait_for(4)
+    # observations sent again reach the new node and are not logged twice
+    peer.send(observation_to_msg(OBSERVATIONS[2]), 3)
+    peer.send(observation_to_msg(OBSERVATIONS[3]), 4)
     assert read_observation_log(log).observations == tuple(OBSERVATIONS)
 
 
@@ -119,18 +126,16 @@ def test_a_partly_written_last_line_is_cut_on_restart(processes, ros_probe, tmp_
     proc = _start(processes, log)
     peer = _Peer(ros_probe, log)
     peer.wait_for(1)
-    peer.pub.publish(observation_to_msg(OBSERVATIONS[1]))
-    peer.wait_for(2)
+    peer.send(observation_to_msg(OBSERVATIONS[1]), 2)
     assert read_observation_log(log).observations == tuple(OBSERVATIONS[:2])
-    assert 'removed a partly written last line' in processes.output(proc)
+    assert 'last line cut short after 17 bytes' in processes.output(proc)
 
 
 def test_reset_starts_a_new_log(processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'
     _start(processes, log)
     peer = _Peer(ros_probe, log)
-    peer.pub.publish(observation_to_msg(OBSERVATIONS[0]))
-    peer.wait_for(1)
+    peer.send(observation_to_msg(OBSERVATIONS[0]), 1)
     client = ros_probe.node.create_client(Trigger, '/jointdep/reset')
     assert client.wait_for_service(timeout_sec=10.0)
     peer.beliefs.clear()
@@ -138,7 +143,7 @@ def test_reset_starts_a_new_log(processes, ros_probe, tmp_path) -> None:
     assert answer.success, answer.message
     assert peer.wait_for(0).observations == 0
     archived = tmp_path / 'obs.1.jsonl'
-    assert answer.message == f'new log {log}; the old one is {archived}'
+    assert answer.message == f'new log {log} (epoch 1); the old one is {archived}'
     assert [json.loads(line)['step'] for line in archived.read_text().splitlines()] == [0]
     assert log.read_text() == ''
 
@@ -162,4 +167,4 @@ def test_jointdep_belief_prints_the_published_belief_as_a_table(processes, ros_p
 def test_jointdep_belief_without_a_belief_node_says_so(ros_env) -> None:
     done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
-    assert 'nothing on /jointdep/belief within 1 s' in done.stderr
+    assert 'nothing on jointdep/belief within 1 s' in done.stderr

@@ -49,8 +49,8 @@ def _segments(ros_probe) -> dict[str, list[Segmentation]]:
 
 
 def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, ros_probe) -> None:
-    proc = processes.start([CPD, '--ros-args', '-p', 'warn_period:=0.001', '-p', 'catch_up_time:=20.0'],
-                           name='cpd_node')
+    proc = processes.start([CPD, '--ros-args', '-p', 'warn_period:=0.001', '-p', 'force_mode:=sum',
+                            '-p', 'catch_up_time:=20.0'], name='cpd_node')
     seen = _segments(ros_probe)
     deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
     wrenches = ros_probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
@@ -100,15 +100,19 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     assert np.allclose(border[centres < START - 0.05], border[0])
 
     # the old sample was published last: once it is counted, the node has worked through the stream
-    ros_probe.spin_until(lambda: 'out_of_order_wrench 1' in processes.output(proc), 30.0)
+    ros_probe.spin_until(lambda: 'out_of_order 1' in processes.output(proc), 30.0)
     output = processes.output(proc)
     assert proc.poll() is None, output
     counts = re.findall(r'so far: (.*)', output)[-1]
-    assert f'nonfinite_wrench {nan}' in counts and 'out_of_order_wrench 1' in counts
-    assert 'bad_joint_state 1' in counts
-    assert int(re.search(r'unknown_joint (\d+)', counts).group(1)) == sum(1 for e in _stream(np.random.default_rng(3))
-                                                                          if e[1] == 'state')
-    # nothing of the stream was lost: every finite sample inside the motion reached the detector
+    assert f'non_finite {nan}' in counts and 'out_of_order 1' in counts, counts
+    assert 'length_mismatch 1' in counts, counts
+    # the arm joint next to the furniture's is left out, not a reason to drop the state
+    assert 'unknown_name' not in counts, counts
+    assert 'ft/r_gripper_motor: dropped: wrench.force.x is nan' in output
+    # nothing of the stream was lost: every joint state of the motion (while moving, then until it settled) reached
+    # the tracker (the wrench samples are averaged per joint-state interval)
+    moving_states = sum(1 for _t, kind, payload in _stream(np.random.default_rng(3))
+                        if kind == "state" and payload[1] > 0)
     motion = re.search(r'motion 1 of key: (\d+) samples', output)
     assert motion is not None, output
-    assert good - 500 <= int(motion.group(1)) <= good
+    assert moving_states <= int(motion.group(1)) <= moving_states + 20, (moving_states, motion.group(1))

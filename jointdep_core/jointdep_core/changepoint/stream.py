@@ -158,6 +158,10 @@ class BorderLearning:
         """One joint-state sample; returns what every motion it finished did (counted whether learned or not)."""
         return [self._learn(motion) for motion in self.tracker.add(t, position, velocity, force)]
 
+    def learn(self, motion: TrackedMotion) -> LearnedMotion:
+        """Count a finished motion and learn from it (what `add` does; cpd_node replays its journal with it)."""
+        return self._learn(motion)
+
     def _learn(self, motion: TrackedMotion) -> LearnedMotion:
         joint = self.joints[motion.joint]
         learner = self.learners[motion.joint]
