@@ -7,7 +7,7 @@ maxce_node:
     objective: kl                      # kl (expected KL) | cross_entropy (literal eq. 1)
     max_actions: 30
     candidates: 4000
-    seed: [0]                          # step k draws from (seed..., k)
+    seed: 0                            # step k draws from (seed, k)
     exploration: ""                    # id written into every observation
     move_action: fake_pr2/move_joints  # human_mover/move_joints on a robot without a furniture controller
     joint_states_topic: joint_states

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -23,6 +23,7 @@ __all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps']
 SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
 HUMAN_ORACLE_TIMEOUT = 3600.0  # a person may take a while; maxce_node waits this long per answer
+RESPAWN_ORACLE_ATTEMPTS = 6     # with --respawn, oracle calls per step: a restarting fake_pr2 is waited for
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,13 @@ class ExploreSettings:
     sim_seed: int = 0
     namespace: str = ''
     exploration: str = ''
-    seed_entropy: tuple[int, ...] = field(default=())
+    respawn: int = 0
+    resume: bool = False
+
+
+def motion_journal(log: Path) -> Path:
+    """cpd_node's motion journal next to the observation log (`obs.jsonl` -> `obs.motions.jsonl`)."""
+    return log.with_name(log.stem + '.motions.jsonl')
 
 
 def graph_remaps(namespace: str) -> dict[str, str]:
@@ -76,6 +83,8 @@ class _Monitor(PrivateNode):
         self.observations: list[LockingObservation] = []
         self.beliefs: dict[int, DependencyBelief] = {}
         self.latest: DependencyBelief | None = None
+        self.first_epoch: int | None = None
+        self.reset_seen = False
         self.node.create_subscription(ExplorationAction, 'jointdep/action',
                                       lambda m: self.actions.__setitem__(m.step, m), state_qos(ACTION_HISTORY))
         self.node.create_subscription(LockingObservation, 'jointdep/observations', self._on_observation,
@@ -87,10 +96,24 @@ class _Monitor(PrivateNode):
         self.segments: dict[str, JointSegmentation] = {}
         self._keys: set[tuple[int, str, str, bool]] = set()
 
+    @property
+    def base(self) -> int:
+        """Observations belief_node held before this run's first one (a resumed log), 0 for a new log."""
+        return min(self.beliefs) if self.beliefs else 0
+
+    def after(self, index: int) -> DependencyBelief | None:
+        """The first belief that holds this run's observations up to `index` (0-based) included."""
+        return self.beliefs.get(self.base + index + 1)
+
     def _on_belief(self, msg: DependencyBelief) -> None:
         """Keep the first belief after each observation count (the one the next step saw) and the latest."""
-        self.beliefs.setdefault(msg.observations, msg)
+        if self.first_epoch is None:
+            self.first_epoch = msg.epoch
         self.latest = msg
+        if msg.epoch != self.first_epoch:      # after a reset, counts start over: only the latest belief is meaningful
+            self.reset_seen = True
+            return
+        self.beliefs.setdefault(msg.observations, msg)
 
     def _on_observation(self, msg: LockingObservation) -> None:
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
@@ -111,6 +134,8 @@ class Exploration:
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: _Monitor | None = None
         self._printed = 0
+        self.restarts: list[dict[str, Any]] = []
+        self._started = time.monotonic()
 
     # --- running -------------------------------------------------------------------------------
     def _start_graph(self) -> Child:
@@ -126,34 +151,43 @@ class Exploration:
                                                             'state_file': str(s.run_dir / 'fake_pr2_state.json')},
                                   remaps=remaps)
             if s.use_changepoints:
-                self.graph.start_node(ROS_PACKAGE, 'cpd_node', {'world': world} | sim_time, remaps=remaps)
+                self.graph.start_node(ROS_PACKAGE, 'cpd_node', {'world': world, 'journal': str(motion_journal(s.log))}
+                                      | sim_time, remaps=remaps)
             self.graph.start_node(ROS_PACKAGE, 'belief_node', {
                 'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints,
                 'exploration': s.exploration} | sim_time, remaps=remaps)
             self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world} | sim_time,
                                   remaps=remaps, terminal=s.oracle == 'human')
             maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective, 'max_actions': s.actions,
-                     'candidates': s.candidates, 'seed': list(s.seed_entropy or (s.seed,)),
+                     'candidates': s.candidates, 'seed': s.seed,
                      'source': s.oracle, 'exploration': s.exploration} | sim_time
             if s.oracle == 'human':
                 maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
+            if s.respawn:
+                maxce['oracle_attempts'] = RESPAWN_ORACLE_ATTEMPTS
             return self.graph.start_node(ROS_PACKAGE, 'maxce_node', maxce, remaps=remaps)
         except (LookupError, OSError) as exc:
             raise ExploreError(str(exc)) from exc
 
     def run(self) -> dict[str, Any]:
         """Run to the end and return the record; raises ExploreError when a node fails or time runs out."""
-        if self.settings.log.exists() and self.settings.log.stat().st_size > 0:
+        if self.settings.log.exists() and self.settings.log.stat().st_size > 0 and not self.settings.resume:
             raise ExploreError(f'{self.settings.log}: the observation log already holds observations; '
-                               'choose a new --log (belief_node would continue from it)')
+                               'choose a new --log, or --resume to continue the exploration it holds')
+        journal = motion_journal(self.settings.log)
+        if journal.exists() and not (self.settings.log.exists() and self.settings.log.stat().st_size > 0):
+            journal.unlink()            # the profile of an exploration whose log is gone: not this one's
         self._monitor = _Monitor(self.settings.namespace)
+        self._started = time.monotonic()
         try:
             maxce = self._start_graph()
             deadline = time.monotonic() + self.settings.timeout
-            while maxce.process.poll() is None:
+            while True:
                 self._monitor.spin(0.1)
                 self._print_progress()
-                self._check_children(maxce)
+                maxce = self._check_children(maxce)
+                if maxce.process.poll() is not None:
+                    break
                 if time.monotonic() > deadline:
                     raise ExploreError(f'the exploration did not finish within {self.settings.timeout:g} s; '
                                        f'node logs in {self.settings.run_dir}')
@@ -161,7 +195,8 @@ class Exploration:
                 raise ExploreError(f'maxce_node failed (exit status {maxce.process.returncode}):\n{maxce.tail()}')
             count = len(self._monitor.observations)
             end = time.monotonic() + 10.0
-            while count not in self._monitor.beliefs and time.monotonic() < end:
+            while (not self._monitor.reset_seen and self._monitor.base + count not in self._monitor.beliefs
+                   and time.monotonic() < end):
                 self._monitor.spin(0.1)
             self._monitor.spin(0.2)
             self._print_progress()
@@ -169,11 +204,28 @@ class Exploration:
         finally:
             self.graph.stop_all(timeout=10.0)
 
-    def _check_children(self, maxce: Child) -> None:
+    def _check_children(self, maxce: Child) -> Child:
+        """Restart (with --respawn, up to its budget) or report a node that died; the maxce_node Child to watch."""
         for child in self.graph.exited():
-            if child is not maxce:
-                raise ExploreError(f'{child.name} stopped (exit status {child.process.returncode}) during the '
-                                   f'exploration:\n{child.tail()}')
+            status = child.process.returncode
+            if child is maxce and status == 0:
+                continue
+            used = sum(1 for restart in self.restarts if restart['node'] == child.name)
+            if used >= self.settings.respawn:
+                budget = f' (restarted {used} times already)' if self.settings.respawn else ''
+                raise ExploreError(f'{child.name} stopped (exit status {status}) during the exploration{budget}:\n'
+                                   f'{child.tail()}')
+            observations = len(self._monitor.observations) if self._monitor is not None else 0
+            restarted = self.graph.restart(child)
+            self.restarts.append({'node': child.name, 'exit_status': status, 'observations': observations,
+                                  'after_s': round(time.monotonic() - self._started, 3),
+                                  'log': str(restarted.log) if restarted.log is not None else None})
+            self.out.write(f'respawn    {child.name} died (exit status {status}) after {observations} observations; '
+                           f'restarted it ({used + 1} of {self.settings.respawn}), log {restarted.log}\n')
+            self.out.flush()
+            if child is maxce:
+                maxce = restarted
+        return maxce
 
     def stop(self) -> None:
         """Stop every node (SIGINT, then SIGKILL after 10 s) and the monitor; safe to call twice."""
@@ -187,7 +239,10 @@ class Exploration:
         monitor = self._monitor
         if monitor is None:
             return
-        while self._printed < len(monitor.observations) and self._printed + 1 in monitor.beliefs:
+        while self._printed < len(monitor.observations):
+            belief_msg = monitor.latest if monitor.reset_seen else monitor.after(self._printed)
+            if belief_msg is None:
+                return
             observation = monitor.observations[self._printed]
             if observation.source == SWEEP:
                 self.out.write(f'sweep      {observation.joint} '
@@ -197,7 +252,6 @@ class Exploration:
             if observation.source == FAILED_MOTION:
                 self._printed += 1
                 continue
-            belief_msg = monitor.beliefs[self._printed + 1]
             belief = belief_from_msg(belief_msg)
             action = monitor.actions.get(observation.step)
             moved = 'nothing'
@@ -244,7 +298,7 @@ class Exploration:
              'positions': dict(zip(o.names, o.positions))} for o in monitor.observations]
         last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
         return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,
-                'truth': dict(self.truth),
+                'truth': dict(self.truth), 'restarts': list(self.restarts),
                 'observations': observations,
                 'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
                                                     'correct': count_correct(belief_from_msg(last), self.truth)}}
@@ -252,7 +306,7 @@ class Exploration:
     def record(self) -> dict[str, Any]:
         """`{"world", "strategy", "truth", "initial", "steps": [...], "final"}` from what the monitor saw."""
         monitor = self._monitor
-        if monitor is None or 0 not in monitor.beliefs:
+        if monitor is None or not monitor.beliefs:
             raise ExploreError('no belief was published')
         truth = self.truth
         steps: list[dict[str, Any]] = []
@@ -265,7 +319,7 @@ class Exploration:
             if observation.source == FAILED_MOTION:
                 failed[observation.step] = observation.joint
                 continue
-            belief_msg = monitor.beliefs.get(index + 1)
+            belief_msg = monitor.latest if monitor.reset_seen else monitor.after(index)
             if belief_msg is None:
                 raise ExploreError(f'no belief after observation {index + 1} was published')
             belief = belief_from_msg(belief_msg)
@@ -281,10 +335,11 @@ class Exploration:
                 entry['latency_s'] = _seconds(observation.header.stamp) - _seconds(action.header.stamp)
                 latencies.append(entry['latency_s'])
             steps.append(entry)
-        if swept not in monitor.beliefs:
+        initial_msg = monitor.beliefs.get(monitor.base + swept)
+        if initial_msg is None:
             raise ExploreError(f'no belief after the {swept} observations of the initial sweep was published')
-        initial = belief_from_msg(monitor.beliefs[swept])
-        last_msg = monitor.latest if monitor.latest is not None else monitor.beliefs[len(monitor.observations)]
+        initial = belief_from_msg(initial_msg)
+        last_msg = monitor.latest if monitor.latest is not None else initial_msg
         final = belief_from_msg(last_msg)
         learned = {}
         for joint, posterior in final.items():
@@ -297,9 +352,10 @@ class Exploration:
             'world': self.world.name, 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
             'truth': dict(truth),
-            'initial': {'belief': initial, 'entropy_sum': monitor.beliefs[swept].entropy_sum, 'swept': swept,
+            'initial': {'belief': initial, 'entropy_sum': initial_msg.entropy_sum, 'swept': swept,
                         'correct': count_correct(initial, truth)},
             'steps': steps,
+            'restarts': list(self.restarts),
             'borders': {joint: {'lower': m.lower, 'upper': m.upper, 'bin_width': m.bin_width, 'motions': m.motions,
                                 'border_probability': [float(b) for b in m.border_probability]}
                         for joint, m in sorted(monitor.segments.items())},

@@ -43,11 +43,11 @@ def graph_record(env: int, configuration: Configuration, *, seed: int, actions: 
     run_dir = Path(tempfile.mkdtemp(prefix=f'jointdep-graph-{env}-{configuration.label}-', dir=run_root))
     namespace = f'episode_{uuid.uuid4().hex[:8]}'
     settings = ExploreSettings(strategy=explorer.strategy, objective=explorer.objective,
-                               use_changepoints=configuration.cpd, actions=actions, seed=seed,
+                               use_changepoints=configuration.cpd, actions=actions, seed=explorer.seed[0],
                                candidates=explorer.candidates, oracle='sim', log=run_dir / 'observations.jsonl',
                                run_dir=run_dir, timeout=EPISODE_TIMEOUT, rate=rate,
                                sim_seed=profile_seed(seed, env), namespace=namespace,
-                               exploration=namespace, seed_entropy=explorer.seed)
+                               exploration=namespace)
     exploration = Exploration(world, settings, out=io.StringIO())
     try:
         return exploration.run()

@@ -78,7 +78,7 @@ PARAMETERS: dict[str, Spec] = {
                       one_of(*OBJECTIVES), read_only=True),
     'max_actions': Spec(30, 'number of exploration steps', integer_at_least(0), read_only=True),
     'candidates': Spec(4000, 'candidate configurations scored per step', integer_at_least(1), read_only=True),
-    'seed': Spec([0], 'seed of the random stream (integers; step k uses (seed..., k))', read_only=True),
+    'seed': Spec(0, 'seed of the random stream (step k draws from (seed, k))', integer_at_least(0), read_only=True),
     'exploration': Spec('', 'id written into every observation (belief_node may accept only its own)',
                         read_only=True),
     'move_action': Spec('fake_pr2/move_joints', 'MoveJoints action server', topic_name, read_only=True),
@@ -99,12 +99,6 @@ PARAMETERS: dict[str, Spec] = {
     'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty, read_only=True),
     'tick': Spec(0.01, 'period of the state-machine timer [s, wall]', positive, read_only=True),
 }
-
-
-def _seed(value: Any) -> tuple[int, ...]:
-    """The seed parameter as a tuple of integers (a single integer is accepted too)."""
-    values = value if isinstance(value, (list, tuple)) else [value]
-    return tuple(int(v) for v in values)
 
 
 @dataclass
@@ -133,7 +127,7 @@ class MaxceNode(Node):
         self.world: World = load_world(params['world'])
         self.settings = ExplorerSettings(
             strategy=str(params['strategy']), objective=str(params['objective']),
-            actions=int(params['max_actions']), candidates=int(params['candidates']), seed=_seed(params['seed']),
+            actions=int(params['max_actions']), candidates=int(params['candidates']), seed=(int(params['seed']),),
             sweep=bool(params['initial_sweep']), source=str(params['source']),
             exploration=str(params['exploration']))
         self.explorer = Explorer(self.world, self.settings)
@@ -403,8 +397,8 @@ class MaxceNode(Node):
                 outcome = MotionOutcome(int(result.outcome))
             except ValueError:
                 outcome = MotionOutcome.REJECTED_INVALID
-            if wrapped.status == GoalStatus.STATUS_SUCCEEDED and outcome is not MotionOutcome.REACHED:
-                outcome = MotionOutcome.REJECTED_INVALID
+            if (wrapped.status == GoalStatus.STATUS_SUCCEEDED) != (outcome is MotionOutcome.REACHED):
+                outcome = MotionOutcome.REJECTED_INVALID   # status and outcome disagree: no evidence either way
         else:
             outcome = MotionOutcome.TIMED_OUT
         if len(result.achieved) == len(command.targets):

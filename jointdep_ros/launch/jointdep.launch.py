@@ -1,7 +1,10 @@
 """The jointdep node graph for a full ROS 2 install: `ros2 launch jointdep_ros jointdep.launch.py world:=...`.
 
-With `sim:=true` (default) the fake PR2 moves the furniture; with `sim:=false` the robot's own
-/joint_states and /ft/r_gripper_motor are used and `human_mover` asks the person to move the joints.
+With `sim:=true` (default) the fake PR2 moves the furniture, at `rate:=` times real time, and every
+node runs on its /clock (use_sim_time); with `sim:=false` the robot's own joint_states and
+ft/r_gripper_motor are used and `human_mover` asks the person to move the joints. Every name is
+relative: `ros2 launch ... --ros-args -r __ns:=/cabinet1` (or a PushRosNamespace around this file)
+moves the whole graph.
 `oracle:=human` asks the locking state at the terminal of oracle_node: give it one with
 `terminal:='xterm -e'` (ros2 launch does not pass its stdin to nodes); human_mover gets one the same way.
 """
@@ -21,7 +24,7 @@ def generate_launch_description() -> LaunchDescription:
     sim = LaunchConfiguration('sim')
     use_changepoints = LaunchConfiguration('use_changepoints')
     terminal = LaunchConfiguration('terminal')
-    move_action = PythonExpression(["'/fake_pr2/move_joints' if '", sim, "' == 'true' else '/human_mover/move_joints'"])
+    move_action = PythonExpression(["'fake_pr2/move_joints' if '", sim, "' == 'true' else 'human_mover/move_joints'"])
     return LaunchDescription([
         DeclareLaunchArgument('world', default_value='pr2_cabinet', description='built-in world or world file'),
         DeclareLaunchArgument('strategy', default_value='maxce', description='maxce | entropy | random'),
@@ -32,22 +35,27 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('use_changepoints', default_value='true', description='learn segments from F/T'),
         DeclareLaunchArgument('log', default_value='~/.ros/jointdep_observations.jsonl', description='observation log'),
         DeclareLaunchArgument('terminal', default_value='', description="prefix giving a terminal, e.g. 'xterm -e'"),
+        DeclareLaunchArgument('rate', default_value='1.0', description='fake PR2: simulated seconds per wall second'),
+        DeclareLaunchArgument('exploration', default_value='', description='exploration id (belief_node takes only '
+                                                                           'its observations)'),
         Node(package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
-             parameters=[{'world': world}]),
+             parameters=[PathJoinSubstitution([FindPackageShare('jointdep_sim'), 'config', 'fake_pr2.yaml']),
+                         {'world': world, 'rate': LaunchConfiguration('rate')}]),
         Node(package='jointdep_ros', executable='human_mover', condition=UnlessCondition(sim),
              parameters=[PathJoinSubstitution([config, 'human_mover.yaml'])], prefix=terminal),
         Node(package='jointdep_ros', executable='cpd_node', condition=IfCondition(use_changepoints),
-             parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world}]),
+             parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world}, {'use_sim_time': sim}]),
         Node(package='jointdep_ros', executable='belief_node',
              parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
-                         {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints}]),
+                         {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints,
+                          'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
         Node(package='jointdep_ros', executable='oracle_node', prefix=terminal,
              parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']),
-                         {'backend': LaunchConfiguration('oracle')}]),
+                         {'backend': LaunchConfiguration('oracle'), 'world': world}, {'use_sim_time': sim}]),
         Node(package='jointdep_ros', executable='maxce_node',
              parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']),
                          {'world': world, 'strategy': LaunchConfiguration('strategy'),
                           'max_actions': LaunchConfiguration('actions'), 'seed': LaunchConfiguration('seed'),
-                          'use_changepoints': use_changepoints, 'move_action': move_action,
-                          'source': LaunchConfiguration('oracle')}]),
+                          'move_action': move_action, 'source': LaunchConfiguration('oracle'),
+                          'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
     ])

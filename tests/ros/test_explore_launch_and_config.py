@@ -78,11 +78,12 @@ def test_launch_file_names_only_config_files_and_parameters_that_exist() -> None
             if isinstance(entry, ast.Dict):
                 names = {ast.literal_eval(key) for key in entry.keys}
                 declared = set(_specs(executable) if executable in NODES else _sim_parameters())
-                assert names <= declared, names - declared
+                assert names <= declared | {'use_sim_time'}, names - declared
             else:
                 files = [c.value for c in ast.walk(entry) if isinstance(c, ast.Constant)
                          and isinstance(c.value, str) and c.value.endswith('.yaml')]
-                assert files == [f'{executable}.yaml'] and (CONFIG / files[0]).is_file()
+                folder = CONFIG if executable in NODES else REPO / 'jointdep_sim' / 'config'
+                assert files == [f'{executable}.yaml'] and (folder / files[0]).is_file()
 
 
 def test_a_node_started_with_its_config_file_takes_its_values(processes, ros_probe, tmp_path) -> None:

@@ -39,6 +39,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, default=1.0,
                         help='simulated seconds per wall second (default 1: real time); every node runs on /clock')
     parser.add_argument('--namespace', default='', help='ROS namespace of the whole graph (default: none)')
+    parser.add_argument('--respawn', type=int, nargs='?', const=3, default=0, metavar='N',
+                        help='restart a node that dies, up to N times per node (default without the flag: 0, the '
+                             'run fails; --respawn alone: 3)')
+    parser.add_argument('--resume', action='store_true',
+                        help='continue the exploration an existing --log holds (after its last step; no new sweep)')
 
 
 def resolve_world(source: str) -> Any:
@@ -51,6 +56,16 @@ def resolve_world(source: str) -> Any:
     return load_world(source)
 
 
+def _exploration_id(log: Path | None) -> str:
+    """The id of the exploration `log` holds (its last observation's), for --resume; a new one if it has none."""
+    from jointdep_core.observation_log import read_observation_log
+
+    if log is None or not log.exists():
+        return uuid.uuid4().hex[:12]
+    ids = [o.exploration for o in read_observation_log(log).observations if o.exploration]
+    return ids[-1] if ids else uuid.uuid4().hex[:12]
+
+
 def _write_failed(path: Path | None, exploration: Any, error: str, started: float) -> None:
     """The record of a run that ended in an error: what was seen up to then, marked with the error."""
     if path is None:
@@ -58,6 +73,7 @@ def _write_failed(path: Path | None, exploration: Any, error: str, started: floa
     try:
         record = exploration.partial_record()
         record['error'] = error
+        record['status'] = 'failed'
         record['wall_time_s'] = time.monotonic() - started
         path.write_text(json.dumps(record, indent=1) + '\n', encoding='utf-8')
         print(f'wrote {path} (marked as failed)', file=sys.stderr)
@@ -70,6 +86,9 @@ def main(args: argparse.Namespace) -> int:
     from jointdep_core.errors import JointdepError
     from jointdep_ros.explore_run import Exploration, ExploreSettings
 
+    if args.respawn < 0:
+        print('jointdep explore: --respawn N needs N >= 0', file=sys.stderr)
+        return 2
     if args.actions < 1 or args.candidates < 1 or args.timeout <= 0 or not args.rate > 0:
         print('jointdep explore: --actions and --candidates must be >= 1, --timeout and --rate > 0', file=sys.stderr)
         return 2
@@ -87,7 +106,8 @@ def main(args: argparse.Namespace) -> int:
                                actions=args.actions, seed=args.seed, candidates=args.candidates,
                                oracle=args.oracle, log=(args.log or run_dir / 'observations.jsonl').resolve(),
                                run_dir=run_dir.resolve(), timeout=args.timeout, rate=args.rate,
-                               namespace=args.namespace, exploration=uuid.uuid4().hex[:12])
+                               namespace=args.namespace, respawn=args.respawn, resume=args.resume,
+                               exploration=_exploration_id(args.log) if args.resume else uuid.uuid4().hex[:12])
     print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
           f'{"" if settings.use_changepoints else " without change points"}, {args.actions} actions, seed '
           f'{args.seed}, {args.rate:g} x real time; node logs in {run_dir}', flush=True)
@@ -104,6 +124,8 @@ def main(args: argparse.Namespace) -> int:
     exploration.stop()
     record['final']['wall_time_s'] = time.monotonic() - started
     record['exploration'] = settings.exploration
+    record['status'] = 'completed'
+    record['error'] = None
     print(exploration.structure_table(record))
     try:
         if args.json is not None:

@@ -3,6 +3,9 @@
 The episode's lines depend only on (seed, environment, configuration): the simulation is seeded by
 (seed, environment), the explorer's random stream by (seed, environment, configuration, step). Step
 0's line is the belief after the initial sweep (one observation per joint: it moved or not).
+With oracle settings other than the default (the probe, answer noise), the answer flips draw from
+(seed, environment, configuration, a tag of their own), and each step line also holds the answer's
+`p_wrong` as told to the belief.
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ from jointdep_core.strategies import DEFAULT_CANDIDATES
 from jointdep_core.world import random_environment
 from jointdep_core.world_types import World
 
-from jointdep_sim.experiment.configuration import Configuration, profile_seed, strategy_seed
+import numpy as np
+
+from jointdep_sim.experiment.configuration import (Configuration, OracleSettings, noise_seed, profile_seed,
+                                                   strategy_seed)
 from jointdep_sim.experiment.driver import SimulationDriver
 from jointdep_sim.simulation import Simulation
 
@@ -44,18 +50,21 @@ class Episode:
 
 
 def episode_settings(env: int, configuration: Configuration, *, seed: int, actions: int,
-                     candidates: int = DEFAULT_CANDIDATES, exploration: str = '') -> ExplorerSettings:
+                     candidates: int = DEFAULT_CANDIDATES, exploration: str = '',
+                     source: str = SOURCE) -> ExplorerSettings:
     """The explorer settings of one episode: what the batch and the graph runner both run."""
     strategy, objective = _STRATEGY[configuration.strategy]
     return ExplorerSettings(strategy=strategy, objective=objective, actions=actions, candidates=candidates,
-                            seed=strategy_seed(seed, env, configuration), learn_borders=configuration.cpd,
-                            source=SOURCE, exploration=exploration)
+                            seed=(strategy_seed(seed, env, configuration),), learn_borders=configuration.cpd,
+                            source=source, exploration=exploration)
 
 
 def run_episode(env: int, configuration: Configuration, *, seed: int, actions: int,
-                candidates: int = DEFAULT_CANDIDATES, world: World | None = None) -> Episode:
+                candidates: int = DEFAULT_CANDIDATES, world: World | None = None,
+                oracle: OracleSettings | None = None) -> Episode:
     """`actions` steps of `configuration` in `world` (default: random environment `env`), after the sweep."""
     world = world if world is not None else random_environment(env)
+    oracle = oracle if oracle is not None else OracleSettings()
     truth = world.truth()
     steps: list[dict[str, Any]] = []
 
@@ -72,13 +81,18 @@ def run_episode(env: int, configuration: Configuration, *, seed: int, actions: i
                      'outcome': report.outcome.name.lower() if report.outcome is not None else None,
                      'failed_motion': report.failed_motion, 'query': report.query, 'locked': report.locked,
                      'score': action.score if action else None, 'positions': report.positions}
+            if not oracle.default:
+                answers = [o.p_wrong for o in command.observations if o.joint == report.query and o.step == report.step
+                           and o.source == oracle.kind.value]
+                line['p_wrong'] = answers[-1] if answers else None
         steps.append(line)
 
     with Simulation(world, seed=profile_seed(seed, env)) as simulation:
         belief = Belief(world, use_changepoints=configuration.cpd)
-        driver = SimulationDriver(world, simulation, belief, on_record=record)
+        noise = np.random.default_rng(np.random.SeedSequence(noise_seed(seed, env, configuration)))
+        driver = SimulationDriver(world, simulation, belief, on_record=record, oracle=oracle, noise=noise)
         driver.run(Explorer(world, episode_settings(env, configuration, seed=seed, actions=actions,
-                                                    candidates=candidates)))
+                                                    candidates=candidates, source=oracle.kind.value)))
     return Episode(env, configuration, tuple(steps), driver.seconds)
 
 
