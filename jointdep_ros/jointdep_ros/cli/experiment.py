@@ -21,6 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--runner', choices=('batch', 'graph'), default='batch',
                         help='batch: the explorer in-process on the simulation; graph: each episode through the '
                              'node graph (processes, DDS, simulated time)')
+    parser.add_argument('--max-masters', type=int, choices=(1, 2), default=2,
+                        help="largest master set of a hypothesis: 1 = the paper's model, 2 = pairs too (default)")
     parser.add_argument('--rate', type=float, default=10.0,
                         help='graph runner: simulated seconds per wall second (default 10)')
     parser.add_argument('--actions', type=int, default=30, help='actions per episode (default 30)')
@@ -34,6 +36,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--out', type=Path, default=Path('experiment'),
                         help='output directory; finished episodes in it are kept and not rerun (default ./experiment)')
     parser.add_argument('--no-figure', action='store_true', help='do not write fig5.png')
+    parser.add_argument('--oracle', choices=('sim', 'probe'), default='sim',
+                        help="batch runner: who answers the queries: the simulator's ground truth (sim, default) "
+                             'or the probe (a small force-limited push of the joint, see README "Locks found by '
+                             'touch")')
+    parser.add_argument('--answer-noise', type=float, default=0.0, metavar='P',
+                        help='batch runner: flip each answer with probability P in [0, 0.5) (default 0), from a '
+                             'generator seeded by the episode')
+    parser.add_argument('--noise-model', choices=('on', 'off'), default='on',
+                        help='on: every answer tells the belief its probability of being wrong (P, combined with '
+                             "the probe's own); off: the belief trusts the answers as before (default on)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -42,7 +54,7 @@ def main(args: argparse.Namespace) -> int:
 
     from jointdep_core.world import load_world
     from jointdep_ros.graph_episode import run_graph_episode
-    from jointdep_sim.experiment.configuration import parse_configurations
+    from jointdep_sim.experiment.configuration import OracleKind, OracleSettings, parse_configurations
     from jointdep_sim.experiment.episode import run_episode
     from jointdep_sim.experiment.runner import run_experiment
     from jointdep_sim.experiment.summary import markdown_table
@@ -56,10 +68,16 @@ def main(args: argparse.Namespace) -> int:
         strategies = [name.strip() for name in args.strategies.split(',') if name.strip()]
         configurations = parse_configurations(strategies, args.cpd)
         world = load_world(args.world) if args.world else None
-        episode = partial(run_graph_episode, rate=args.rate) if args.runner == 'graph' else run_episode
+        oracle = OracleSettings(OracleKind(args.oracle), args.answer_noise, args.noise_model == 'on')
+        if args.runner == 'graph' and not oracle.default:
+            raise JointdepError('--oracle probe and --answer-noise run with the batch runner only '
+                                '(the graph runs the probe with `jointdep explore --oracle probe`)')
+        episode = (partial(run_graph_episode, rate=args.rate) if args.runner == 'graph'
+                   else partial(run_episode, oracle=oracle) if not oracle.default else run_episode)
+        runner = f'{args.runner}, {oracle.label}' if oracle.label else args.runner
         result = run_experiment(out=args.out, envs=range(args.first_env, args.first_env + args.envs),
                                 configurations=configurations, seed=args.seed, actions=args.actions, jobs=jobs,
-                                progress=sys.stderr, figure=not args.no_figure, world=world, runner=args.runner,
+                                progress=sys.stderr, figure=not args.no_figure, world=world, runner=runner,
                                 episode=episode)
     except JointdepError as exc:
         print(f'jointdep experiment: {exc}', file=sys.stderr)

@@ -114,4 +114,4 @@ class OracleSettings:
 
 def noise_seed(seed: int, env: int, configuration: Configuration) -> tuple[int, ...]:
     """The entropy of the episode's answer flips: (seed, environment, configuration rank, a tag of its own)."""
-    return (*strategy_seed(seed, env, configuration), _NOISE_TAG)
+    return (seed, env, *configuration.rank, _NOISE_TAG)

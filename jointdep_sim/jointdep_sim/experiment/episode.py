@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from jointdep_core.belief import Belief, classification_correct
+from jointdep_core.belief import DEFAULT_MAX_MASTERS, Belief, classification_correct
 from jointdep_core.explorer import Explorer, ExplorerSettings, Record
 from jointdep_core.strategies import DEFAULT_CANDIDATES
 from jointdep_core.world import random_environment
@@ -61,7 +61,7 @@ def episode_settings(env: int, configuration: Configuration, *, seed: int, actio
 
 def run_episode(env: int, configuration: Configuration, *, seed: int, actions: int,
                 candidates: int = DEFAULT_CANDIDATES, world: World | None = None,
-                oracle: OracleSettings | None = None) -> Episode:
+                oracle: OracleSettings | None = None, max_masters: int = DEFAULT_MAX_MASTERS) -> Episode:
     """`actions` steps of `configuration` in `world` (default: random environment `env`), after the sweep."""
     world = world if world is not None else random_environment(env)
     oracle = oracle if oracle is not None else OracleSettings()
@@ -88,7 +88,7 @@ def run_episode(env: int, configuration: Configuration, *, seed: int, actions: i
         steps.append(line)
 
     with Simulation(world, seed=profile_seed(seed, env)) as simulation:
-        belief = Belief(world, use_changepoints=configuration.cpd)
+        belief = Belief(world, use_changepoints=configuration.cpd, max_masters=max_masters)
         noise = np.random.default_rng(np.random.SeedSequence(noise_seed(seed, env, configuration)))
         driver = SimulationDriver(world, simulation, belief, on_record=record, oracle=oracle, noise=noise)
         driver.run(Explorer(world, episode_settings(env, configuration, seed=seed, actions=actions,
