@@ -11,3 +11,4 @@ belief_node:
     warn_period: 5.0                   # seconds between warnings about rejected messages
     segments_topic: jointdep/segments
     exploration: ""                    # accept only observations of this exploration ("": any)
+    max_masters: 2                     # 1: the paper's model (one master or none); 2: pairs of masters too

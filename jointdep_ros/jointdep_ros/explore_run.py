@@ -46,6 +46,7 @@ class ExploreSettings:
     exploration: str = ''
     respawn: int = 0
     resume: bool = False
+    max_masters: int = 2
 
 
 def motion_journal(log: Path) -> Path:
@@ -154,7 +155,7 @@ class Exploration:
                 self.graph.start_node(ROS_PACKAGE, 'cpd_node', {'world': world, 'journal': str(motion_journal(s.log))}
                                       | sim_time, remaps=remaps)
             self.graph.start_node(ROS_PACKAGE, 'belief_node', {
-                'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints,
+                'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints, 'max_masters': s.max_masters,
                 'exploration': s.exploration} | sim_time, remaps=remaps)
             self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world} | sim_time,
                                   remaps=remaps, terminal=s.oracle == 'human')

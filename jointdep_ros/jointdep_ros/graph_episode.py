@@ -14,6 +14,7 @@ import uuid
 from pathlib import Path
 from typing import Any
 
+from jointdep_core.belief import DEFAULT_MAX_MASTERS
 from jointdep_core.world import random_environment
 from jointdep_core.world_types import World
 from jointdep_sim.experiment.configuration import Configuration, profile_seed
@@ -28,15 +29,18 @@ EPISODE_TIMEOUT = 900.0   # [s] wall
 
 
 def run_graph_episode(env: int, configuration: Configuration, *, seed: int, actions: int,
-                      world: World | None = None, rate: float = GRAPH_RATE, run_root: Path | None = None) -> Episode:
+                      world: World | None = None, rate: float = GRAPH_RATE, run_root: Path | None = None,
+                      max_masters: int = DEFAULT_MAX_MASTERS) -> Episode:
     """`actions` steps of `configuration` in `world` (default: random environment `env`) through the node graph."""
     started = time.monotonic()
-    record = graph_record(env, configuration, seed=seed, actions=actions, world=world, rate=rate, run_root=run_root)
+    record = graph_record(env, configuration, seed=seed, actions=actions, world=world, rate=rate, run_root=run_root,
+                          max_masters=max_masters)
     return Episode(env, configuration, tuple(step_lines(record)), {'graph': time.monotonic() - started})
 
 
 def graph_record(env: int, configuration: Configuration, *, seed: int, actions: int, world: World | None = None,
-                 rate: float = GRAPH_RATE, run_root: Path | None = None) -> dict[str, Any]:
+                 rate: float = GRAPH_RATE, run_root: Path | None = None,
+                 max_masters: int = DEFAULT_MAX_MASTERS) -> dict[str, Any]:
     """The `jointdep explore` record of one episode run through the node graph."""
     world = world if world is not None else random_environment(env)
     explorer = episode_settings(env, configuration, seed=seed, actions=actions)
@@ -47,7 +51,7 @@ def graph_record(env: int, configuration: Configuration, *, seed: int, actions: 
                                candidates=explorer.candidates, oracle='sim', log=run_dir / 'observations.jsonl',
                                run_dir=run_dir, timeout=EPISODE_TIMEOUT, rate=rate,
                                sim_seed=profile_seed(seed, env), namespace=namespace,
-                               exploration=namespace)
+                               exploration=namespace, max_masters=max_masters)
     exploration = Exploration(world, settings, out=io.StringIO())
     try:
         return exploration.run()

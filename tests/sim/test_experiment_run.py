@@ -111,7 +111,7 @@ def test_an_output_directory_of_another_run_is_refused(small_run: Path, tmp_path
     other = tmp_path / 'other'
     shutil.copytree(small_run, other)
     with pytest.raises(ExperimentError, match=r"run\.json: holds a run with \{'seed': 0, 'actions': 8, 'world': "
-                                              r"'random', 'runner': 'batch'\}"):
+                                              r"'random', 'runner': 'batch', 'max_masters': 2\}"):
         run_experiment(out=other, envs=ENVS, configurations=CONFIGURATIONS, seed=1, actions=ACTIONS, jobs=1)
 
 

@@ -28,8 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--actions', type=int, default=30, help='exploration steps (default 30)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the strategy (default 0)')
     parser.add_argument('--candidates', type=int, default=4000, help='candidates scored per step (default 4000)')
-    parser.add_argument('--oracle', choices=('sim', 'human'), default='sim',
-                        help='who answers the locking state: the simulator or you, at this terminal')
+    parser.add_argument('--oracle', choices=('sim', 'human', 'probe'), default='sim',
+                        help='who answers the locking state: the simulator, you at this terminal, or the robot '
+                             'by touch (probe: a small force-limited push of the joint)')
     parser.add_argument('--json', type=Path, metavar='OUT', help='write the run record as JSON')
     parser.add_argument('--plot', type=Path, metavar='OUT.png', help="draw the paper's Fig. 6")
     parser.add_argument('--log', type=Path, metavar='OUT.jsonl', help='observation log (default: in the run folder)')
@@ -42,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--respawn', type=int, nargs='?', const=3, default=0, metavar='N',
                         help='restart a node that dies, up to N times per node (default without the flag: 0, the '
                              'run fails; --respawn alone: 3)')
+    parser.add_argument('--max-masters', type=int, choices=(1, 2), default=2,
+                        help="largest master set of a hypothesis: 1 = the paper's model, 2 = pairs too (default)")
     parser.add_argument('--resume', action='store_true',
                         help='continue the exploration an existing --log holds (after its last step; no new sweep)')
 

@@ -13,6 +13,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+from jointdep_core.belief import DEFAULT_MAX_MASTERS
 from jointdep_core.world_types import World
 
 from jointdep_sim.experiment.configuration import Configuration
@@ -41,7 +42,7 @@ EpisodeFunction = Callable[..., Episode]
 
 def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[Configuration], seed: int,
                    actions: int, jobs: int, progress: TextIO | None = None, figure: bool = True,
-                   world: World | None = None, runner: str = 'batch',
+                   world: World | None = None, runner: str = 'batch', max_masters: int = DEFAULT_MAX_MASTERS,
                    episode: EpisodeFunction = run_episode) -> RunResult:
     """Run the missing episodes of `envs` x `configurations` into `out`, then write summary.json and fig5.png.
 
@@ -59,13 +60,14 @@ def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[C
         raise ExperimentError(f'jobs: need at least 1, got {jobs}')
     started = time.monotonic()
     store = RunStore(out, seed=seed, actions=actions, world=world.name if world is not None else 'random',
-                     runner=runner)
+                     runner=runner, max_masters=max_masters)
     todo = [(env, c) for env in envs for c in configurations if not store.finished(env, c)]
     bar = Progress(len(todo), stream=progress)
     try:
         if todo:
             with _executor(jobs) as pool:
-                _schedule(pool, jobs, todo, store, partial(episode, seed=seed, actions=actions, world=world), bar)
+                _schedule(pool, jobs, todo, store, partial(episode, seed=seed, actions=actions, world=world,
+                                                           max_masters=max_masters), bar)
     finally:
         bar.close()
         store.rewrite()
@@ -73,6 +75,7 @@ def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[C
                         labels=[c.label for c in configurations])
     summary['world'] = world.name if world is not None else 'random'
     summary['runner'] = runner
+    summary['max_masters'] = max_masters
     (out / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n', encoding='utf-8')
     if figure:
         plot_fig5(summary, out / 'fig5.png')

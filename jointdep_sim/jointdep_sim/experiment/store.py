@@ -19,7 +19,8 @@ EpisodeKey = tuple[int, str, bool]          # (environment seed, strategy, chang
 class RunStore:
     """Finished episodes of one (seed, actions) run in `out`, appended durably, rewritten in canonical order."""
 
-    def __init__(self, out: Path, *, seed: int, actions: int, world: str = 'random', runner: str = 'batch') -> None:
+    def __init__(self, out: Path, *, seed: int, actions: int, world: str = 'random', runner: str = 'batch',
+                 max_masters: int = 2) -> None:
         """Open or create `out`; a directory holding a run with another seed or action count is refused."""
         self.out = out
         self.actions = actions
@@ -29,7 +30,7 @@ class RunStore:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise ExperimentError(f'--out {out}: cannot create: {exc}') from exc
-        settings = {'seed': seed, 'actions': actions, 'world': world, 'runner': runner}
+        settings = {'seed': seed, 'actions': actions, 'world': world, 'runner': runner, 'max_masters': max_masters}
         run_path = out / 'run.json'
         if run_path.exists():
             try:
