@@ -96,6 +96,7 @@ class _Monitor(PrivateNode):
                                       lambda m: self.segments.__setitem__(m.joint, m), state_qos(64))
         self.segments: dict[str, JointSegmentation] = {}
         self._keys: set[tuple[int, str, str, bool]] = set()
+        self.arrivals: list[float] = []
 
     @property
     def base(self) -> int:
@@ -122,6 +123,7 @@ class _Monitor(PrivateNode):
         if key not in self._keys:
             self._keys.add(key)
             self.observations.append(msg)
+            self.arrivals.append(time.monotonic())
 
 
 class Exploration:
@@ -365,5 +367,14 @@ class Exploration:
                       'skipped_steps': sorted(set(range(1, self.settings.actions + 1)) - observed),
                       'latency_s': {'mean': sum(latencies) / len(latencies) if latencies else None,
                                     'max': max(latencies) if latencies else None},
-                      'log': str(self.settings.log)},
+                      'log': str(self.settings.log), 'real_time_factor': self._real_time_factor()},
         }
+
+    def _real_time_factor(self) -> float | None:
+        """Simulated seconds per wall second from the first to the last observation (stamps vs arrivals)."""
+        monitor = self._monitor
+        if monitor is None or len(monitor.observations) < 2:
+            return None
+        simulated = _seconds(monitor.observations[-1].header.stamp) - _seconds(monitor.observations[0].header.stamp)
+        wall = monitor.arrivals[-1] - monitor.arrivals[0]
+        return simulated / wall if wall > 0 else None
