@@ -112,9 +112,9 @@ def _ros_env() -> dict[str, str]:
 
 
 def _world_yaml(source: str) -> str:
-    from jointdep_ros.cli.explore import resolve_world
+    from jointdep_core.world import resolve_world, world_to_yaml
 
-    return str(resolve_world(source).to_yaml())
+    return world_to_yaml(resolve_world(source))
 
 
 def _record_args(out: Path, world_yaml: str, topics: Sequence[str] | None) -> list[str]:

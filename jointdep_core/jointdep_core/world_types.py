@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -153,13 +152,4 @@ class World:
             groups.setdefault(joint.object, []).append(joint.name)
         return {name: tuple(members) for name, members in groups.items()}
 
-    def to_dict(self) -> dict[str, Any]:
-        """The world-file structure of this world (loads back to an equal World)."""
-        from jointdep_core.world_io import world_to_dict
-        return world_to_dict(self)
-
-    def to_yaml(self) -> str:
-        """This world as a YAML world file."""
-        from jointdep_core.world_io import world_to_yaml
-        return world_to_yaml(self)
 

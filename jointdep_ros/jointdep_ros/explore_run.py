@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from jointdep_core.observations import FAILED_MOTION, SWEEP
-from jointdep_core.world import World
+from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
 from jointdep_node.processes import Child, ProcessGroup
@@ -144,7 +144,7 @@ class Exploration:
     def _start_graph(self) -> Child:
         s = self.settings
         world_file = s.run_dir / 'world.yaml'
-        world_file.write_text(self.world.to_yaml(), encoding='utf-8')
+        world_file.write_text(world_to_yaml(self.world), encoding='utf-8')
         world = str(world_file)
         remaps = graph_remaps(s.namespace)
         sim_time = {'use_sim_time': True}

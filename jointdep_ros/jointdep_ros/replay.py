@@ -29,7 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.errors import JointdepError
 from jointdep_core.segments import Segmentation
-from jointdep_core.world import World, parse_world
+from jointdep_core.world import World, parse_world, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation
 from jointdep_ros.bag.errors import BagError
 from jointdep_ros.bag.player import BagPlayer
@@ -257,7 +257,7 @@ class Replay:
     def _start_nodes(self) -> None:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         world_file = self.run_dir / 'world.yaml'
-        world_file.write_text(self.world.to_yaml(), encoding='utf-8')
+        world_file.write_text(world_to_yaml(self.world), encoding='utf-8')
         log = self.run_dir / 'observations.jsonl'
         if log.exists() and log.stat().st_size > 0:
             raise ReplayError(f'{log}: the run folder already holds an observation log; choose a new folder')

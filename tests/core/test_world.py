@@ -13,7 +13,8 @@ import pytest
 import yaml
 
 from jointdep_core.world import (
-    FeedbackRange, World, WorldError, builtin_names, load_world, parse_world, random_environment,
+    FeedbackRange, World, WorldError, builtin_names, load_world, parse_world, random_environment, world_to_dict,
+    world_to_yaml,
 )
 
 TAB_II = ('cupboard_with_handle', 'cupboard_with_lock', 'drawer_with_handle', 'drawer_with_lock')
@@ -21,7 +22,7 @@ SEVERAL_MASTERS = ('lockbox_chain', 'lockbox_two_masters', 'safe')
 
 
 def cabinet() -> dict[str, Any]:
-    return copy.deepcopy(load_world('pr2_cabinet').to_dict())
+    return copy.deepcopy(world_to_dict(load_world('pr2_cabinet')))
 
 
 def write(tmp_path: Path, data: Any) -> Path:
@@ -62,9 +63,9 @@ def test_friction_at_uses_the_feedback_ranges_vectorised() -> None:
 @pytest.mark.parametrize('name', ['pr2_cabinet', *TAB_II])
 def test_every_builtin_loads_and_round_trips(name: str, tmp_path: Path) -> None:
     world = load_world(name)
-    assert parse_world(world.to_dict(), 'dict') == world
+    assert parse_world(world_to_dict(world), 'dict') == world
     path = tmp_path / f'{name}.yaml'
-    path.write_text(world.to_yaml(), encoding='utf-8')
+    path.write_text(world_to_yaml(world), encoding='utf-8')
     assert load_world(path) == world
     assert sum(master is not None for master in world.truth().values()) == 1
     for joint in world.joints:
@@ -78,9 +79,9 @@ def test_builtin_names_lists_the_paper_objects_and_the_several_master_worlds() -
 @pytest.mark.parametrize('name', SEVERAL_MASTERS)
 def test_every_several_master_builtin_round_trips(name: str, tmp_path: Path) -> None:
     world = load_world(name)
-    assert parse_world(world.to_dict(), 'dict') == world
+    assert parse_world(world_to_dict(world), 'dict') == world
     path = tmp_path / f'{name}.yaml'
-    path.write_text(world.to_yaml(), encoding='utf-8')
+    path.write_text(world_to_yaml(world), encoding='utf-8')
     assert load_world(path) == world
 
 
@@ -143,7 +144,7 @@ def test_fifty_random_environments_are_valid_with_three_pairs() -> None:
     for seed in range(50):
         world = random_environment(seed)
         assert world.name == f'random_{seed}'
-        assert parse_world(world.to_dict(), world.name) == world
+        assert parse_world(world_to_dict(world), world.name) == world
         pairs = [(slave, master) for slave, master in world.truth().items() if master is not None]
         assert len(pairs) == 3 and len(world.objects()) == 3
         for lock in world.locks:
@@ -162,7 +163,7 @@ def test_fifty_random_environments_are_valid_with_three_pairs() -> None:
 
 def test_random_environment_is_reproducible_and_varies_with_seed() -> None:
     assert random_environment(7) == random_environment(7)
-    assert len({random_environment(seed).to_yaml() for seed in range(5)}) == 5
+    assert len({world_to_yaml(random_environment(seed)) for seed in range(5)}) == 5
     assert random_environment(1, objects=5).names[-2:] in (('door5', 'handle5'), ('door5', 'key5'),
                                                            ('drawer5', 'handle5'), ('drawer5', 'key5'))
 

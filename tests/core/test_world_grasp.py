@@ -8,11 +8,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from jointdep_core.world import WorldError, load_world, parse_world
+from jointdep_core.world import WorldError, load_world, parse_world, world_to_dict
 
 
 def cabinet() -> dict[str, Any]:
-    return copy.deepcopy(load_world('pr2_cabinet').to_dict())
+    return copy.deepcopy(world_to_dict(load_world('pr2_cabinet')))
 
 
 def test_pr2_cabinet_is_held_at_the_key_pointing_into_the_lock() -> None:
@@ -33,7 +33,7 @@ def test_grasp_defaults_to_the_joint_place_against_its_axis_and_round_trips() ->
     np.testing.assert_allclose(grasp.position, world.joint('drawer').position)
     np.testing.assert_allclose(grasp.approach, (1.0, 0.0, 0.0))
     np.testing.assert_allclose(grasp.up, (0.0, 0.0, 1.0), atol=1e-12)   # made orthogonal to the approach
-    assert parse_world(world.to_dict()) == world
+    assert parse_world(world_to_dict(world)) == world
 
 
 def test_worlds_without_a_grasp_have_none() -> None:
@@ -41,7 +41,7 @@ def test_worlds_without_a_grasp_have_none() -> None:
     data = cabinet()
     del data['grasp']
     assert parse_world(data).grasp is None
-    assert 'grasp' not in parse_world(data).to_dict()
+    assert 'grasp' not in world_to_dict(parse_world(data))
 
 
 @pytest.mark.parametrize(('grasp', 'message'), [

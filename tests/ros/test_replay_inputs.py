@@ -19,7 +19,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from std_msgs.msg import String
 
 from jointdep_core.observations import Observation, append_observations
-from jointdep_core.world import load_world
+from jointdep_core.world import load_world, world_to_yaml
 from jointdep_ros.bag import BagPlayer, BagReader, BagRecorder, PlayedMessage
 from jointdep_ros.bag.qos import qos_from_profile
 from jointdep_ros.bag.types import TypeResolver
@@ -67,7 +67,7 @@ def _jointdep(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_replayed_observations_give_the_posterior_of_the_posterior_verb(tmp_path: Path,
                                                                          ros_env: dict[str, str]) -> None:
-    bag = _bag(tmp_path / 'obs', _observation_messages(), world=load_world('pr2_cabinet').to_yaml())
+    bag = _bag(tmp_path / 'obs', _observation_messages(), world=world_to_yaml(load_world('pr2_cabinet')))
     out = tmp_path / 'replayed.json'
     replay = _jointdep('replay', str(bag), '--no-cpd', '--rate', '10', '--json', str(out))
     assert replay.returncode == 0, replay.stdout + replay.stderr
@@ -115,7 +115,7 @@ def test_replay_with_a_broken_world_names_the_bag_and_the_key(tmp_path: Path) ->
 
 def test_replay_of_a_bag_without_sensor_data_or_observations_says_what_it_has(tmp_path: Path) -> None:
     bag = _bag(tmp_path / 'chatter', [('/chatter', 'std_msgs/msg/String', serialize_message(String(data='hi')))],
-               world=load_world('pr2_cabinet').to_yaml())
+               world=world_to_yaml(load_world('pr2_cabinet')))
     run = _jointdep('replay', str(bag))
     assert run.returncode == 1
     assert (f'{bag}: none of /joint_states, /ft/r_gripper_motor, /jointdep/observations is in the bag; it has '
@@ -123,7 +123,7 @@ def test_replay_of_a_bag_without_sensor_data_or_observations_says_what_it_has(tm
 
 
 def test_replay_rejects_a_rate_that_is_not_positive(tmp_path: Path) -> None:
-    bag = _bag(tmp_path / 'obs', _observation_messages(), world=load_world('pr2_cabinet').to_yaml())
+    bag = _bag(tmp_path / 'obs', _observation_messages(), world=world_to_yaml(load_world('pr2_cabinet')))
     run = _jointdep('replay', str(bag), '--rate', '0')
     assert run.returncode == 1
     assert 'jointdep replay: replay: rate must be a positive number, got 0.0' in run.stderr

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from jointdep_core.changepoint import BayesianDetector, detect_motion
 from jointdep_core.kinematics import ArmStatus, KinematicsError
-from jointdep_core.world import load_world, parse_world
+from jointdep_core.world import load_world, parse_world, world_to_dict
 
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_description import pr2_urdf_path, robot_description
@@ -178,7 +178,7 @@ def test_a_new_trajectory_replaces_the_old_one_and_an_empty_one_holds() -> None:
 
 
 def test_bad_requests_name_the_problem() -> None:
-    data = load_world('pr2_cabinet').to_dict()
+    data = world_to_dict(load_world('pr2_cabinet'))
     del data['grasp']
     with pytest.raises(SimulationError, match='pr2_cabinet: robot pr2 needs a grasp entry'):
         Pr2World(parse_world(data))

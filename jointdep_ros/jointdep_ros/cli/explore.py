@@ -49,16 +49,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='continue the exploration an existing --log holds (after its last step; no new sweep)')
 
 
-def resolve_world(source: str) -> Any:
-    """A built-in world, a world file, or `random_SEED` for a seeded random environment."""
-    from jointdep_core.world import load_world, random_environment
-
-    match = re.fullmatch(r'random_(\d+)', source)
-    if match and not Path(source).exists():
-        return random_environment(int(match.group(1)))
-    return load_world(source)
-
-
 def _exploration_id(log: Path | None) -> str:
     """The id of the exploration `log` holds (its last observation's), for --resume; a new one if it has none."""
     from jointdep_core.observation_log import read_observation_log
@@ -87,6 +77,7 @@ def _write_failed(path: Path | None, exploration: Any, error: str, started: floa
 def main(args: argparse.Namespace) -> int:
     """0 when the exploration ran to the end, 1 when it failed, 130 on Ctrl-C."""
     from jointdep_core.errors import JointdepError
+    from jointdep_core.world import resolve_world
     from jointdep_ros.explore_run import Exploration, ExploreSettings
 
     if args.respawn < 0:

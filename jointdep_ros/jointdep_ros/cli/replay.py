@@ -56,7 +56,7 @@ def main(args: argparse.Namespace) -> int:
 def _replay(args: argparse.Namespace) -> int:
     from jointdep_core.segments_file import write_segmentations
     from jointdep_ros.cli.belief import belief_table
-    from jointdep_ros.cli.explore import resolve_world
+    from jointdep_core.world import resolve_world
     from jointdep_ros.cli.posterior import posterior_json
     from jointdep_ros.replay import Replay, ReplayError, describe
 

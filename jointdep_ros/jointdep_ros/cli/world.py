@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from jointdep_core.errors import JointdepError
-from jointdep_core.world import builtin_names, load_world, random_environment
+from jointdep_core.world import builtin_names, load_world, random_environment, world_to_yaml
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,12 +29,12 @@ def main(args: argparse.Namespace) -> int:
             print('\n'.join(builtin_names()))
         elif args.command == 'show':
             world = load_world(args.world)
-            print(world.to_yaml(), end='')
+            print(world_to_yaml(world), end='')
             print('# ground truth (slave <- master):')
             for joint, master in world.truth_labels().items():
                 print(f'#   {joint} <- {master}')
         else:
-            text = random_environment(args.seed, objects=args.objects).to_yaml()
+            text = world_to_yaml(random_environment(args.seed, objects=args.objects))
             if args.output:
                 Path(args.output).write_text(text, encoding='utf-8')
             else:
