@@ -50,6 +50,7 @@ from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, vali
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
 
 _RESULT = MoveJoints.Result
+_STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: the motion is underway
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
 
@@ -79,11 +80,16 @@ PARAMETERS: dict[str, Spec] = {
 
 @dataclass
 class _Motion:
-    """The motion underway: its watch, the robot stamp it started at, and the event its end sets."""
+    """The motion underway: its watch, where the arm starts, the robot stamp it was seen to start, its end event.
+
+    Time runs from the first robot joint state in which the arm has left its start (a trajectory may
+    reach the controller late on a busy machine; only then does the motion's clock start).
+    """
 
     watch: MotionWatch
-    start: float
+    first: dict[str, float]
     done: threading.Event
+    start: float | None = None
 
 
 class ArmMover(Node):
@@ -158,6 +164,10 @@ class ArmMover(Node):
                 self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
+            motion = self._motion
+            if motion is not None and motion.start is None and any(
+                    abs(robot.get(name, value) - value) > _STARTED for name, value in motion.first.items()):
+                motion.start = float(sample.stamp)
 
     def _on_felt(self, message: JointState) -> None:
         """The held furniture as proprioception_node feels it: the motion's watch sees each state."""
@@ -171,8 +181,9 @@ class ArmMover(Node):
             self._felt = sample.as_dict()
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
             motion = self._motion
-            if motion is not None and motion.watch.update(float(sample.stamp) - motion.start, self._felt,
-                                                          self._efforts) is not ArmStatus.MOVING:
+            if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
+                    motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
+                    is not ArmStatus.MOVING:
                 motion.done.set()
 
     # ------------------------------------------------------------------ MoveJoints
@@ -242,7 +253,9 @@ class ArmMover(Node):
                                     linear_tolerance=self._param('linear_tolerance'),
                                     angular_tolerance=self._param('angular_tolerance'),
                                     settle_time=self._param('settle_time'), block_time=self._param('block_time'))
-                self._motion = _Motion(watch, self._robot_stamp, done)
+                first = dict(zip(trajectory.joints, trajectory.positions[0].tolist()))
+                still = bool(abs(trajectory.positions[-1] - trajectory.positions[0]).max() < _STARTED)
+                self._motion = _Motion(watch, first, done, self._robot_stamp if still else None)
                 self._send(trajectory)
             felt = dict(self._felt)
         if problem is not None:

@@ -18,6 +18,7 @@ Calibration: the first robot joint state after the URDF places the furniture, wh
 from __future__ import annotations
 
 import math
+import struct
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -26,7 +27,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from geometry_msgs.msg import WrenchStamped
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -37,13 +40,35 @@ from jointdep_core.world import World, load_world
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import spin_node
-from jointdep_ros.validation import Rejection, RejectionCounts, validate_joint_state, validate_wrench
+from jointdep_ros.validation import (
+    DEFAULT_MAX_WRENCH, Rejection, RejectionCounts, validate_joint_state, validate_wrench,
+)
 
 __all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
-           'parse_calibration']
+           'parse_calibration', 'parse_wrench_cdr']
 
 WRENCH_DEPTH = 20000     # 20 s of a 1 kHz F/T stream in the subscription's queue
 _KEEP = 2.0              # seconds of F/T samples kept for states that arrive late [s]
+DRAIN = 2000             # F/T samples taken per callback at most
+
+
+def parse_wrench_cdr(data: bytes) -> tuple[float, tuple[float, ...]] | None:
+    """Stamp [s] and (fx, fy, fz, tx, ty, tz) of a little-endian CDR geometry_msgs/WrenchStamped.
+
+    None when the bytes are not that (another encoding, too short) or a value is not finite or beyond
+    validation's bounds: the caller then deserializes and validates the message the ordinary way.
+    """
+    if len(data) < 16 or data[:2] != b'\x00\x01':
+        return None
+    sec, nanosec, length = struct.unpack_from('<iII', data, 4)
+    offset = 16 + length
+    offset += (-(offset - 4)) % 8                       # the doubles are 8-aligned from the CDR origin
+    if sec < 0 or nanosec >= 1_000_000_000 or len(data) < offset + 48:
+        return None
+    values = struct.unpack_from('<6d', data, offset)
+    if not all(math.isfinite(v) and abs(v) <= DEFAULT_MAX_WRENCH for v in values):
+        return None
+    return sec + 1e-9 * nanosec, values
 
 
 def description_qos() -> QoSProfile:
@@ -161,12 +186,18 @@ class FeltStream:
                                       arrived))
         return residual
 
-    def add_wrench(self, stamp: float, force: NDArray[np.float64], torque: NDArray[np.float64]) -> None:
-        """Take one F/T sample (sensor frame)."""
-        self._wrench.append((stamp, *force.tolist(), *torque.tolist()))
-        self.latest_wrench = max(self.latest_wrench, stamp)
+    def add_wrench(self, stamp: float, force: Any, torque: Any) -> None:
+        """Take one F/T sample (sensor frame; force and torque as three numbers each)."""
+        self._wrench.append((stamp, force[0], force[1], force[2], torque[0], torque[1], torque[2]))
+        if stamp > self.latest_wrench:
+            self.latest_wrench = stamp
         while self._wrench and self._wrench[0][0] < stamp - self.keep:
             self._wrench.popleft()
+
+    @property
+    def waiting(self) -> bool:
+        """Whether the oldest state waiting for its wrench samples has them now."""
+        return bool(self._pending) and self._pending[0].stamp <= self.latest_wrench
 
     def ready(self, now: float, wait: float) -> list[FeltState]:
         """States whose wrench samples have all come (or that waited `wait` seconds by `now`), in order.
@@ -181,7 +212,14 @@ class FeltStream:
                 break
             self._pending.popleft()
             since = self._emitted if self._emitted is not None else state.stamp - 0.01
-            rows = [row for row in self._wrench if since < row[0] <= state.stamp]
+            wrench = self._wrench
+            while wrench and wrench[0][0] <= since:        # samples of earlier periods: used already
+                wrench.popleft()
+            rows = []
+            for row in wrench:
+                if row[0] > state.stamp:
+                    break
+                rows.append(row)
             if state.stamp > self.latest_wrench:
                 self.late += 1
             if rows:
@@ -205,11 +243,13 @@ class ProprioceptionNode(Node):
         self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
         self._stream: FeltStream | None = None
         self._wait = float(params['catch_up_time'])
+        self._warned = -math.inf
         self.rejections = RejectionCounts()
         self.published = 0
         self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], 1000)
         self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos())
-        self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench, sensor_qos(WRENCH_DEPTH))
+        self._wrench_subscription = self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
+                                                             sensor_qos(WRENCH_DEPTH), raw=True)
         self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
                                  sensor_qos(1000))
         self.create_timer(0.05, self._flush)
@@ -217,7 +257,11 @@ class ProprioceptionNode(Node):
                                f"{self._hand.tool}; publishing {self._pub.topic_name}")
 
     def _warn(self, text: str) -> None:
-        self.get_logger().warning(text, throttle_duration_sec=5.0)
+        """A warning at most every 5 s (rclpy's own throttle inspects the caller on every call: too slow at 1 kHz)."""
+        now = time.monotonic()
+        if now - self._warned >= 5.0:
+            self._warned = now
+            self.get_logger().warning(text)
 
     def _on_description(self, message: String) -> None:
         """Build the robot's kinematics from its URDF (a new URDF recalibrates at the next joint state)."""
@@ -229,14 +273,39 @@ class ProprioceptionNode(Node):
         self._stream = FeltStream(sense, self._start)
         self.get_logger().info(f'robot description: {sense.robot}')
 
-    def _on_wrench(self, message: WrenchStamped) -> None:
-        sample = validate_wrench(message)
-        if isinstance(sample, Rejection):
-            self._warn(f'wrench dropped: {self.rejections.add(sample)}')
-            return
-        if self._stream is not None:
-            self._stream.add_wrench(sample.stamp, sample.force, sample.torque)
+    def _on_wrench(self, data: bytes) -> None:
+        """F/T samples, taken raw (deserializing each into Python objects costs ~50 us).
+
+        rclpy's executor takes one message per subscription and wait, and a wait costs more than a
+        millisecond on a busy machine: at 1 kHz the queue would only grow. So every callback also takes
+        what else is queued (at most DRAIN samples), as the executor itself takes them.
+        """
+        self._take_wrench(data)
+        subscription = self._wrench_subscription
+        for _ in range(DRAIN):
+            try:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, True)
+            except InvalidHandle:
+                return
+            if taken is None:
+                break
+            self._take_wrench(taken[0])
+        if self._stream is not None and self._stream.waiting:
             self._flush()
+
+    def _take_wrench(self, data: bytes) -> None:
+        """One raw F/T sample into the stream."""
+        parsed = parse_wrench_cdr(data)
+        if parsed is None:
+            sample = validate_wrench(deserialize_message(data, WrenchStamped))
+            if isinstance(sample, Rejection):
+                self._warn(f'wrench dropped: {self.rejections.add(sample)}')
+                return
+            parsed = sample.stamp, (*sample.force.tolist(), *sample.torque.tolist())
+        stamp, values = parsed
+        if self._stream is not None:
+            self._stream.add_wrench(stamp, values[:3], values[3:])
 
     def _on_joint_state(self, message: JointState) -> None:
         stream = self._stream

@@ -49,7 +49,7 @@ def pr2_graph(processes: ProcessGroup, log: Path, actions: int) -> Any:
     processes.start(_exe('jointdep_ros', 'oracle_node') + _params(backend='sim', world='pr2_cabinet', **sim_time),
                     name='oracle_node')
     return processes.start(_exe('jointdep_ros', 'maxce_node') + _params(
-        world='pr2_cabinet', strategy='maxce', max_actions=actions, seed='[0]', move_action='arm_mover/move_joints',
+        world='pr2_cabinet', strategy='maxce', max_actions=actions, move_action='arm_mover/move_joints',
         joint_states_topic='furniture/joint_states', **sim_time), name='maxce_node')
 
 

@@ -11,7 +11,10 @@ from jointdep_core.world import load_world
 from jointdep_sim.pr2_mover import Pr2Mover
 from jointdep_sim.pr2_robot import Pr2World
 
-from jointdep_ros.proprioception_node import FeltStream, parse_calibration
+from geometry_msgs.msg import WrenchStamped
+from rclpy.serialization import serialize_message
+
+from jointdep_ros.proprioception_node import FeltStream, parse_calibration, parse_wrench_cdr
 
 
 def _record(seed: int) -> tuple[Pr2World, list[tuple[float, dict[str, float]]], list[tuple[float, np.ndarray]]]:
@@ -80,3 +83,19 @@ def test_calibration_text_is_checked_against_the_world() -> None:
     with pytest.raises(KinematicsError, match=r'calibration: key=4 is outside \[0, 3\.1416\]'):
         parse_calibration(f'key={4.0}', world)
     assert math.isfinite(parse_calibration('drawer=0.35', world)['drawer'])
+
+
+@pytest.mark.parametrize('frame', ['r_wrist_roll_link', '', 'ft', 'a_frame_name_of_odd_length'])
+def test_raw_wrench_parsing_matches_ros_serialization(frame: str) -> None:
+    message = WrenchStamped()
+    message.header.frame_id = frame
+    message.header.stamp.sec, message.header.stamp.nanosec = 1797319755, 123456789
+    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = 1.5, -2.25, 14.3
+    message.wrench.torque.x, message.wrench.torque.y, message.wrench.torque.z = 0.05, -1.2, 0.003
+    parsed = parse_wrench_cdr(serialize_message(message))
+    assert parsed is not None
+    assert parsed[0] == pytest.approx(1797319755.123456789, abs=1e-6)
+    assert parsed[1] == (1.5, -2.25, 14.3, 0.05, -1.2, 0.003)
+    message.wrench.torque.y = math.nan
+    assert parse_wrench_cdr(serialize_message(message)) is None          # left to the full validation
+    assert parse_wrench_cdr(b'\x01\x00' + bytes(80)) is None            # big-endian CDR: not parsed here
