@@ -24,6 +24,12 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
 
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-apsw</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
