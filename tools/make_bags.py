@@ -17,7 +17,6 @@ import math
 import os
 import secrets
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -27,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from jointdep_node.processes import Child, ProcessGroup
 
 WORLD_KEY = 'jointdep.world'
 SENSOR_TOPICS = ('/joint_states', '/ft/r_gripper_motor')
@@ -58,51 +59,20 @@ EXPLORATIONS = {
 BAGS = ('pr2_cabinet_sweep', *EXPLORATIONS)
 
 
-class Processes:
-    """Child processes in their own sessions with logs in `log_dir`; `stop_all` always ends them."""
+def _wait_for_output(child: Child, texts: Sequence[str], timeout: float) -> None:
+    """Wait until the child has written every one of `texts`; RuntimeError when it exits or times out."""
+    deadline = time.monotonic() + timeout
+    while not all(text in child.output() for text in texts):
+        if child.process.poll() is not None or time.monotonic() > deadline:
+            raise RuntimeError(f'{child.args[0]} did not print {texts} (exit status {child.process.poll()}):\n'
+                               f'{child.tail()}')
+        time.sleep(0.05)
 
-    def __init__(self, log_dir: Path, env: dict[str, str]) -> None:
-        self.log_dir = log_dir
-        self.env = env
-        self.children: list[tuple[subprocess.Popen[bytes], Path]] = []
 
-    def start(self, name: str, args: Sequence[str]) -> subprocess.Popen[bytes]:
-        """Start `args` with stdout and stderr in `<name>.log`."""
-        log = self.log_dir / f'{name}.log'
-        with log.open('wb') as out:
-            process = subprocess.Popen(list(args), stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
-                                       env=self.env, start_new_session=True)
-        self.children.append((process, log))
-        return process
-
-    def log(self, process: subprocess.Popen[bytes]) -> str:
-        """What the process wrote so far."""
-        return next(log for child, log in self.children if child is process).read_text(errors='replace')
-
-    def wait_for_output(self, process: subprocess.Popen[bytes], texts: Sequence[str], timeout: float) -> None:
-        """Wait until the process has written every one of `texts`; RuntimeError when it exits or times out."""
-        deadline = time.monotonic() + timeout
-        while not all(text in self.log(process) for text in texts):
-            if process.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f'{process.args[0]} did not print {texts} (exit status {process.poll()}):\n'
-                                   f'{self.log(process)[-3000:]}')
-            time.sleep(0.05)
-
-    def stop(self, process: subprocess.Popen[bytes], timeout: float = 20.0) -> int:
-        """SIGINT (a recorder finishes its bag), SIGKILL after `timeout`; the exit status."""
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGINT)
-            try:
-                process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
-        return process.returncode
-
-    def stop_all(self) -> None:
-        """Stop every child, newest first."""
-        for process, _ in reversed(self.children):
-            self.stop(process)
+def _stop(processes: ProcessGroup, child: Child) -> None:
+    """SIGINT (a recorder finishes its bag); RuntimeError with its log when it fails."""
+    if processes.stop(child, timeout=20.0) != 0:
+        raise RuntimeError(f'{child.args[0]} failed:\n{child.tail()}')
 
 
 def _ros_env() -> dict[str, str]:
@@ -124,28 +94,21 @@ def _record_args(out: Path, world_yaml: str, topics: Sequence[str] | None) -> li
 
 def _sweep_goals(say: Callable[[str], None], env: dict[str, str]) -> None:
     """Send the SWEEP goals to the fake PR2 one after the other, in this process."""
-    import rclpy
     from rclpy.action import ActionClient
-    from rclpy.executors import SingleThreadedExecutor
 
     from jointdep_msgs.action import MoveJoints
+    from jointdep_node.context import PrivateNode
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
-    node = rclpy.create_node('make_bags_sweep', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    own = PrivateNode('make_bags_sweep', domain_id=int(env['ROS_DOMAIN_ID']))
 
     def wait(future: object, timeout: float, what: str) -> object:
-        deadline = time.monotonic() + timeout
-        while not future.done():  # type: ignore[attr-defined]
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'sweep: no {what} within {timeout:g} s')
-            executor.spin_once(timeout_sec=0.05)
-        return future.result()  # type: ignore[attr-defined]
+        try:
+            return own.wait_future(future, timeout, what)
+        except TimeoutError as exc:
+            raise RuntimeError(f'sweep: {exc}') from exc
 
     try:
-        client = ActionClient(node, MoveJoints, MOVE_ACTION)
+        client = ActionClient(own.node, MoveJoints, MOVE_ACTION)
         for _ in range(60):
             if client.wait_for_server(timeout_sec=0.5):
                 break
@@ -157,34 +120,25 @@ def _sweep_goals(say: Callable[[str], None], env: dict[str, str]) -> None:
             result = wait(handle.get_result_async(), 60.0, 'result').result  # type: ignore[attr-defined]
             say(f'  {why}: {targets} -> {"reached" if result.reached else "not reached"} '
                 f'{[round(v, 4) for v in result.achieved]} {result.message}'.rstrip())
-            deadline = time.monotonic() + 0.5  # a still moment between motions, as after an exploration step
-            while time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.05)
+            own.spin(0.5)  # a still moment between motions, as after an exploration step
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
+        own.close()
 
 
 def make_sweep(out: Path, work: Path, say: Callable[[str], None]) -> None:
     """The fake PR2 on pr2_cabinet, its sensor topics recorded while SWEEP runs."""
-    from jointdep_node.processes import find_executable
-
     env = _ros_env()
-    processes = Processes(work, env)
+    processes = ProcessGroup(work, env)
     try:
         world_yaml = _world_yaml('pr2_cabinet')
         (work / 'world.yaml').write_text(world_yaml, encoding='utf-8')
-        pr2 = processes.start('fake_pr2', [str(find_executable('jointdep_sim', 'fake_pr2')), '--ros-args',
-                                           '-p', f'world:={work / "world.yaml"}', '-p', 'seed:=0'])
-        recorder = processes.start('record', _record_args(out, world_yaml, SENSOR_TOPICS))
-        processes.wait_for_output(recorder, [f'recording {topic} ' for topic in SENSOR_TOPICS], 60.0)
-        processes.wait_for_output(pr2, ['serving'], 60.0)
-        time.sleep(0.5)
+        pr2 = processes.start_node('jointdep_sim', 'fake_pr2', {'world': str(work / 'world.yaml'), 'seed': 0})
+        recorder = processes.start(_record_args(out, world_yaml, SENSOR_TOPICS), name='record')
+        _wait_for_output(recorder, [f'recording {topic} ' for topic in SENSOR_TOPICS], 60.0)
+        _wait_for_output(pr2, ['serving'], 60.0)
         _sweep_goals(say, env)
-        if processes.stop(recorder) != 0:
-            raise RuntimeError(f'jointdep bag record failed:\n{processes.log(recorder)[-3000:]}')
-        say('  ' + processes.log(recorder).strip().splitlines()[-1])
+        _stop(processes, recorder)
+        say('  ' + recorder.output().strip().splitlines()[-1])
     finally:
         processes.stop_all()
 
@@ -192,10 +146,10 @@ def make_sweep(out: Path, work: Path, say: Callable[[str], None]) -> None:
 def make_exploration(out: Path, work: Path, exploration: Exploration, say: Callable[[str], None]) -> None:
     """`jointdep explore` (MaxCE, seed 0) with every topic of the graph recorded."""
     env = _ros_env()
-    processes = Processes(work, env)
+    processes = ProcessGroup(work, env)
     try:
-        recorder = processes.start('record', _record_args(out, _world_yaml(exploration.world), None))
-        processes.wait_for_output(recorder, ['recording to'], 60.0)
+        recorder = processes.start(_record_args(out, _world_yaml(exploration.world), None), name='record')
+        _wait_for_output(recorder, ['recording to'], 60.0)
         explore = subprocess.run(
             ['jointdep', 'explore', '--world', exploration.world, '--actions', str(exploration.actions),
              '--seed', '0', '--run-dir', str(work / 'explore'), '--json', str(work / 'explore.json')],
@@ -205,10 +159,8 @@ def make_exploration(out: Path, work: Path, exploration: Exploration, say: Calla
             raise RuntimeError(f'jointdep explore failed (exit status {explore.returncode}):\n'
                                f'{(explore.stdout + explore.stderr)[-3000:]}')
         say('  ' + next(line for line in reversed(explore.stdout.splitlines()) if 'correctly classified' in line))
-        time.sleep(0.5)
-        if processes.stop(recorder) != 0:
-            raise RuntimeError(f'jointdep bag record failed:\n{processes.log(recorder)[-3000:]}')
-        say('  ' + processes.log(recorder).strip().splitlines()[-1])
+        _stop(processes, recorder)
+        say('  ' + recorder.output().strip().splitlines()[-1])
     finally:
         processes.stop_all()
 
@@ -216,8 +168,9 @@ def make_exploration(out: Path, work: Path, exploration: Exploration, say: Calla
 def missing_samples(bag: Path) -> dict[str, tuple[int, int]]:
     """Per sensor topic: (samples missing, samples expected) from the gaps between consecutive header stamps.
 
-    The fake PR2 stamps every sample with its simulated time, so the stamps of a complete stream
-    are evenly spaced; a gap means the recorder (or DDS on its way) lost samples, e.g. on a busy machine.
+    The fake PR2 stamps every sample with its simulated time: the wrench every 1 ms, the joint states
+    every 10 ms while a joint moves and at most 100 ms apart while the robot idles (`jointdep explore`
+    runs it with idle_state_rate 10 Hz); a longer gap means the recorder (or DDS on its way) lost samples.
     """
     from geometry_msgs.msg import WrenchStamped
     from rclpy.serialization import deserialize_message
@@ -231,15 +184,12 @@ def missing_samples(bag: Path) -> dict[str, tuple[int, int]]:
         for message in reader.messages(list(classes)):
             stamp = deserialize_message(message.data, classes[message.topic]).header.stamp
             stamps[message.topic].append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+    longest = {'/joint_states': 100_000_000, '/ft/r_gripper_motor': 1_000_000}   # [ns]
     result = {}
     for topic, values in stamps.items():
-        if len(values) < 2:
-            result[topic] = (0, len(values))
-            continue
-        ordered = np.sort(np.asarray(values, dtype=np.int64))
-        period = float(np.median(np.diff(ordered)))
-        expected = int(round((ordered[-1] - ordered[0]) / period)) + 1 if period > 0 else len(values)
-        result[topic] = (max(0, expected - len(values)), expected)
+        gaps = np.diff(np.sort(np.asarray(values, dtype=np.int64)))
+        missing = int(np.maximum(0, np.round(gaps / longest[topic]) - 1).sum()) if gaps.size else 0
+        result[topic] = (missing, len(values) + missing)
     return result
 
 
@@ -292,7 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             try:
                 if _make(name, args.out, args.keep_logs, say):
                     break
-            except (RuntimeError, OSError, subprocess.TimeoutExpired) as exc:
+            except (RuntimeError, OSError, LookupError, subprocess.TimeoutExpired) as exc:
                 print(f'make_bags: {name}: {exc}', file=sys.stderr, flush=True)
                 return 1
         else:

@@ -22,7 +22,8 @@ class PrivateNode:
     """
 
     def __init__(self, name: str, *, domain_id: int | None = None, namespace: str | None = None,
-                 args: list[str] | None = None) -> None:
+                 args: list[str] | None = None, **node_options: Any) -> None:
+        """`node_options` go to rclpy.create_node (e.g. enable_rosout=False for a recorder)."""
         self.context = rclpy.Context()
         kwargs: dict[str, Any] = {'context': self.context, 'signal_handler_options': SignalHandlerOptions.NO,
                                   'args': args}
@@ -30,7 +31,7 @@ class PrivateNode:
             kwargs['domain_id'] = domain_id
         rclpy.init(**kwargs)
         try:
-            self.node: Node = rclpy.create_node(name, context=self.context, namespace=namespace or '')
+            self.node: Node = rclpy.create_node(name, context=self.context, namespace=namespace or '', **node_options)
             self.executor = SingleThreadedExecutor(context=self.context)
             self.executor.add_node(self.node)
         except BaseException:

@@ -20,12 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import rclpy
 import yaml
 from numpy.typing import NDArray
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.errors import JointdepError
 from jointdep_core.segments import Segmentation
@@ -35,6 +33,7 @@ from jointdep_ros.bag.errors import BagError
 from jointdep_ros.bag.player import BagPlayer
 from jointdep_ros.bag.reader import BagMessage, BagReader, absolute_topic
 from jointdep_ros.conversions import belief_from_msg, segmentation_from_msg
+from jointdep_node.context import PrivateNode
 from jointdep_node.processes import ProcessGroup
 from jointdep_node.qos import BELIEF_HISTORY, sensor_qos, state_qos
 
@@ -163,21 +162,16 @@ class ReplayResult:
         return result
 
 
-class _Listener:
+class _Listener(PrivateNode):
     """The replay's own node: the player's publishers and subscriptions to the new nodes' results."""
 
     def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('jointdep_replay', context=self.context, enable_rosout=False,
-                                      start_parameter_services=False)
+        super().__init__('jointdep_replay', enable_rosout=False, start_parameter_services=False)
         self.segments: list[JointSegmentation] = []
         self.beliefs: list[DependencyBelief] = []
         self.last_arrival = time.monotonic()
         self.node.create_subscription(JointSegmentation, SEGMENTS, self._on_segment, state_qos(64))
         self.node.create_subscription(DependencyBelief, BELIEF, self._on_belief, state_qos(BELIEF_HISTORY))
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, name='replay-spin', daemon=True)
         self._thread.start()
 
@@ -198,8 +192,7 @@ class _Listener:
     def close(self) -> None:
         """Stop spinning, destroy the node and shut its context down."""
         self.executor.shutdown(timeout_sec=2.0)
-        self.node.destroy_node()
-        self.context.try_shutdown()
+        super().close()
         self._thread.join(timeout=2.0)
 
 

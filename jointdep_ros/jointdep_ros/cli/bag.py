@@ -83,18 +83,15 @@ def _custom_data(items: list[str]) -> dict[str, str]:
 
 
 def _record(args: argparse.Namespace) -> int:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
+    from jointdep_node.context import PrivateNode
     from jointdep_ros.bag.recorder import BagRecorder
 
     if args.duration is not None and not args.duration > 0:
         raise BagError(f'record: --duration must be > 0 s, got {args.duration}')
     custom_data = _custom_data(args.custom_data)
     stop = _stop_event()
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('jointdep_bag_recorder', enable_rosout=False, start_parameter_services=False)
+    own = PrivateNode('jointdep_bag_recorder', enable_rosout=False, start_parameter_services=False)
+    node = own.node
     recorder = None
     try:
         print(f'recording to {args.output}; Ctrl-C to stop', flush=True)
@@ -104,31 +101,26 @@ def _record(args: argparse.Namespace) -> int:
             on_subscribe=lambda topic, msgtype: print(f'recording {topic} ({msgtype})', flush=True),
             on_skip=lambda topic, why: print(f'jointdep bag record: not recording {topic}: {why}',
                                              file=sys.stderr, flush=True))
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
         deadline = time.monotonic() + args.duration if args.duration is not None else float('inf')
         while not stop.is_set() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=min(0.1, max(0.0, deadline - time.monotonic())))
+            own.executor.spin_once(timeout_sec=min(0.1, max(0.0, deadline - time.monotonic())))
     finally:
         if recorder is not None:
             recorder.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        own.close()
     counts = ', '.join(f'{topic}: {count}' for topic, count in sorted(recorder.counts.items()))
     print(f'wrote {args.output}: {recorder.message_count} messages ({counts or "no topics"})', flush=True)
     return 0
 
 
 def _play(args: argparse.Namespace) -> int:
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
+    from jointdep_node.context import PrivateNode
     from jointdep_ros.bag.player import BagPlayer, PlayedMessage, parse_remap
 
     remaps = dict(parse_remap(text) for text in args.remap)
     stop = _stop_event()
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('jointdep_bag_player', enable_rosout=False, start_parameter_services=False)
+    own = PrivateNode('jointdep_bag_player', enable_rosout=False, start_parameter_services=False)
+    node = own.node
     try:
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop, topics=args.topics, remaps=remaps,
                            start_offset=args.start_offset, clock_hz=args.clock)
@@ -159,8 +151,7 @@ def _play(args: argparse.Namespace) -> int:
         finally:
             player.close()
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        own.close()
     print(f'played {stats.published} messages in {stats.passes} pass(es); lateness mean '
           f'{stats.mean_lateness * 1e3:.2f} ms, max {stats.max_lateness * 1e3:.2f} ms'
           + (' (stopped)' if stats.stopped else ''), flush=True)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from typing import Any
 
 
@@ -33,40 +32,26 @@ def belief_table(msg: Any) -> str:
 
 def main(args: argparse.Namespace) -> int:
     """0 after printing (or when --watch is stopped with Ctrl-C), 1 when no belief arrived in time."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
     from jointdep_msgs.msg import DependencyBelief
-    from jointdep_ros.belief_node import BELIEF
+    from jointdep_node.context import PrivateNode
     from jointdep_node.qos import state_qos
+    from jointdep_ros.belief_node import BELIEF
 
-    context = rclpy.Context()
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('jointdep_belief_cli', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    received: list[Any] = []
-    node.create_subscription(DependencyBelief, BELIEF, received.append, state_qos())
-    try:
-        deadline = time.monotonic() + args.timeout
-        while not received and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        if not received:
-            print(f'jointdep belief: nothing on {BELIEF} within {args.timeout:g} s (is belief_node running on '
-                  'this ROS_DOMAIN_ID?)', file=sys.stderr)
-            return 1
-        print(belief_table(received[-1]), flush=True)
-        shown = len(received)
-        while args.watch:
-            executor.spin_once(timeout_sec=0.1)
-            if len(received) > shown:
-                shown = len(received)
-                print('\n' + belief_table(received[-1]), flush=True)
-        return 0
-    except KeyboardInterrupt:
-        return 0
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
+    with PrivateNode('jointdep_belief_cli') as probe:
+        received: list[Any] = []
+        probe.node.create_subscription(DependencyBelief, BELIEF, received.append, state_qos())
+        try:
+            if not probe.spin_until(lambda: bool(received), args.timeout):
+                print(f'jointdep belief: nothing on {BELIEF} within {args.timeout:g} s (is belief_node running on '
+                      'this ROS_DOMAIN_ID?)', file=sys.stderr)
+                return 1
+            print(belief_table(received[-1]), flush=True)
+            shown = len(received)
+            while args.watch:
+                probe.spin(0.1)
+                if len(received) > shown:
+                    shown = len(received)
+                    print('\n' + belief_table(received[-1]), flush=True)
+            return 0
+        except KeyboardInterrupt:
+            return 0
