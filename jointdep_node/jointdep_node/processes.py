@@ -98,6 +98,8 @@ class ProcessGroup:
         self.log_dir = log_dir
         self.env = dict(os.environ if env is None else env)
         self.children: list[Child] = []
+        self.restarts: list[tuple[str, int]] = []
+        self._logs: set[Path] = set()
 
     def start(self, args: Sequence[str], *, name: str | None = None, terminal: bool = False,
               stdin: Any = None, env: Mapping[str, str] | None = None) -> Child:
@@ -106,11 +108,11 @@ class ProcessGroup:
         log: Path | None = None
         out: IO[bytes] | None = None
         if not terminal:
-            taken = {child.log for child in self.children}
             log = self.log_dir / f'{label}.log'
             number = 1
-            while log in taken:
+            while log in self._logs:
                 log, number = self.log_dir / f'{label}-{number}.log', number + 1
+            self._logs.add(log)
             out = log.open('wb')
         try:
             process = subprocess.Popen(list(args), stdin=stdin if stdin is not None or terminal else subprocess.DEVNULL,
@@ -131,6 +133,25 @@ class ProcessGroup:
         path = find_executable(package, executable)
         return self.start([str(path), *ros_arguments(parameters, remaps), *extra], name=name or executable,
                           terminal=terminal)
+
+    def restart(self, child: Child) -> Child:
+        """Start an ended child again with the same arguments (its log goes on in `<name>-<n>.log`); the new Child.
+
+        The new child takes the old one's place in `children`; `restarts` records (name, old exit status).
+        """
+        if child.process.poll() is None:
+            raise RuntimeError(f'{child.name} (pid {child.process.pid}) still runs: only an ended child is restarted')
+        index = self.children.index(child)
+        self.restarts.append((child.name, child.process.returncode))
+        self.children.pop(index)
+        try:
+            new = ProcessGroup.start(self, child.args, name=child.name, terminal=child.log is None)
+        except BaseException:
+            self.children.insert(index, child)
+            raise
+        self.children.remove(new)
+        self.children.insert(index, new)
+        return new
 
     def exited(self) -> list[Child]:
         """Children that have ended."""
