@@ -16,6 +16,8 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, Pyth
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
+RESPAWN_DELAY = 1.0   # [s] before a node that died is started again (respawn:=true)
+
 
 def generate_launch_description() -> LaunchDescription:
     """fake_pr2 or human_mover, cpd_node, belief_node, oracle_node, maxce_node with config/*.yaml."""
@@ -24,6 +26,8 @@ def generate_launch_description() -> LaunchDescription:
     sim = LaunchConfiguration('sim')
     use_changepoints = LaunchConfiguration('use_changepoints')
     terminal = LaunchConfiguration('terminal')
+    respawn = PythonExpression(["'", LaunchConfiguration('respawn'), "'.lower() in ('true', '1', 'yes')"])
+    restart = {'respawn': respawn, 'respawn_delay': RESPAWN_DELAY}
     move_action = PythonExpression(["'fake_pr2/move_joints' if '", sim, "' == 'true' else 'human_mover/move_joints'"])
     return LaunchDescription([
         DeclareLaunchArgument('world', default_value='pr2_cabinet', description='built-in world or world file'),
@@ -36,23 +40,27 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('log', default_value='~/.ros/jointdep_observations.jsonl', description='observation log'),
         DeclareLaunchArgument('terminal', default_value='', description="prefix giving a terminal, e.g. 'xterm -e'"),
         DeclareLaunchArgument('rate', default_value='1.0', description='fake PR2: simulated seconds per wall second'),
+        DeclareLaunchArgument('respawn', default_value='false',
+                              description='restart a node that dies (after 1 s); maxce_node continues '
+                                          "from belief_node's state, belief_node from its log, cpd_node from its "
+                                          'motion journal, fake_pr2 from its state_file'),
         DeclareLaunchArgument('exploration', default_value='', description='exploration id (belief_node takes only '
                                                                            'its observations)'),
-        Node(package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
+        Node(**restart, package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
              parameters=[PathJoinSubstitution([FindPackageShare('jointdep_sim'), 'config', 'fake_pr2.yaml']),
                          {'world': world, 'rate': LaunchConfiguration('rate')}]),
-        Node(package='jointdep_ros', executable='human_mover', condition=UnlessCondition(sim),
+        Node(**restart, package='jointdep_ros', executable='human_mover', condition=UnlessCondition(sim),
              parameters=[PathJoinSubstitution([config, 'human_mover.yaml'])], prefix=terminal),
-        Node(package='jointdep_ros', executable='cpd_node', condition=IfCondition(use_changepoints),
+        Node(**restart, package='jointdep_ros', executable='cpd_node', condition=IfCondition(use_changepoints),
              parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world}, {'use_sim_time': sim}]),
-        Node(package='jointdep_ros', executable='belief_node',
+        Node(**restart, package='jointdep_ros', executable='belief_node',
              parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
                          {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints,
                           'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
-        Node(package='jointdep_ros', executable='oracle_node', prefix=terminal,
+        Node(**restart, package='jointdep_ros', executable='oracle_node', prefix=terminal,
              parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']),
                          {'backend': LaunchConfiguration('oracle'), 'world': world}, {'use_sim_time': sim}]),
-        Node(package='jointdep_ros', executable='maxce_node',
+        Node(**restart, package='jointdep_ros', executable='maxce_node',
              parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']),
                          {'world': world, 'strategy': LaunchConfiguration('strategy'),
                           'max_actions': LaunchConfiguration('actions'), 'seed': LaunchConfiguration('seed'),

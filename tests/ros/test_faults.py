@@ -63,7 +63,9 @@ def _nodes_of(run_dir: Path) -> dict[int, str]:
             continue
         if any(str(run_dir).encode() in arg for arg in args) and _alive(int(proc.name)):
             names = [Path(arg.decode(errors='replace')).name for arg in args[:2]]
-            found[int(proc.name)] = next((n for n in names if n in NODES), names[-1])
+            node = next((n for n in names if n in NODES), None)
+            if node is not None:          # not `jointdep explore` itself, whose arguments name the folder too
+                found[int(proc.name)] = node
     return found
 
 
@@ -138,7 +140,7 @@ def test_without_respawn_a_killed_node_fails_the_run_and_the_record_says_so(proc
     assert 'belief_node stopped (exit status -9)' in processes.output(proc)
     record = json.loads(record_path.read_text())
     assert record['status'] == 'failed' and 'belief_node stopped' in record['error']
-    assert len(record['observations']) >= KILL_AT - 2
+    assert record['restarts'] == []
     assert wait_until(lambda: not _nodes_of(run_dir), 30.0), _nodes_of(run_dir)
 
 
