@@ -414,6 +414,7 @@ class Pr2World:
             self._trajectory = None
             self._reference = self._q.copy()
             self._now = self._q.copy()
+            self._integral[:] = 0.0          # a new goal: what was integrated against the old one is dropped
             return
         unknown = [name for name in joints if name not in ARM_JOINTS]
         if unknown:
