@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
 from ament_index_python.packages import get_package_prefix
 
 from jointdep_msgs.msg import DependencyBelief
@@ -60,6 +61,7 @@ def _probability(belief: DependencyBelief, joint: str, master: str) -> float:
     return 0.0
 
 
+@pytest.mark.timeout(1800)
 def test_maxce_with_the_whole_pr2_finds_the_key_locks_the_drawer(processes: ProcessGroup, ros_probe: RosProbe,
                                                                    tmp_path: Path) -> None:
     beliefs: list[DependencyBelief] = []
