@@ -76,7 +76,7 @@ class ProbeSettings:
     distance_revolute: float = math.radians(1.5)
     distance_prismatic: float = 0.008
     speed_revolute: float = 0.2
-    speed_prismatic: float = 0.02
+    speed_prismatic: float = 0.04
     force_limit_revolute: float = 2.0
     force_limit_prismatic: float = 20.0
     free_share: float = 0.5

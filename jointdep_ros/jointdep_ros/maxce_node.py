@@ -450,7 +450,10 @@ class MaxceNode(Node):
         if len(answer.names) == len(answer.positions):
             positions.update({n: float(p) for n, p in zip(answer.names, answer.positions)
                               if n in self.world.names and math.isfinite(p)})
-        return QueryResult(bool(answer.locked), positions)
+        p_wrong = float(answer.p_wrong)
+        if not 0.0 <= p_wrong < 0.5:      # also NaN
+            return self._oracle_failed(waiting, command, f'the answer says p_wrong {p_wrong}, outside [0, 0.5)')
+        return QueryResult(bool(answer.locked), positions, p_wrong)
 
     def _oracle_failed(self, waiting: _Waiting, command: Query, reason: str) -> object:
         attempts = int(self._param('oracle_attempts'))

@@ -1,11 +1,17 @@
-"""The locking-state oracle `jointdep/oracle/query`: the simulator's ground truth or the person at the terminal.
+"""The locking-state oracle `jointdep/oracle/query`: the simulator's ground truth, the person at the terminal, or touch.
 
 No request holds executor threads hostage. Backend `sim` serves each request with a coroutine that
 awaits the simulator's answer (and a steady-clock timer for the timeout), so any number can be
 pending while joint states, timers and the answers themselves still find a thread. Backend
 `human` asks one question at a time (a person answers one at a time): the service runs in a
 mutually exclusive callback group of its own, so it blocks at most one thread, and later requests
-wait in the executor until the person has answered the current one.
+wait in the executor until the person has answered the current one. Backend `probe` finds out by
+touch (probe_backend.py, jointdep_core.probe): a small force-limited push of the joint through
+MoveJoints, watched on the joint states, and back; like the person, the probe (one arm) answers one
+request at a time in a mutually exclusive group of its own, waiting on events, never polling.
+
+Every answer carries `p_wrong`, its probability of being wrong: 0 from the simulator, the parameter
+`human_p_wrong` from a person, the probe's own calibrated value from a probe.
 """
 
 from __future__ import annotations
@@ -23,11 +29,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+from jointdep_core.probe import ProbeDecision, ProbeError, ProbeSettings
 from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.spinning import InFlight, spin_node
+from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import Terminal, parse_locking_answer
 from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
                                      validate_joint_state)
@@ -50,10 +58,40 @@ def service_qos() -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
+def _p_wrong(value: object) -> str | None:
+    """A probability in [0, 0.5)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < 0.5:
+        return 'need a probability in [0, 0.5)'
+    return None
+
+
+_PROBE = ProbeSettings()
+# The probe's parameters (probe_<name>, defaults from jointdep_core.probe.ProbeSettings, calibrated on Tab. II).
+_PROBE_TEXT = {
+    'distance_revolute': 'how far the probe turns a revolute joint [rad] (below 2 bins: never re-learns borders)',
+    'distance_prismatic': 'how far the probe pushes a prismatic joint [m] (below 2 bins)',
+    'speed_revolute': 'probe speed of revolute joints [rad/s]',
+    'speed_prismatic': 'probe speed of prismatic joints [m/s]',
+    'force_limit_revolute': 'torque along the joint at which a push that has not given stops: locked [N m]',
+    'force_limit_prismatic': 'force along the joint at which a push that has not given stops: locked [N]',
+    'free_share': 'share of the probe distance a joint must give to count as unlocked',
+    'p_wrong_floor': 'probability that a clear probe is wrong (calibrated; see README "Locks found by touch")',
+    'settle_time': 'the joint still this long after the probe before answering [s]',
+    'motion_timeout': 'longest push or return [s of ROS time]; then the probe fails',
+}
+
+
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
-        'backend': Spec('sim', 'sim: forward to the simulator; human: ask the person at this terminal',
-                        one_of('sim', 'human'), read_only=True),
+        'backend': Spec('sim', 'sim: forward to the simulator; human: ask the person at this terminal; probe: find '
+                        'out by touch (MoveJoints and joint states; needs world)',
+                        one_of('sim', 'human', 'probe'), read_only=True),
+        'human_p_wrong': Spec(0.02, "probability that a person's answer is wrong (a mistyped l or u), told to "
+                                    'the belief with every human answer', _p_wrong, read_only=True),
+        'move_action': Spec('fake_pr2/move_joints', 'MoveJoints server the probe pushes with (relative name)',
+                            topic_name, read_only=True),
+        **{f'probe_{name}': Spec(getattr(_PROBE, name), text, positive if name != 'p_wrong_floor' else _p_wrong,
+                                 read_only=True) for name, text in _PROBE_TEXT.items()},
         'sim_service': Spec('fake_pr2/locking_state', 'ground-truth service of the simulator (relative name)',
                             topic_name, read_only=True),
         'timeout': Spec(5.0, 'seconds to wait for the simulator (service discovery and answer)', positive),
@@ -92,7 +130,19 @@ class OracleNode(Node):
         self._terminal: Terminal | None = None
         self._in_flight = InFlight()
         self._asking = threading.Event()
-        if self.backend == 'sim':
+        self._probe: ProbeBackend | None = None
+        if self.backend == 'probe':
+            if world is None:
+                raise ProbeError('backend probe: the world parameter must name the world (its joints\' types and '
+                                 'limits decide each push)')
+            settings = ProbeSettings(**{name: float(params[f'probe_{name}']) for name in _PROBE_TEXT})
+            self._probe = ProbeBackend(self, world, settings, move_action=params['move_action'],
+                                       timeout=float(params['timeout']), group=self._group, stopping=self._stopping)
+            self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
+                                     probe_qos(), callback_group=self._group)
+            self.create_service(QueryLockingState, SERVICE, self._on_probe_query, qos_profile=service_qos(),
+                                callback_group=MutuallyExclusiveCallbackGroup())
+        elif self.backend == 'sim':
             self._client = self.create_client(QueryLockingState, params['sim_service'], qos_profile=service_qos(),
                                               callback_group=self._group)
             self._sim_name = self.resolve_service_name(params['sim_service'])
@@ -104,8 +154,9 @@ class OracleNode(Node):
                                      latest_qos(), callback_group=self._group)
             self.create_service(QueryLockingState, SERVICE, self._on_human_query, qos_profile=service_qos(),
                                 callback_group=MutuallyExclusiveCallbackGroup())
+        states = f"joint states from {self.resolve_topic_name(params['joint_states_topic'])}"
         source = (f'forwarding to {self._sim_name}' if self.backend == 'sim'
-                  else f"joint states from {self.resolve_topic_name(params['joint_states_topic'])}")
+                  else f'pushing with {self._probe.move_name}, {states}' if self._probe is not None else states)
         self.get_logger().info(f'serving {self.resolve_service_name(SERVICE)} with backend {self.backend} ({source})')
 
     # --- joint states (human backend) ------------------------------------------------------------
@@ -119,6 +170,8 @@ class OracleNode(Node):
         self._remember(sample)
 
     def _remember(self, sample: JointStateSample) -> None:
+        if self._probe is not None:
+            self._probe.on_joint_state(sample)
         with self._state_lock:
             first = not self._state
             self._state.update(sample.as_dict())
@@ -138,6 +191,26 @@ class OracleNode(Node):
         problem = self._check_request(request.joint)
         answer = _failure(problem) if problem is not None else await self._ask_sim(request.joint)
         return self._report(request.joint, answer)
+
+    def _on_probe_query(self, request: QueryLockingState.Request,
+                        response: QueryLockingState.Response) -> QueryLockingState.Response:
+        with self._in_flight.track():
+            problem = self._check_request(request.joint)
+            answer = _failure(problem) if problem is not None else self._ask_probe(request.joint)
+        return self._report(request.joint, answer)
+
+    def _ask_probe(self, joint: str) -> QueryLockingState.Response:
+        if self._probe is None:
+            return _failure('no probe')
+        if self._stopping.is_set():
+            return _failure('the oracle is shutting down')
+        outcome = self._probe.probe(joint)
+        if not isinstance(outcome, ProbeDecision):
+            return _failure(outcome.describe())
+        self.get_logger().info(f'probe of {outcome.describe()}')
+        names, positions = self._probe.configuration()
+        return QueryLockingState.Response(success=True, locked=outcome.locked, names=names, positions=positions,
+                                          p_wrong=outcome.p_wrong)
 
     def _on_human_query(self, request: QueryLockingState.Request,
                         response: QueryLockingState.Response) -> QueryLockingState.Response:
@@ -241,7 +314,8 @@ class OracleNode(Node):
         if locked is None:
             return _failure('the terminal was closed (EOF)' if self._terminal.ended else 'interrupted at the terminal')
         names, positions = self._configuration()
-        return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions)
+        return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions,
+                                          p_wrong=float(self.get_parameter('human_p_wrong').value))
 
     # --- shutdown --------------------------------------------------------------------------------
     def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:

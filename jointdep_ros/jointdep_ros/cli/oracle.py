@@ -18,7 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     query.add_argument('--namespace', default='',
                        help="namespace of the oracle, e.g. /cabinet1 (default: the root namespace)")
     serve = sub.add_parser('serve', help='run oracle_node in the foreground')
-    serve.add_argument('--backend', choices=('sim', 'human'), default='sim')
+    serve.add_argument('--backend', choices=('sim', 'human', 'probe'), default='sim',
+                       help='sim: the simulator\'s ground truth; human: ask at this terminal; probe: by touch '
+                            '(MoveJoints and joint states; needs --world)')
+    serve.add_argument('--world', default='', help='world name or file (required by the probe backend)')
     serve.add_argument('ros_args', nargs=argparse.REMAINDER, help='more arguments for the node (--ros-args ...)')
 
 
@@ -39,7 +42,8 @@ def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
         answer = future.result()
         if not answer.success:
             return False, f'{joint}: no answer: {answer.message}'
-        return True, f'{joint}: {"locked" if answer.locked else "unlocked"}'
+        sure = f' (p_wrong {answer.p_wrong:.3g})' if answer.p_wrong > 0.0 else ''
+        return True, f'{joint}: {"locked" if answer.locked else "unlocked"}{sure}'
 
 
 def main(args: argparse.Namespace) -> int:
@@ -52,4 +56,5 @@ def main(args: argparse.Namespace) -> int:
     if '--ros-args' not in extra:
         extra = ['--ros-args', *extra]
     return run.main(argparse.Namespace(package='jointdep_ros', executable='oracle_node',
-                                       argv=[*extra, '-p', f'backend:={args.backend}']))
+                                       argv=[*extra, '-p', f'backend:={args.backend}',
+                                             *(['-p', f'world:={args.world}'] if args.world else [])]))

@@ -1,0 +1,266 @@
+"""oracle_node's backend `probe`: the core probe (jointdep_core.probe) carried out with MoveJoints and /joint_states.
+
+Only what a robot has: the MoveJoints action (the push and the way back), the joint states (position,
+velocity and effort: the wrist wrench projected on the joint by the robot side, as cpd_node's
+`force_mode: effort` reads it) and the ROS clock (simulated time with `use_sim_time`). No ground truth.
+
+A probe runs in the one thread of the oracle's probe service (a mutually exclusive callback group,
+as the human backend's question): a robot has one arm, so probes run one at a time and later
+requests wait in the executor. It waits on events set by the other callbacks (goal response, result,
+joint states), never by polling the executor, whose other threads keep serving joint states. Times
+are the joint states' stamps (the robot's, simulated with fake_pr2); the steady clock only bounds
+the waits. The guard cancels the push the moment the force along the joint reaches the limit while
+the joint has not given. After a motion's result the probe waits until it has seen the joint states
+up to that moment (a subscriber may lag behind a fast simulation).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
+from rclpy.callback_groups import CallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+
+from jointdep_core.explorer import MotionOutcome
+from jointdep_core.probe import (Felt, ProbeDecision, ProbeFailure, ProbeFailureKind, ProbePlan, ProbeSettings, Push,
+                                 Return, Settle, Settled, Stillness, plan_probe, probe_program)
+from jointdep_core.world_types import World
+from jointdep_msgs.action import MoveJoints
+from jointdep_ros.validation import JointStateSample
+
+__all__ = ['ProbeBackend', 'probe_qos']
+
+# How often a waiting probe re-checks its deadlines [s, steady].
+WAIT_SLICE = 0.02
+
+
+def probe_qos() -> QoSProfile:
+    """Every joint state of a push: reliable, with room for a few seconds of 100 Hz at ten times real time."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+@dataclass
+class _Watch:
+    """The joint states of one motion or settle wait, filled by the joint-state callback."""
+
+    index: str
+    guard: ProbePlan | None = None
+    stillness: Stillness | None = None
+    t: list[float] = field(default_factory=list)
+    position: list[float] = field(default_factory=list)
+    effort: list[float] = field(default_factory=list)
+    stamp: float = -math.inf
+    tripped: threading.Event = field(default_factory=threading.Event)
+    settled: tuple[float, float] | None = None
+    wake: threading.Event = field(default_factory=threading.Event)
+
+
+class ProbeBackend:
+    """Answers "is joint j locked now" by touch, for `node` (an oracle_node) in `world`."""
+
+    def __init__(self, node: Node, world: World, settings: ProbeSettings, *, move_action: str, timeout: float,
+                 group: CallbackGroup, stopping: threading.Event) -> None:
+        self.node = node
+        self.world = world
+        self.settings = settings
+        self.timeout = timeout
+        self._stopping = stopping
+        self._client = ActionClient(node, MoveJoints, move_action, callback_group=group)
+        self.move_name = node.resolve_topic_name(move_action)
+        self._lock = threading.Lock()
+        self._latest: JointStateSample | None = None
+        self._watch: _Watch | None = None
+
+    # --- joint states ----------------------------------------------------------------------------
+    def on_joint_state(self, sample: JointStateSample) -> None:
+        """Every validated joint state: the latest configuration, and the samples of a motion being watched."""
+        with self._lock:
+            self._latest = sample
+            watch = self._watch
+        if watch is None or watch.index not in sample.names:
+            return
+        k = sample.names.index(watch.index)
+        position = float(sample.positions[k])
+        effort = float(sample.efforts[k]) if sample.efforts is not None else math.nan
+        velocity = float(sample.velocities[k]) if sample.velocities is not None else math.nan
+        watch.t.append(sample.stamp)
+        watch.position.append(position)
+        watch.effort.append(effort)
+        watch.stamp = sample.stamp
+        if watch.guard is not None and math.isfinite(effort) and watch.guard.trips(position, effort):
+            watch.tripped.set()
+        if watch.stillness is not None and watch.settled is None and watch.stillness.add(sample.stamp, velocity):
+            watch.settled = (position, sample.stamp)
+        watch.wake.set()
+
+    def configuration(self) -> tuple[list[str], list[float]]:
+        """The latest joint state's joints (world order) and positions."""
+        with self._lock:
+            latest = self._latest
+        if latest is None:
+            return [], []
+        state = latest.as_dict()
+        names = [n for n in self.world.names if n in state]
+        return names, [state[n] for n in names]
+
+    def _stamp(self) -> float:
+        """The latest joint state's stamp [s] (-inf before the first)."""
+        with self._lock:
+            return self._latest.stamp if self._latest is not None else -math.inf
+
+    # --- one probe -------------------------------------------------------------------------------
+    def probe(self, joint: str) -> ProbeDecision | ProbeFailure:
+        """Probe `joint` where it is now; blocks the calling thread (the probe service's) until it is done."""
+        with self._lock:
+            latest = self._latest
+        if latest is None or joint not in latest.names:
+            return ProbeFailure(joint, ProbeFailureKind.REJECTED, 'no joint state of it yet: cannot tell where it is')
+        if not self._client.wait_for_server(timeout_sec=self.timeout):
+            return ProbeFailure(joint, ProbeFailureKind.REJECTED,
+                                f'{self.move_name} not available after {self.timeout:g} s')
+        plan = plan_probe(self.world.joint(joint), float(latest.positions[latest.names.index(joint)]), self.settings)
+        program = probe_program(plan)
+        answer: object = None
+        while True:
+            try:
+                command = program.send(answer)
+            except StopIteration as stop:
+                result: ProbeDecision | ProbeFailure = stop.value
+                return result
+            if isinstance(command, Push):
+                answer = self._motion(joint, command.plan.target, command.plan.speed, self.settings.motion_timeout,
+                                      command.plan)
+            elif isinstance(command, Return):
+                answer = self._motion(joint, command.target, command.speed, command.timeout, None)
+            elif isinstance(command, Settle):
+                answer = self._settle(command)
+            else:
+                raise TypeError(f'unknown probe command {command!r}')
+
+    def _motion(self, joint: str, target: float, speed: float, timeout: float, guard: ProbePlan | None) -> Felt:
+        """One MoveJoints goal, watched through the joint states; cancelled by the guard or after `timeout`."""
+        started = self._stamp()
+        watch = _Watch(joint, guard=guard)
+        with self._lock:
+            self._watch = watch
+        try:
+            goal = MoveJoints.Goal(names=[joint], positions=[float(target)], max_velocity=float(speed))
+            sent = self._client.send_goal_async(goal)
+            sent.add_done_callback(lambda _f: watch.wake.set())
+            wall = time.monotonic() + self.timeout
+            while not sent.done():
+                if time.monotonic() > wall or self._stopping.is_set():
+                    return self._felt(MotionOutcome.TIMED_OUT, False, watch, None, started,
+                                      f'{self.move_name} did not take the goal within {self.timeout:g} s')
+                watch.wake.wait(WAIT_SLICE)
+                watch.wake.clear()
+            handle = sent.result()
+            if handle is None or not handle.accepted:
+                return self._felt(MotionOutcome.REJECTED_INVALID, False, watch, None, started,
+                                  f'goal rejected by {self.move_name}')
+            result_future = handle.get_result_async()
+            result_future.add_done_callback(lambda _f: watch.wake.set())
+            why = self._wait_result(result_future, watch, started, timeout)
+            if why != 'result':
+                handle.cancel_goal_async()
+                wall = time.monotonic() + self.timeout
+                while not result_future.done() and time.monotonic() < wall:
+                    watch.wake.wait(WAIT_SLICE)
+                    watch.wake.clear()
+            response = result_future.result() if result_future.done() else None
+            if response is None:
+                return self._felt(MotionOutcome.TIMED_OUT, False, watch, None, started,
+                                  f'no result from {self.move_name} after cancelling the goal')
+            self._drain(watch)
+            outcome = _outcome(response.status, response.result.outcome)
+            if why in ('timeout', 'stopping'):
+                outcome = MotionOutcome.TIMED_OUT
+            achieved = list(response.result.achieved)
+            final = float(achieved[0]) if len(achieved) == 1 and math.isfinite(achieved[0]) else None
+            return self._felt(outcome, why == 'guard', watch, final, started, response.result.message)
+        finally:
+            with self._lock:
+                if self._watch is watch:
+                    self._watch = None
+
+    def _wait_result(self, result_future: Future, watch: _Watch, started: float, timeout: float) -> str:
+        """Wait for the result, the guard, `timeout` of the robot's time (or of wall time), or a stop."""
+        wall = time.monotonic() + max(timeout, self.timeout)
+        while True:
+            if result_future.done():
+                return 'result'
+            if watch.tripped.is_set():
+                return 'guard'
+            if self._stopping.is_set():
+                return 'stopping'
+            if self._stamp() - started > timeout or time.monotonic() > wall:
+                return 'timeout'
+            watch.wake.wait(WAIT_SLICE)
+            watch.wake.clear()
+
+    def _drain(self, watch: _Watch) -> None:
+        """Wait (at most `timeout` s) until the joint states up to now (ROS time, /clock) have been seen."""
+        now = self.node.get_clock().now().nanoseconds * 1e-9
+        wall = time.monotonic() + self.timeout
+        while self._stamp() < now and time.monotonic() < wall and not self._stopping.is_set():
+            watch.wake.wait(WAIT_SLICE)
+            watch.wake.clear()
+
+    def _felt(self, outcome: MotionOutcome, guarded: bool, watch: _Watch, final: float | None, started: float,
+              message: str) -> Felt:
+        """The motion's Felt: its samples plus the reached position as the last one (its effort unknown)."""
+        position = list(watch.position)
+        effort = list(watch.effort)
+        t = list(watch.t)
+        ended = self._stamp()
+        if final is not None:
+            position.append(final)
+            effort.append(math.nan)
+            t.append(ended)
+        elif position:
+            final = position[-1]
+        else:
+            names, positions = self.configuration()
+            final = positions[names.index(watch.index)] if watch.index in names else math.nan
+        return Felt(outcome, guarded, np.array(t), np.array(position), np.array(effort), float(final), started,
+                    ended, message)
+
+    def _settle(self, command: Settle) -> Settled:
+        """Wait for the joint states to show the joint still for `command.seconds`."""
+        watch = _Watch(command.joint, stillness=Stillness(command.seconds))
+        started = self._stamp()
+        with self._lock:
+            self._watch = watch
+        wall = time.monotonic() + max(command.timeout, self.timeout)
+        try:
+            while watch.settled is None:
+                if (self._stamp() - started > command.timeout or time.monotonic() > wall
+                        or self._stopping.is_set()):
+                    return Settled(None, self._stamp())
+                watch.wake.wait(WAIT_SLICE)
+                watch.wake.clear()
+        finally:
+            with self._lock:
+                if self._watch is watch:
+                    self._watch = None
+        position, t = watch.settled
+        return Settled(float(position), float(t))
+
+
+def _outcome(status: int, outcome: int) -> MotionOutcome:
+    """The MotionOutcome of a MoveJoints result (its outcome constant; a cancelled goal is CANCELLED)."""
+    if status == GoalStatus.STATUS_CANCELED:
+        return MotionOutcome.CANCELLED
+    try:
+        return MotionOutcome(int(outcome))
+    except ValueError:
+        return MotionOutcome.REJECTED_INVALID
