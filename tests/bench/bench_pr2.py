@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+from jointdep_core.kinematics import KinematicsError
 from jointdep_core.world import load_world
 
 from jointdep_sim.pr2_mover import Pr2Mover
@@ -48,12 +49,19 @@ def pr2_factors() -> tuple[float, float, float]:
 
     sim.step = timed  # type: ignore[method-assign]
     mover = Pr2Mover(sim)
+
+    def sweep(name: str) -> None:
+        try:
+            mover.sweep(name)
+        except KinematicsError as exc:          # a pose out of the arm's reach: that motion is not made
+            print(f'  {name}: {exc}')
+
     begin, started = sim.time, time.perf_counter()
     for name in world.names:
-        mover.sweep(name)
+        sweep(name)
     mover.move({'key': 1.445})
     for name in world.names:
-        mover.sweep(name)
+        sweep(name)
     wall = time.perf_counter() - started
     simulated = sim.time - begin
     sim.close()

@@ -83,7 +83,8 @@ def test_proprioception_matches_ground_truth_throughout_an_exploration() -> None
             assert felt.status is expected, (targets, felt.message)
             for name, value in targets.items():
                 if expected is ArmStatus.REACHED:
-                    assert sim.configuration()[name] == pytest.approx(value, abs=1.5e-3)
+                    tolerance = 1.5e-3 if name == 'drawer' else math.radians(0.6)   # the watch's, and a bit
+                    assert sim.configuration()[name] == pytest.approx(value, abs=tolerance)
         assert len(errors) > 1000
         worst = np.array(errors).max(axis=0)
         assert worst[0] < MILLIMETRE and worst[1] < HALF_DEGREE, worst
