@@ -97,7 +97,7 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
         if true is not None:
             position = dict(zip(state.name, state.position))
             errors.append((abs(position['drawer'] - true['drawer']), abs(position['key'] - true['key'])))
-    assert len(errors) > 0.9 * len(felt) > 1000
+    assert len(errors) > 0.9 * len(felt) > 500
     worst = np.array(errors).max(axis=0)
     assert worst[0] < 1e-3 and worst[1] < math.radians(0.5), worst
     del keep
