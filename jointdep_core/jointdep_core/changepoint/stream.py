@@ -27,8 +27,10 @@ __all__ = ['MIN_LEARNED_BINS', 'MIN_TRACKED_BINS', 'BorderLearning', 'LearnedMot
 # A motion is learned from only if its joint moved more than this many bins: shorter motions carry
 # no border information the EDGE_BINS rule of the learner would keep.
 MIN_LEARNED_BINS = 2.0
-# A commanded motion longer than this many bins is always seen as a motion (its speed passes
-# MOVING_SPEED), so a planner can wait for it to be finished and counted (see `tracked`).
+# A motion is counted only if it spans more than this many bins, and a planner waits for the count of
+# every motion whose start and end lie further apart (see `tracked`): both sides apply one threshold to
+# (almost) the same number, so a push against a lock that moves a joint by a hair is never counted by
+# one side alone. Any commanded motion this long passes MOVING_SPEED.
 MIN_TRACKED_BINS = 0.1
 MOVING_SPEED = 0.01      # [rad/s or m/s] a joint faster than this is moving
 SETTLE_TIME = 0.15       # [s] all joints still this long ends a motion
@@ -79,14 +81,17 @@ class MotionTracker:
     """Cuts a joint-state stream (all joints, increasing time) into motions of single joints."""
 
     def __init__(self, names: Sequence[str], *, moving_speed: float = MOVING_SPEED,
-                 settle_time: float = SETTLE_TIME, buffer_time: float = BUFFER_TIME) -> None:
-        """`names` of the joints in the order of the arrays given to `add`."""
+                 settle_time: float = SETTLE_TIME, buffer_time: float = BUFFER_TIME,
+                 min_extent: Sequence[float] | None = None) -> None:
+        """`names` of the joints in the order of the arrays given to `add`; a finished motion over no more than
+        its joint's `min_extent` [rad | m] is dropped (a push against a lock, a twitch), never counted."""
         for label, value in (('moving_speed', moving_speed), ('settle_time', settle_time),
                              ('buffer_time', buffer_time)):
             if not (math.isfinite(value) and value > 0.0):
                 raise ChangePointError(f'{label}: need a finite value > 0, got {value!r}')
         self.names = tuple(names)
         self.moving_speed, self.settle_time, self.buffer_time = moving_speed, settle_time, buffer_time
+        self.min_extent = tuple(min_extent) if min_extent is not None else (0.0,) * len(self.names)
         self._motion: TrackedMotion | None = None
         self._start = 0.0
 
@@ -134,7 +139,7 @@ class MotionTracker:
                 or t - self._start > self.buffer_time):
             finished.append(motion)
             self._motion = None
-        return finished
+        return [m for m in finished if m.extent > self.min_extent[self.names.index(m.joint)]]
 
 
 class BorderLearning:
@@ -145,7 +150,9 @@ class BorderLearning:
         """Learners for `joints`, in the order of the arrays given to `add`."""
         self.joints = {joint.name: joint for joint in joints}
         self.learners = {joint.name: JointProfileLearner(joint) for joint in joints}
-        self.tracker = MotionTracker(tuple(self.joints), moving_speed=moving_speed, settle_time=settle_time)
+        self.tracker = MotionTracker(
+            tuple(self.joints), moving_speed=moving_speed, settle_time=settle_time,
+            min_extent=[MIN_TRACKED_BINS * learner.bin_width for learner in self.learners.values()])
         self.min_samples = min_samples
         self.motions = {name: 0 for name in self.joints}
 
