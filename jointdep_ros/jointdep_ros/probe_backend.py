@@ -43,8 +43,9 @@ WAIT_SLICE = 0.02
 
 
 def probe_qos() -> QoSProfile:
-    """Every joint state of a push: reliable, with room for a few seconds of 100 Hz at ten times real time."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+    """Fresh joint states rather than every one: a reader that falls behind (a loaded machine, 10 x real time)
+    skips old samples instead of lagging seconds behind the robot; a push's peak and travel last many samples."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
 
 
@@ -117,6 +118,10 @@ class ProbeBackend:
         with self._lock:
             return self._latest.stamp if self._latest is not None else -math.inf
 
+    def _now(self) -> float:
+        """ROS time [s]: the robot's /clock with use_sim_time, the time base of the joint states' stamps."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
     # --- one probe -------------------------------------------------------------------------------
     def probe(self, joint: str) -> ProbeDecision | ProbeFailure:
         """Probe `joint` where it is now; blocks the calling thread (the probe service's) until it is done."""
@@ -148,7 +153,7 @@ class ProbeBackend:
 
     def _motion(self, joint: str, target: float, speed: float, timeout: float, guard: ProbePlan | None) -> Felt:
         """One MoveJoints goal, watched through the joint states; cancelled by the guard or after `timeout`."""
-        started = self._stamp()
+        started = self._now()
         watch = _Watch(joint, guard=guard)
         with self._lock:
             self._watch = watch
@@ -202,14 +207,14 @@ class ProbeBackend:
                 return 'guard'
             if self._stopping.is_set():
                 return 'stopping'
-            if self._stamp() - started > timeout or time.monotonic() > wall:
+            if self._now() - started > timeout or time.monotonic() > wall:
                 return 'timeout'
             watch.wake.wait(WAIT_SLICE)
             watch.wake.clear()
 
     def _drain(self, watch: _Watch) -> None:
         """Wait (at most `timeout` s) until the joint states up to now (ROS time, /clock) have been seen."""
-        now = self.node.get_clock().now().nanoseconds * 1e-9
+        now = self._now()
         wall = time.monotonic() + self.timeout
         while self._stamp() < now and time.monotonic() < wall and not self._stopping.is_set():
             watch.wake.wait(WAIT_SLICE)
@@ -221,7 +226,7 @@ class ProbeBackend:
         position = list(watch.position)
         effort = list(watch.effort)
         t = list(watch.t)
-        ended = self._stamp()
+        ended = self._now()
         if final is not None:
             position.append(final)
             effort.append(math.nan)
@@ -237,15 +242,14 @@ class ProbeBackend:
     def _settle(self, command: Settle) -> Settled:
         """Wait for the joint states to show the joint still for `command.seconds`."""
         watch = _Watch(command.joint, stillness=Stillness(command.seconds))
-        started = self._stamp()
+        started = self._now()
         with self._lock:
             self._watch = watch
         wall = time.monotonic() + max(command.timeout, self.timeout)
         try:
             while watch.settled is None:
-                if (self._stamp() - started > command.timeout or time.monotonic() > wall
-                        or self._stopping.is_set()):
-                    return Settled(None, self._stamp())
+                if self._now() - started > command.timeout or time.monotonic() > wall or self._stopping.is_set():
+                    return Settled(None, self._now())
                 watch.wake.wait(WAIT_SLICE)
                 watch.wake.clear()
         finally:

@@ -66,6 +66,7 @@ def test_human_oracle_reasks_on_garbage_and_accepts_u_and_l(processes, ros_probe
     _say(proc, 'u\n')
     answer = ros_probe.wait_future(future, 10.0)
     assert answer.success and not answer.locked
+    assert answer.p_wrong == 0.02            # a person may mistype: the default human_p_wrong
     assert list(answer.names) == ['drawer', 'key']
     assert list(answer.positions) == pytest.approx([0.1, 1.5])
 
@@ -175,6 +176,7 @@ def test_sim_oracle_forwards_to_the_simulator_service(processes, ros_probe) -> N
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     answer = ros_probe.wait_future(_query(client, 'drawer'), 15.0)
     assert answer.success and answer.locked and list(answer.positions) == pytest.approx([0.0, 0.2])
+    assert answer.p_wrong == 0.0             # the simulator's ground truth is certain
     answer = ros_probe.wait_future(_query(client, 'key'), 15.0)
     assert answer.success and not answer.locked
     assert calls == ['drawer', 'key']
