@@ -8,24 +8,49 @@ rosbag2_bagfile_information:
       revolute\n    lower: 0.0\n    upper: 3.1416\n    position: [0.62, 0.0, 0.8]\n\
       \    axis: [-1.0, 0.0, 0.0]\n    object: cabinet\n    friction: 0.05\n    parent:
       drawer\n    feedback:\n    - {from: 1.27, to: 1.62, friction: 0.3}\nlocks:\n\
-      - slave: drawer\n  master: key\n  free_when:\n  - [1.27, 1.62]\n"
+      - slave: drawer\n  master: key\n  free_when:\n  - [1.27, 1.62]\ngrasp:\n  joint:
+      key\n  position: [0.62, 0.0, 0.8]\n  approach: [1.0, 0.0, 0.0]\n  up: [0.0,
+      0.0, 1.0]\n"
   duration:
-    nanoseconds: 61812364251
+    nanoseconds: 53850743692
   files:
   - duration:
-      nanoseconds: 61812364251
-    message_count: 65934
+      nanoseconds: 53850743692
+    message_count: 55720
     path: pr2_cabinet_explore.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797157867006212424
-  message_count: 65934
+      nanoseconds_since_epoch: 1797321999080074801
+  message_count: 55720
   relative_file_paths:
   - pr2_cabinet_explore.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797157867006212424
+    nanoseconds_since_epoch: 1797321999080074801
   storage_identifier: mcap
   topics_with_message_count:
+  - message_count: 24
+    topic_metadata:
+      name: /jointdep/segments
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/JointSegmentation
+      type_description_hash: 
+        RIHS01_db0b4a372f52d1409097453f302bea514fd3130df10138c2d12496b6637833f2
   - message_count: 30
     topic_metadata:
       name: /jointdep/action
@@ -49,76 +74,7 @@ rosbag2_bagfile_information:
       type: jointdep_msgs/msg/ExplorationAction
       type_description_hash: 
         RIHS01_2fb87f51a9084bd6b674e5707c4715a3a08d4d3a05b96cc333d5dab5ef1966aa
-  - message_count: 32
-    topic_metadata:
-      name: /jointdep/observations
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/LockingObservation
-      type_description_hash: 
-        RIHS01_a1c2a902d51ce21580aca186c24be8226626247d3ad2bc98fda442457033fcf1
-  - message_count: 59741
-    topic_metadata:
-      name: /ft/r_gripper_motor
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: geometry_msgs/msg/WrenchStamped
-      type_description_hash: 
-        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 5969
-    topic_metadata:
-      name: /joint_states
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/JointState
-      type_description_hash: 
-        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 65
+  - message_count: 67
     topic_metadata:
       name: /jointdep/belief
       offered_qos_profiles:
@@ -140,8 +96,8 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: jointdep_msgs/msg/DependencyBelief
       type_description_hash: 
-        RIHS01_41f604b97254ac5d0dd1c3cd26df80702a812bc15a8dadc2fac69634a6092fdc
-  - message_count: 64
+        RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
+  - message_count: 65
     topic_metadata:
       name: /jointdep/belief_markers
       offered_qos_profiles:
@@ -164,16 +120,16 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 33
+  - message_count: 42
     topic_metadata:
-      name: /jointdep/segments
+      name: /jointdep/observations
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 854775807
           sec: 9223372036
         depth: 0
-        durability: transient_local
+        durability: volatile
         history: unknown
         lifespan:
           nsec: 854775807
@@ -184,7 +140,76 @@ rosbag2_bagfile_information:
           sec: 9223372036
         reliability: reliable
       serialization_format: cdr
-      type: jointdep_msgs/msg/JointSegmentation
+      type: jointdep_msgs/msg/LockingObservation
       type_description_hash: 
-        RIHS01_60d422e72ec0b6a4d0e64f7d7def0e6a27ca7d6500898a16e984f9fc10a7ab78
+        RIHS01_213c786d09dc97a5c86ec5a4b6a2e7923edc4618d614191973004ccdacad7e46
+  - message_count: 1754
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+  - message_count: 50540
+    topic_metadata:
+      name: /ft/r_gripper_motor
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 3198
+    topic_metadata:
+      name: /joint_states
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
   version: 9

@@ -8,25 +8,27 @@ rosbag2_bagfile_information:
       revolute\n    lower: 0.0\n    upper: 3.1416\n    position: [0.62, 0.0, 0.8]\n\
       \    axis: [-1.0, 0.0, 0.0]\n    object: cabinet\n    friction: 0.05\n    parent:
       drawer\n    feedback:\n    - {from: 1.27, to: 1.62, friction: 0.3}\nlocks:\n\
-      - slave: drawer\n  master: key\n  free_when:\n  - [1.27, 1.62]\n"
+      - slave: drawer\n  master: key\n  free_when:\n  - [1.27, 1.62]\ngrasp:\n  joint:
+      key\n  position: [0.62, 0.0, 0.8]\n  approach: [1.0, 0.0, 0.0]\n  up: [0.0,
+      0.0, 1.0]\n"
   duration:
-    nanoseconds: 16199849460
+    nanoseconds: 21832947902
   files:
   - duration:
-      nanoseconds: 16199849460
-    message_count: 17811
+      nanoseconds: 21832947902
+    message_count: 24017
     path: pr2_cabinet_sweep.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797157846240460991
-  message_count: 17811
+      nanoseconds_since_epoch: 1797321913343456995
+  message_count: 24017
   relative_file_paths:
   - pr2_cabinet_sweep.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797157846240460991
+    nanoseconds_since_epoch: 1797321913343456995
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 16194
+  - message_count: 21840
     topic_metadata:
       name: /ft/r_gripper_motor
       offered_qos_profiles:
@@ -49,7 +51,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1617
+  - message_count: 2177
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:

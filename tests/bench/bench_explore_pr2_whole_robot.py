@@ -3,6 +3,9 @@
 The graph is the one `jointdep explore --robot pr2` starts: fake_pr2 robot:=pr2, proprioception_node,
 arm_mover, cpd_node on the felt furniture states (force_mode effort), belief_node, oracle_node (sim)
 and maxce_node moving through arm_mover. No node of it reads the simulator's ground-truth topic.
+
+Not part of `make test`: over DDS it reached its target in 1 of 4 runs on a loaded machine (see the
+README). Run it with `python -m pytest tests/bench/bench_explore_pr2_whole_robot.py`.
 """
 
 from __future__ import annotations
