@@ -40,7 +40,9 @@ from jointdep_node.qos import BELIEF_HISTORY, sensor_qos, state_qos
 __all__ = ['BELIEF', 'DEFAULT_RATE', 'OBSERVATIONS', 'SEGMENTS', 'SENSOR_TOPICS', 'WORLD_KEY', 'RecordedRun',
            'Replay', 'ReplayError', 'ReplayResult', 'describe', 'read_recorded', 'world_of_bag']
 
-SENSOR_TOPICS = ('/joint_states', '/ft/r_gripper_motor')
+# What the new cpd_node reads (force_mode effort: the wrench projected on the joint, on joint_states); a
+# bag's F/T stream is not played, nobody would read it.
+SENSOR_TOPICS = ('/joint_states',)
 OBSERVATIONS = '/jointdep/observations'
 SEGMENTS = '/jointdep/segments'
 BELIEF = '/jointdep/belief'

@@ -30,9 +30,10 @@ GRAPH = {'/jointdep/observations': 'jointdep_msgs/msg/LockingObservation',
          '/jointdep/segments': 'jointdep_msgs/msg/JointSegmentation',
          '/jointdep/belief': 'jointdep_msgs/msg/DependencyBelief',
          '/jointdep/belief_markers': 'visualization_msgs/msg/MarkerArray'}
+CLOCK = {'/clock': 'rosgraph_msgs/msg/Clock'}     # fake_pr2's simulated time, as `jointdep explore` runs it
 SHIPPED = {'pr2_cabinet_sweep': ('pr2_cabinet', {t: v[0] for t, v in SENSORS.items()}),
-           'pr2_cabinet_explore': ('pr2_cabinet', {**{t: v[0] for t, v in SENSORS.items()}, **GRAPH}),
-           'random_env_7_explore': ('random_7', {**{t: v[0] for t, v in SENSORS.items()}, **GRAPH})}
+           'pr2_cabinet_explore': ('pr2_cabinet', {**{t: v[0] for t, v in SENSORS.items()}, **GRAPH, **CLOCK}),
+           'random_env_7_explore': ('random_7', {**{t: v[0] for t, v in SENSORS.items()}, **GRAPH, **CLOCK})}
 
 
 def _jointdep(*args: str) -> subprocess.CompletedProcess[str]:
@@ -58,7 +59,7 @@ def test_shipped_bag_is_rosbag2_version_9_mcap_with_zstd_chunks_and_its_world(na
         with BagReader(path) as bag:
             observations = [deserialize_message(m.data, LockingObservation)
                             for m in bag.messages(['/jointdep/observations'])]
-        assert len({o.step for o in observations}) == 30  # 30 actions, each observed at least once
+        assert {o.step for o in observations} == set(range(31))  # the sweep (step 0) and 30 actions, each observed
         assert all(set(o.names) == set(world.names) and o.joint in world.names for o in observations)
 
 
@@ -71,7 +72,15 @@ def test_shipped_sensor_streams_have_every_sample_at_their_rate(name: str) -> No
             stamps[message.topic].append(stamp.sec * 10**9 + stamp.nanosec)
     for topic, values in stamps.items():
         gaps = np.diff(np.sort(np.array(values, dtype=np.int64))) / 1e9
-        np.testing.assert_allclose(gaps, 1.0 / SENSORS[topic][2], atol=2e-6, err_msg=topic)
+        period = 1.0 / SENSORS[topic][2]
+        if topic == '/joint_states' and name.endswith('_explore'):
+            # every tick while a joint moves, every tenth while the robot idles (idle_state_rate 10 Hz)
+            ticks = gaps / period
+            np.testing.assert_allclose(ticks, np.round(ticks), atol=2e-4, err_msg=topic)
+            assert ticks.min() >= 1 - 2e-4 and ticks.max() <= 10 + 2e-4, topic
+            assert np.mean(np.isclose(ticks, 1.0)) > 0.5, topic     # most samples are of motions
+        else:
+            np.testing.assert_allclose(gaps, period, atol=2e-6, err_msg=topic)
 
 
 def test_shipped_bags_total_under_20_mb() -> None:
