@@ -22,7 +22,7 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
 from __future__ import annotations
 
 import enum
-from collections.abc import Generator, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,7 +36,7 @@ from jointdep_core.strategies import DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES,
 from jointdep_core.world_types import World
 
 __all__ = ['Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn', 'MotionOutcome',
-           'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport', 'resume_point']
+           'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport', 'drive', 'resume_point']
 
 
 class ExplorerError(JointdepError):
@@ -174,6 +174,17 @@ class ExplorerSettings:
                 raise ExplorerError(f'{label}: need an integer >= {0 if label == "actions" else 1}, got {value!r}')
         if not self.seed or not all(isinstance(s, int) and s >= 0 for s in self.seed):
             raise ExplorerError(f'seed: need non-negative integers, got {self.seed!r}')
+
+
+def drive(program: Generator[Command, object, None], execute: Callable[[Command], object]) -> None:
+    """Carry out `program` to its end: every command is answered with `execute(command)`."""
+    answer: object = None
+    while True:
+        try:
+            command = program.send(answer)
+        except StopIteration:
+            return
+        answer = execute(command)
 
 
 def resume_point(observations: Sequence[Observation], exploration: str = '') -> int | None:

@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping
 
 from jointdep_core.belief import Belief
 from jointdep_core.explorer import (Chosen, Decide, Explorer, ExplorerError, Learn, Move, MotionOutcome, MoveResult,
-                                    Query, QueryResult, Record)
+                                    Query, QueryResult, Record, drive)
 from jointdep_core.world_types import World
 
 __all__ = ['IdealDriver']
@@ -29,14 +29,7 @@ class IdealDriver:
 
     def run(self, explorer: Explorer) -> None:
         """Carry out the whole program."""
-        program = explorer.program(self.configuration)
-        answer: object = None
-        while True:
-            try:
-                command = program.send(answer)
-            except StopIteration:
-                return
-            answer = self.execute(command)
+        drive(explorer.program(self.configuration), self.execute)
 
     def execute(self, command: object) -> object:
         """One command's answer (see jointdep_core.explorer)."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.stream import BorderLearning
-from jointdep_core.explorer import (
+from jointdep_core.explorer import (drive,
     Chosen, Decide, Explorer, Learn, MotionOutcome, Move, MoveResult, Query, QueryResult, Record,
 )
 from jointdep_core.kinematics import (
@@ -160,14 +160,7 @@ class Pr2Driver:
 
     def run(self, explorer: Explorer) -> None:
         """Carry out the whole program."""
-        program = explorer.program(dict(self.configuration))
-        answer: object = None
-        while True:
-            try:
-                command = program.send(answer)
-            except StopIteration:
-                return
-            answer = self.execute(command)
+        drive(explorer.program(dict(self.configuration)), self.execute)
 
     def execute(self, command: object) -> object:
         """One command's answer (see jointdep_core.explorer)."""

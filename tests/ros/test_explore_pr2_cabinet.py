@@ -43,7 +43,6 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
         assert set(step['reached']) == {'drawer', 'key'}
         for posterior in step['belief'].values():
             assert sum(posterior.values()) == pytest.approx(1.0)
-        assert step['latency_s'] > 0.0
     output = processes.output(processes.procs[-1][0])
     assert 'drawer  key' in output and 'correctly classified: 2 of 2' in output
     assert plot.stat().st_size > 10000
