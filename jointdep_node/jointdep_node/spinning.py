@@ -37,20 +37,23 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
     node: Node | None = None
     code = 0
     try:
-        node = make_node()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StopNode as stop:
-        code = stop.code
-    except (InvalidParameterValueException, ParameterException, JointdepError) as exc:
-        rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
-        code = 2
-    except Exception:
-        # Ctrl-C while the node was being built shuts the context down under rclpy calls: a clean stop
-        if rclpy.ok():
-            raise
+        try:
+            node = make_node()
+            executor.add_node(node)
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except StopNode as stop:
+            code = stop.code
+        except (InvalidParameterValueException, ParameterException, JointdepError) as exc:
+            rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
+            code = 2
+        except Exception:
+            # Ctrl-C while the node was being built shuts the context down under rclpy calls: a clean stop
+            if rclpy.ok():
+                raise
+    except KeyboardInterrupt:
+        pass  # rclpy's handler raises it after shutting the context down, possibly inside the handler above
     finally:
         if node is not None and on_interrupt is not None:
             on_interrupt(node)

@@ -4,7 +4,8 @@ The border rule is the explorer's (jointdep_core.changepoint.stream, shared with
 joint states are cut into motions of single joints, and every finished motion of a joint that moved
 more than two bins re-learns that joint's profile. Its segmentation is published on
 jointdep/segments (latched) after every finished motion, with the joint's motion count, so that a
-planner can wait for the borders of the motion it just made.
+planner can wait for the borders of the motion it just made. The first segmentations are published
+when the first joint state arrives: a planner that sees them knows no motion will go unseen.
 
 The applied force along the joint (`force_mode`): `effort`, the effort of the moving joint on
 joint_states (the wrist wrench projected on the joint by the robot side: fake_pr2, or the
@@ -104,8 +105,7 @@ class CpdNode(Node):
                                      sensor_qos(WRENCH_DEPTH))
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                  sensor_qos(STATE_DEPTH))
-        for name in self.world.names:
-            self._publish(name)
+        self._heard = False
         self.get_logger().info(f"learning segments of {', '.join(self.world.names)} from "
                                f"{params['joint_states_topic']} (force {self._mode})")
 
@@ -144,6 +144,8 @@ class CpdNode(Node):
             return
         if verdict is StampVerdict.NEW_STREAM:
             self._new_stream(sample.stamp)
+        if not self._heard:
+            self._hear()
         index = self._index
         position = list(self._positions)
         velocity = [0.0] * len(index)
@@ -161,6 +163,14 @@ class CpdNode(Node):
         self._note_start(velocity)
         self._held.append((sample.stamp, position, velocity, effort))
         self._release()
+
+    def _hear(self) -> None:
+        """The first joint state: publish every segmentation, which tells the planner this node hears the robot."""
+        self._heard = True
+        for name in self.world.names:
+            self._publish(name)
+        self.get_logger().info(f'hearing {self._state_topic}: segmentations of {", ".join(self.world.names)} '
+                               'published')
 
     def _note_start(self, velocity: list[float]) -> None:
         """Journal the joint that starts to move (the tracker's rule), once per motion."""

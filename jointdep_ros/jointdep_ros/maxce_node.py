@@ -57,6 +57,7 @@ BELIEF = 'jointdep/belief'
 STATE = 'jointdep/belief_state'
 ORACLE = 'jointdep/oracle/query'
 STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
+STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up (belief_node died) and asked again
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
 WARN_PERIOD = 5.0         # [s] between warnings about ignored messages
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
@@ -142,7 +143,8 @@ class MaxceNode(Node):
         self._waiting: _Waiting | None = None
         self._state: GetBeliefState.Response | None = None
         self._state_future: Future | None = None
-        self._state_asked = 0.0
+        self._state_asked = 0.0      # when the state was last asked for (set to 0 to ask at once)
+        self._state_sent = 0.0       # when the request in flight was sent
         self._revision_seen = -1
         self._state_revision = -2
         self._before: dict[str, int] = {}
@@ -194,16 +196,22 @@ class MaxceNode(Node):
     def _refresh_state(self) -> GetBeliefState.Response | None:
         """The latest state; asks again when belief_node published a new revision or STATE_POLL has passed."""
         future = self._state_future
+        now = time.monotonic()
         if future is not None and future.done():
             self._state_future = None
             if future.result() is not None:
                 self._state = future.result()
                 self._state_revision = self._state.revision
+        elif future is not None and now - self._state_sent > STATE_TIMEOUT:
+            # a request to a belief_node that died is never answered: forget it, or nothing is asked again
+            self._belief_state.remove_pending_request(future)
+            self._state_future = None
+            self.get_logger().warning(f'{self._belief_state.srv_name}: no answer within {STATE_TIMEOUT:g} s '
+                                      '(belief_node restarted?): asking again')
         if self._state_future is None:
-            now = time.monotonic()
             stale = self._state is None or self._revision_seen != self._state_revision
             if (stale or now - self._state_asked >= STATE_POLL) and self._belief_state.service_is_ready():
-                self._state_asked = now
+                self._state_asked = self._state_sent = now
                 self._state_future = self._belief_state.call_async(GetBeliefState.Request())
         return self._state
 
@@ -258,6 +266,11 @@ class MaxceNode(Node):
             ('the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
         ) if not ready]
         state = self._refresh_state() if not missing else None
+        if state is not None and state.use_changepoints and self.settings.learn_borders:
+            # cpd_node publishes its segmentations once it hears joint states: until then it would miss motions
+            deaf = sorted(set(self.world.names) - {m.joint for m in state.segmentations})
+            if deaf:
+                missing.append('cpd_node to hear the joint states of ' + ', '.join(deaf))
         now = time.monotonic()
         if not missing and state is not None:
             observations = self._held_observations(state)

@@ -17,17 +17,11 @@ from jointdep_node.qos import state_qos
 from support import wait_until
 
 ACTIONS = 8
-# Open bug: with fake_pr2 seed 0 the first action turns the key to its upper limit and belief_node stops
-# answering after logging that observation (the exploration stalls); seen in a clean `make test` run.
-KNOWN_STALL = 'open bug: belief_node stalls after the key reaches its limit with fake_pr2 seed 0'
-
-
 
 def _exe(package: str, name: str) -> str:
     return str(find_executable(package, name))
 
 
-@pytest.mark.skip(reason=KNOWN_STALL)
 def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'
     beliefs: list[DependencyBelief] = []

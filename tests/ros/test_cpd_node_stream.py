@@ -55,10 +55,9 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
     wrenches = ros_probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
     states = ros_probe.node.create_publisher(JointState, '/joint_states', deep)
-    # the initial, constant segmentations of both joints are latched
-    assert ros_probe.spin_until(lambda: set(seen) == {'drawer', 'key'}, 30.0), processes.output(proc)
-    assert seen['key'][-1].samples == 0
-    assert ros_probe.spin_until(lambda: wrenches.get_subscription_count() and states.get_subscription_count(), 10.0)
+    assert ros_probe.spin_until(lambda: wrenches.get_subscription_count() and states.get_subscription_count(),
+                                30.0), processes.output(proc)
+    assert seen == {}, 'segmentations published before any joint state was heard'
 
     rng = np.random.default_rng(3)
     good = nan = 0
@@ -85,7 +84,10 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     wrenches.publish(old)
     states.publish(JointState(name=['key'], position=[1.0, 2.0]))
 
-    assert ros_probe.spin_until(lambda: len(seen['key']) >= 2, 30.0), processes.output(proc)
+    assert ros_probe.spin_until(lambda: len(seen.get('key', ())) >= 2, 30.0), processes.output(proc)
+    # the first joint state made it publish the initial, constant segmentations of both joints (latched)
+    assert seen['key'][0].samples == 0 and set(seen) == {'drawer', 'key'}
+    assert 'segmentations of drawer, key published' in processes.output(proc)
     learned = seen['key'][-1]
     assert learned.samples > 0 and seen['drawer'][-1].samples == 0
     centres = learned.lower + (np.arange(learned.bins) + 0.5) * learned.bin_width

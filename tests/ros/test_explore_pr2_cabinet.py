@@ -11,10 +11,6 @@ from support import wait_until
 
 RANDOM_SEEDS = (0, 1, 2)
 _MAXCE_RUN: dict[str, dict] = {}   # the MaxCE record of the first test, reused by the comparison
-# Open bug: with fake_pr2 seed 0 the first action turns the key to its upper limit and belief_node stops
-# answering after logging that observation (the exploration stalls); seen in a clean `make test` run.
-KNOWN_STALL = 'open bug: belief_node stalls after the key reaches its limit with fake_pr2 seed 0'
-
 
 
 def _explore(processes, tmp_path: Path, strategy: str, seed: int, *extra: str) -> dict:
@@ -28,7 +24,6 @@ def _explore(processes, tmp_path: Path, strategy: str, seed: int, *extra: str) -
     return json.loads(out.read_text())
 
 
-@pytest.mark.skip(reason=KNOWN_STALL)
 def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Path) -> None:
     plot = tmp_path / 'fig6.png'
     record = _explore(processes, tmp_path, 'maxce', 0, '--plot', str(plot))
@@ -65,7 +60,6 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
     _MAXCE_RUN['seed0'] = record
 
 
-@pytest.mark.skip(reason=KNOWN_STALL)
 def test_random_choices_end_less_certain_than_maxce(processes, tmp_path: Path) -> None:
     maxce = _MAXCE_RUN.get('seed0') or _explore(processes, tmp_path, 'maxce', 0)
     randoms = [_explore(processes, tmp_path, 'random', seed) for seed in RANDOM_SEEDS]

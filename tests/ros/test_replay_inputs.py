@@ -118,7 +118,7 @@ def test_replay_of_a_bag_without_sensor_data_or_observations_says_what_it_has(tm
                world=world_to_yaml(load_world('pr2_cabinet')))
     run = _jointdep('replay', str(bag))
     assert run.returncode == 1
-    assert (f'{bag}: none of /joint_states, /ft/r_gripper_motor, /jointdep/observations is in the bag; it has '
+    assert (f'{bag}: none of /joint_states, /jointdep/observations is in the bag; it has '
             '/chatter') in run.stderr
 
 

@@ -18,9 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The bag, the outputs and the playback settings."""
     from jointdep_ros.replay import DEFAULT_RATE
 
-    parser.add_argument('bag', type=Path, help='bag directory (or .mcap/.db3 file) with /joint_states, '
-                                               '/ft/r_gripper_motor and /jointdep/observations (stored '
-                                               'with or without the leading /)')
+    parser.add_argument('bag', type=Path, help='bag directory (or .mcap/.db3 file) with /joint_states (the '
+                                               'wrench rides on its effort) and /jointdep/observations '
+                                               '(stored with or without the leading /)')
     parser.add_argument('--json', type=Path, metavar='OUT',
                         help='write the belief reached in the format of `jointdep posterior --json`')
     parser.add_argument('--segments', type=Path, metavar='SEG.json',
