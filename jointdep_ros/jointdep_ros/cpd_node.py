@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_core.changepoint.errors import ChangePointError
 from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJournal, read_journal
-from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion
+from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
@@ -97,6 +97,7 @@ class CpdNode(Node):
         self._wrench_sum = 0.0
         self._wrench_count = 0
         self._wrench_last = 0.0
+        self._last_known: dict[str, float] = {}     # each joint's position when the journal ends
         if self._journal is not None:
             self._replay()
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
@@ -144,8 +145,6 @@ class CpdNode(Node):
             return
         if verdict is StampVerdict.NEW_STREAM:
             self._new_stream(sample.stamp)
-        if not self._heard:
-            self._hear()
         index = self._index
         position = list(self._positions)
         velocity = [0.0] * len(index)
@@ -160,13 +159,27 @@ class CpdNode(Node):
             if efforts is not None:
                 effort[j] = efforts[k]
         self._positions = position
+        if not self._heard:
+            self._hear({name: position[index[name]] for name in sample.names})
         self._note_start(velocity)
         self._held.append((sample.stamp, position, velocity, effort))
         self._release()
 
-    def _hear(self) -> None:
-        """The first joint state: publish every segmentation, which tells the planner this node hears the robot."""
+    def _hear(self, positions: dict[str, float]) -> None:
+        """The first joint state: publish every segmentation, which tells the planner this node hears the robot.
+
+        After a restart, a joint that is not where the journal left it moved while this node was down: that
+        motion is counted as lost, so a planner waiting for its count is not left waiting.
+        """
         self._heard = True
+        for name, q in positions.items():
+            last = self._last_known.get(name)
+            if last is not None and tracked(self._learning.learners[name].bin_width, last, q):
+                self.get_logger().warning(f'{name} moved from {last:.4g} to {q:.4g} while cpd_node was down: that '
+                                          'motion is counted as lost')
+                self._write(JournalEntry(EntryKind.LOST, name))
+                self._learning.motions[name] += 1
+        self._write(JournalEntry(EntryKind.HEARD, '', positions=dict(positions)))
         for name in self.world.names:
             self._publish(name)
         self.get_logger().info(f'hearing {self._state_topic}: segmentations of {", ".join(self.world.names)} '
@@ -210,10 +223,14 @@ class CpdNode(Node):
         entries = read_journal(self._journal.path)
         open_start: str | None = None
         for entry in entries:
-            if entry.kind is EntryKind.STARTED:
+            if entry.kind is EntryKind.HEARD and entry.positions is not None:
+                self._last_known.update(entry.positions)
+            elif entry.kind is EntryKind.STARTED:
                 open_start = entry.joint
             elif entry.kind is EntryKind.MOTION and entry.motion is not None and entry.joint in self._index:
                 self._learning.learn(entry.motion)
+                if entry.motion.position:
+                    self._last_known[entry.joint] = entry.motion.position[-1]
                 open_start = None
             elif entry.kind is EntryKind.LOST and entry.joint in self._index:
                 self._learning.motions[entry.joint] += 1
@@ -221,6 +238,7 @@ class CpdNode(Node):
         if open_start is not None and open_start in self._index:
             self._write(JournalEntry(EntryKind.LOST, open_start))
             self._learning.motions[open_start] += 1
+            self._last_known.pop(open_start, None)     # already counted: not again when it is heard elsewhere
         if entries:
             self.get_logger().warning(
                 f'restored from the motion journal {self._journal.path}: motions '

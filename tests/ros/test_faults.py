@@ -31,9 +31,7 @@ RATE = 4
 KILL_AT = 5          # observation-log lines (2 of the sweep, then steps) when the node is killed
 RUN_LIMIT = 300.0    # [s] generous: a run takes about a minute on a loaded 2-core machine
 NODES = ('cpd_node', 'belief_node', 'maxce_node', 'oracle_node', 'fake_pr2')
-# The restarts that complete an exploration today; cpd_node, belief_node and maxce_node restarts do not yet
-# (cpd_node and belief_node: the run stalls after the restart; maxce_node: a step is skipped), see the README.
-RESPAWNED = ('oracle_node',)     # fake_pr2's restart failed in a clean make test run (open)
+RESPAWNED = NODES     # every node, killed mid-exploration, is restarted and the exploration completes
 
 
 @pytest.fixture

@@ -5,7 +5,8 @@ cpd_node writes a `started` line when a joint starts to move and, once the motio
 observation log is). Replaying the journal through the same BorderLearning rebuilds every profile
 and motion count exactly. A `started` line with no motion after it is a motion the learner died
 in: replay counts it as `lost` (and the learner appends a `lost` line), so a planner waiting for
-that motion's count is not left waiting.
+that motion's count is not left waiting. A `heard` line holds the configuration when the learner first
+heard the robot, so that a restarted learner can tell which joints moved while it was down.
 """
 
 from __future__ import annotations
@@ -29,15 +30,17 @@ class EntryKind(Enum):
     STARTED = 'started'    # a joint started to move
     MOTION = 'motion'      # a finished motion with its samples
     LOST = 'lost'          # a motion in progress when the learner stopped: counted, not learned from
+    HEARD = 'heard'        # the first joint state the learner heard: the configuration then
 
 
 @dataclass(frozen=True)
 class JournalEntry:
-    """One line: its kind, the joint, and for MOTION the samples."""
+    """One line: its kind, the joint ('' for HEARD), for MOTION the samples, for HEARD the positions."""
 
     kind: EntryKind
     joint: str
     motion: TrackedMotion | None = None
+    positions: dict[str, float] | None = None
 
 
 def _line(entry: JournalEntry) -> str:
@@ -45,6 +48,8 @@ def _line(entry: JournalEntry) -> str:
     if entry.motion is not None:
         m = entry.motion
         record.update(t=m.t, position=m.position, velocity=m.velocity, force=m.force)
+    if entry.positions is not None:
+        record['positions'] = entry.positions
     return json.dumps(record, allow_nan=True, separators=(',', ':')) + '\n'
 
 
@@ -54,12 +59,14 @@ def _entry(text: str, number: int, path: Path) -> JournalEntry:
         kind = EntryKind(record['kind'])
         joint = str(record['joint'])
         motion = None
+        positions = ({str(name): float(q) for name, q in record['positions'].items()}
+                     if kind is EntryKind.HEARD else None)
         if kind is EntryKind.MOTION:
             motion = TrackedMotion(joint, [float(v) for v in record['t']], [float(v) for v in record['position']],
                                    [float(v) for v in record['velocity']], [float(v) for v in record['force']])
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ChangePointError(f'{path}: line {number} is not a journal entry: {exc}') from exc
-    return JournalEntry(kind, joint, motion)
+    return JournalEntry(kind, joint, motion, positions)
 
 
 def read_journal(path: str | Path) -> list[JournalEntry]:
