@@ -3,26 +3,28 @@
 from __future__ import annotations
 
 import os
-import random
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from support import ProcessGroup, RosProbe
+from support import ProcessGroup, RosProbe, claim_domain
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture
-def ros_env(monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
-    """A fresh random ROS_DOMAIN_ID on loopback for this test, also set in this process."""
-    domain = str(random.SystemRandom().randint(1, 100))
-    monkeypatch.setenv('ROS_DOMAIN_ID', domain)
+def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
+    """A ROS_DOMAIN_ID on loopback that no other test on this machine holds (claim_domain), also set here."""
+    domain, lock = claim_domain()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
-    return dict(os.environ)
+    try:
+        yield dict(os.environ)
+    finally:
+        os.close(lock)
 
 
 @pytest.fixture

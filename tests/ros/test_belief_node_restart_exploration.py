@@ -5,7 +5,6 @@ from __future__ import annotations
 import signal
 
 import numpy as np
-import pytest
 
 from jointdep_core.belief import Belief
 from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log

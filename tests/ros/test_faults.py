@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
 import signal
 from pathlib import Path
 
@@ -32,15 +31,6 @@ KILL_AT = 5          # observation-log lines (2 of the sweep, then steps) when t
 RUN_LIMIT = 300.0    # [s] generous: a run takes about a minute on a loaded 2-core machine
 NODES = ('cpd_node', 'belief_node', 'maxce_node', 'oracle_node', 'fake_pr2')
 RESPAWNED = NODES     # every node, killed mid-exploration, is restarted and the exploration completes
-
-
-@pytest.fixture
-def ros_env(monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
-    """A random ROS_DOMAIN_ID in 101..232 (other suites draw from 1..100: no cross-talk with them), on loopback."""
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(random.SystemRandom().randint(101, 232)))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    monkeypatch.setenv('PYTHONUNBUFFERED', '1')
-    return dict(os.environ)
 
 
 def _alive(pid: int) -> bool:
