@@ -1,0 +1,370 @@
+"""The robot on another host: fake_pr2 in one network namespace, the workstation graph in another, one veth between.
+
+Each test makes two network namespaces of its own (names with this process's id) joined by a veth pair
+with 10.231.0.1/30 (robot) and 10.231.0.2/30 (workstation), and removes them at the end, failed or not;
+no traffic goes anywhere else. The workstation runs `jointdep explore` (cpd_node, belief_node,
+maxce_node, oracle_node and the monitor); the fake_pr2 it starts is routed to the robot's namespace by
+an overlay prefix whose `lib/jointdep_sim/fake_pr2` is `ip netns exec <robot> ... fake_pr2 "$@"` (what
+`ros2 run --prefix` does), so explore_run.py is the one a user runs. A beacon (link_beacon.py) sends
+numbered messages from the robot side to the workstation side meanwhile, to count losses and duplicates
+on the link and to see that nothing crosses it while it is down.
+
+DDS settings on both sides (the README's "Robot and workstation"): the same ROS_DOMAIN_ID,
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, ROS_STATIC_PEERS=<the other side>, Fast DDS's default transports
+(shared memory and UDPv4: the partition test shows shared memory does not bypass the link).
+
+Every run must give the exploration of the one-host run of the same seed: the same actions, answers,
+reached configurations, segment-border learning, observation log and final belief. Needs root and
+`ip netns` (and `tc` for the rate limit): without them the tests fail, saying so.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from jointdep_core.observation_log import observation_key
+from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
+from jointdep_node.processes import find_executable
+from support import ProcessGroup, claim_domain, wait_until
+from waits import wait_for_log
+
+ROBOT_ADDRESS = '10.231.0.1'
+WORKSTATION_ADDRESS = '10.231.0.2'
+ACTIONS = 6
+RATE = 4                # simulated seconds per wall second, as test_faults (10 stalls the stream on a busy machine)
+EXPLORE = ('--world', 'pr2_cabinet', '--actions', str(ACTIONS), '--rate', str(RATE), '--candidates', '1000',
+           '--seed', '3')
+RUN_LIMIT = 300.0       # [s] generous: a run takes about 30 s on a loaded 2-core machine
+PARTITION = 5.0         # [s] the link is down this long, mid-exploration (the fault itself)
+PARTITION_AT = 4        # observation-log lines (2 of the sweep, then steps) when the link goes down
+LIMIT = ('rate', '2mbit', 'burst', '32kbit', 'latency', '400ms')     # tbf, on both ends of the link
+BEACON = Path(__file__).with_name('link_beacon.py')
+MOTION = re.compile(r'motion (\d+) of (\w+)(?:: (\d+) samples, (\d+) change points| not learned from: (.*))$', re.M)
+NODE_LOGS = ('cpd_node', 'belief_node', 'maxce_node', 'oracle_node', 'fake_pr2')
+
+_namespaces = itertools.count()
+
+
+# --- the two hosts ---------------------------------------------------------------------------------------
+
+def _require_namespaces() -> None:
+    """Fail (never skip) when this machine cannot make network namespaces."""
+    if os.geteuid() != 0:
+        pytest.fail(f'test_two_hosts needs root to create network namespaces (running as uid {os.geteuid()})')
+    if shutil.which('ip') is None:
+        pytest.fail('test_two_hosts needs `ip netns` (iproute2): no `ip` on PATH')
+    listed = subprocess.run(['ip', 'netns', 'list'], capture_output=True, text=True, timeout=30, check=False)
+    if listed.returncode != 0:
+        pytest.fail(f'test_two_hosts needs `ip netns`: `ip netns list` failed: {listed.stderr.strip()}')
+
+
+def _ip(*args: str) -> str:
+    done = subprocess.run(['ip', *args], capture_output=True, text=True, timeout=30, check=False)
+    if done.returncode != 0:
+        raise AssertionError(f'ip {" ".join(args)} failed: {done.stderr.strip()}')
+    return done.stdout
+
+
+@dataclass(frozen=True)
+class Hosts:
+    """Two network namespaces and the veth between them (`robot_link` in `robot`, `workstation_link` in the other)."""
+
+    robot: str
+    workstation: str
+    robot_link: str
+    workstation_link: str
+
+    def set_link(self, up: bool) -> None:
+        """The robot's end of the veth up or down (the peer's carrier follows)."""
+        _ip('-n', self.robot, 'link', 'set', self.robot_link, 'up' if up else 'down')
+
+    def limit(self) -> None:
+        """Token-bucket rate limit LIMIT on both ends, so each direction is limited."""
+        if shutil.which('tc') is None:
+            pytest.fail('the rate-limited run needs `tc` (iproute2): no `tc` on PATH')
+        for namespace, link in ((self.robot, self.robot_link), (self.workstation, self.workstation_link)):
+            _ip('netns', 'exec', namespace, 'tc', 'qdisc', 'add', 'dev', link, 'root', 'tbf', *LIMIT)
+
+    def qdisc_stats(self) -> dict[str, str]:
+        """`tc -s qdisc` of both ends (bytes and packets sent, dropped, overlimits)."""
+        return {namespace: ' '.join(_ip('netns', 'exec', namespace, 'tc', '-s', 'qdisc', 'show', 'dev', link).split())
+                for namespace, link in ((self.robot, self.robot_link), (self.workstation, self.workstation_link))}
+
+
+@pytest.fixture
+def hosts() -> Iterator[Hosts]:
+    """Two fresh namespaces joined by a veth pair, each with `lo` up; both removed (with the veth) at the end."""
+    _require_namespaces()
+    number = next(_namespaces)
+    tag = f'{os.getpid()}-{number}'
+    short = f'{os.getpid():x}{number}'[-9:]              # interface names: at most 15 characters
+    hosts = Hosts(f'jointdep-{tag}-robot', f'jointdep-{tag}-workstation', f'jdr{short}', f'jdw{short}')
+    created: list[str] = []
+    try:
+        for namespace in (hosts.robot, hosts.workstation):
+            _ip('netns', 'add', namespace)
+            created.append(namespace)
+        # made inside the namespaces: the pair never exists in this machine's own namespace
+        _ip('link', 'add', hosts.robot_link, 'netns', hosts.robot, 'type', 'veth',
+            'peer', 'name', hosts.workstation_link, 'netns', hosts.workstation)
+        for namespace, link, address in ((hosts.robot, hosts.robot_link, ROBOT_ADDRESS),
+                                         (hosts.workstation, hosts.workstation_link, WORKSTATION_ADDRESS)):
+            _ip('-n', namespace, 'addr', 'add', f'{address}/30', 'dev', link)
+            _ip('-n', namespace, 'link', 'set', 'lo', 'up')
+            _ip('-n', namespace, 'link', 'set', link, 'up')
+        yield hosts
+    finally:
+        failures = []
+        for namespace in reversed(created):     # deleting a namespace deletes its end of the veth, and so the pair
+            done = subprocess.run(['ip', 'netns', 'del', namespace], capture_output=True, text=True, timeout=30,
+                                  check=False)
+            if done.returncode != 0:
+                failures.append(f'{namespace}: {done.stderr.strip()}')
+        if failures:
+            raise AssertionError(f'could not remove network namespaces: {failures}')
+
+
+def _side_env(base: Mapping[str, str], peer: str) -> dict[str, str]:
+    """One side's DDS settings: discovery beyond loopback, the other side as static peer, default transports."""
+    env = dict(base)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
+    env['ROS_STATIC_PEERS'] = peer
+    env.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+    return env
+
+
+def _robot_overlay(prefix: Path, hosts: Hosts, robot_env: Mapping[str, str]) -> Path:
+    """An ament prefix whose jointdep_sim `fake_pr2` runs the real one in the robot's namespace with its env."""
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'jointdep_sim'
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text('')
+    script = prefix / 'lib' / 'jointdep_sim' / 'fake_pr2'
+    script.parent.mkdir(parents=True, exist_ok=True)
+    settings = ' '.join(f'{name}={shlex.quote(robot_env[name])}' for name in
+                        ('AMENT_PREFIX_PATH', 'ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS'))
+    real = find_executable('jointdep_sim', 'fake_pr2')
+    script.write_text('#!/bin/sh\n# fake_pr2 on the robot side of the link (test_two_hosts)\n'
+                      f'exec ip netns exec {shlex.quote(hosts.robot)} env {settings} {shlex.quote(str(real))} "$@"\n')
+    script.chmod(0o755)
+    return prefix
+
+
+# --- one run ---------------------------------------------------------------------------------------------
+
+@dataclass
+class Run:
+    """What a finished exploration left: its record, observation log, motions cpd_node learned, node logs."""
+
+    record: dict[str, Any]
+    observations: list[Any]
+    motions: list[tuple[str, ...]]
+    logs: dict[str, str]
+    beacon: list[tuple[int, float, float]] = field(default_factory=list)   # (sequence, sent, arrived)
+    sent: int = 0
+
+    @property
+    def steps(self) -> list[tuple[Any, ...]]:
+        """Action target, queried joint, answer, failed motion and reached configuration of every step."""
+        return [(s['step'], s['query_joint'], s['locked'], s['failed_motion'], s['target'], s['reached'])
+                for s in self.record['steps']]
+
+    @property
+    def logged(self) -> list[tuple[Any, ...]]:
+        """The observation log without the exploration id (which is new per run)."""
+        return [(o.step, o.joint, o.locked, dict(o.positions), o.source, o.p_wrong) for o in self.observations]
+
+
+def _finish(processes: ProcessGroup, proc: Any, run_dir: Path) -> Run:
+    assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    assert proc.returncode == 0, processes.output(proc)
+    record = json.loads((run_dir / 'record.json').read_text())
+    logged = read_observation_log(run_dir / 'observations.jsonl')
+    assert logged.problems == ()
+    logs = {node: (run_dir / f'{node}.log').read_text(errors='replace') for node in NODE_LOGS}
+    motions = [tuple(m.groups(default='')) for m in MOTION.finditer(logs['cpd_node'])]
+    return Run(record, list(logged.observations), motions, logs)
+
+
+def _explore_args(run_dir: Path) -> list[str]:
+    return ['jointdep', 'explore', *EXPLORE, '--run-dir', str(run_dir), '--log', str(run_dir / 'observations.jsonl'),
+            '--json', str(run_dir / 'record.json')]
+
+
+class Reference:
+    """The one-host run, started at once and waited for when first needed (it runs beside the first two-host run)."""
+
+    def __init__(self, tmp: Path, env: Mapping[str, str]) -> None:
+        self.group = ProcessGroup(tmp, env)
+        self.run_dir = tmp / 'run'
+        self.started = time.monotonic()
+        self.proc = self.group.start(_explore_args(self.run_dir), name='explore')
+        self._run: Run | None = None
+
+    def result(self) -> Run:
+        """The finished run (waits for it the first time)."""
+        if self._run is None:
+            self._run = _finish(self.group, self.proc, self.run_dir)
+            print(f'\none host: {time.monotonic() - self.started:.1f} s wall '
+                  f'(record {self._run.record["final"]["wall_time_s"]:.1f} s)')
+        return self._run
+
+
+@pytest.fixture(scope='module')
+def one_host(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Reference]:
+    """The reference: the same exploration with every node on this host (loopback), as the other tests run it."""
+    tmp = tmp_path_factory.mktemp('one_host')
+    domain, lock = claim_domain()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    env.pop('ROS_STATIC_PEERS', None)
+    reference = None
+    try:
+        reference = Reference(tmp, env)
+        yield reference
+    finally:
+        if reference is not None:
+            reference.group.stop_all()
+        os.close(lock)
+
+
+def _two_hosts(hosts: Hosts, processes: ProcessGroup, ros_env: Mapping[str, str], tmp_path: Path,
+               fault: Any = None) -> Run:
+    """The exploration with fake_pr2 on the robot side, the rest on the workstation side; `fault(log)` meanwhile."""
+    robot_env = _side_env(ros_env, WORKSTATION_ADDRESS)
+    workstation_env = _side_env(ros_env, ROBOT_ADDRESS)
+    overlay = _robot_overlay(tmp_path / 'robot_prefix', hosts, robot_env)
+    workstation_env['AMENT_PREFIX_PATH'] = f'{overlay}:{workstation_env.get("AMENT_PREFIX_PATH", "")}'
+    run_dir = tmp_path / 'run'
+    listener = processes.start(['ip', 'netns', 'exec', hosts.workstation, sys.executable, str(BEACON), 'listen'],
+                               name='beacon_listen', env=workstation_env)
+    beacon = processes.start(['ip', 'netns', 'exec', hosts.robot, sys.executable, str(BEACON), 'send'],
+                             name='beacon_send', env=robot_env)
+    started = time.monotonic()
+    explore = processes.start(['ip', 'netns', 'exec', hosts.workstation, *_explore_args(run_dir)], name='explore',
+                              env=workstation_env)
+    if fault is not None:
+        fault(explore, run_dir / 'observations.jsonl')
+    run = _finish(processes, explore, run_dir)
+    wall = time.monotonic() - started
+    # the beacon: everything it sent until now reaches the listener (reliable), then both stop
+    wait_for_log(lambda: processes.output(beacon), r'(?m)^sent \d+$')
+    sent = max(int(s) for s in re.findall(r'(?m)^sent (\d+)$', processes.output(beacon)))
+    wait_for_log(lambda: processes.output(listener), rf'(?m)^{sent} ', timeout=60.0)
+    processes.stop(beacon)
+    processes.stop(listener)
+    run.beacon = [(int(a), float(b), float(c)) for a, b, c in
+                  re.findall(r'(?m)^(\d+) ([0-9.]+) ([0-9.]+)$', processes.output(listener))]
+    run.sent = sent
+    delays = [arrived - sent_at for _, sent_at, arrived in run.beacon]
+    print(f'\ntwo hosts: {wall:.1f} s wall (record {run.record["final"]["wall_time_s"]:.1f} s), '
+          f'beacons {run.beacon[0][0] if run.beacon else None}..{run.beacon[-1][0] if run.beacon else None} heard '
+          f'({len(run.beacon)}), delay mean {1e3 * np.mean(delays):.1f} ms, '
+          f'max {1e3 * max(delays):.1f} ms')
+    return run
+
+
+def _assert_every_observation_once(run: Run) -> None:
+    keys = [observation_key(o) for o in run.observations]
+    assert len(set(keys)) == len(keys), 'an observation was logged twice'
+    assert sorted(o.joint for o in run.observations if o.source == SWEEP) == ['drawer', 'key']
+    steps = [o.step for o in run.observations if o.source not in (SWEEP, FAILED_MOTION)]
+    assert sorted(steps) == list(range(1, ACTIONS + 1)), steps
+    assert run.record['final']['skipped_steps'] == []
+    assert run.record['final']['observations'] == len(run.observations)
+
+
+def _assert_same_exploration(run: Run, reference: Run) -> None:
+    """The same steps, log, learned motions and final belief as the one-host run."""
+    assert run.steps == reference.steps
+    assert run.logged == reference.logged
+    assert run.motions == reference.motions                 # every motion with the same number of joint states
+    assert run.record['borders'] == reference.record['borders']
+    for joint, posterior in reference.record['final']['belief'].items():
+        np.testing.assert_allclose([run.record['final']['belief'][joint][c] for c in posterior],
+                                   list(posterior.values()), rtol=0, atol=1e-12, err_msg=joint)
+
+
+def _assert_beacon_complete(run: Run) -> None:
+    """Every beacon from the first heard to the last sent, each once, in order: none lost or duplicated."""
+    sequence = [s for s, _, _ in run.beacon]
+    assert sequence, 'the beacon was never heard across the link'
+    assert sequence == list(range(sequence[0], sequence[-1] + 1)), 'beacons lost, duplicated or reordered'
+    assert sequence[-1] >= run.sent
+
+
+def _assert_nothing_dropped(run: Run) -> None:
+    for node in ('cpd_node', 'belief_node', 'maxce_node'):
+        assert 'dropped' not in run.logs[node] and 'rejected' not in run.logs[node], (node, run.logs[node][-2000:])
+
+
+# --- the tests -------------------------------------------------------------------------------------------
+
+def test_the_robot_on_another_host_gives_the_exploration_of_one_host(
+        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    run = _two_hosts(hosts, processes, ros_env, tmp_path)
+    assert 'world pr2_cabinet' in run.logs['fake_pr2']
+    _assert_every_observation_once(run)
+    _assert_same_exploration(run, one_host.result())
+    _assert_beacon_complete(run)
+    _assert_nothing_dropped(run)
+    print(f'observations {len(run.observations)}, motions learned {len(run.motions)}, '
+          f'final correct {run.record["final"]["correct"]} of {run.record["final"]["joints"]}')
+
+
+def test_a_2_mbit_link_loses_and_duplicates_nothing(
+        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    hosts.limit()
+    run = _two_hosts(hosts, processes, ros_env, tmp_path)
+    stats = hosts.qdisc_stats()
+    print('\n'.join(f'tbf {namespace}: {text}' for namespace, text in stats.items()))
+    assert all('tbf' in text for text in stats.values()), stats       # the limit was there all along
+    _assert_every_observation_once(run)
+    _assert_same_exploration(run, one_host.result())
+    _assert_beacon_complete(run)
+    _assert_nothing_dropped(run)
+
+
+def test_a_5_s_partition_mid_exploration_is_waited_out(
+        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    window: dict[str, float] = {}
+
+    def partition(explore: Any, log: Path) -> None:
+        lines = lambda: len(log.read_text().splitlines()) if log.exists() else 0  # noqa: E731
+        assert wait_until(lambda: lines() >= PARTITION_AT or explore.poll() is not None, RUN_LIMIT), \
+            processes.output(explore)
+        assert explore.poll() is None, processes.output(explore)
+        hosts.set_link(False)
+        window['down'], window['lines_down'] = time.monotonic(), lines()
+        time.sleep(PARTITION)                  # the fault itself
+        window['up'], window['lines_up'] = time.monotonic(), lines()
+        hosts.set_link(True)
+
+    run = _two_hosts(hosts, processes, ros_env, tmp_path, fault=partition)
+    _assert_every_observation_once(run)
+    _assert_same_exploration(run, one_host.result())
+    _assert_beacon_complete(run)
+    _assert_nothing_dropped(run)
+    # nothing crossed while the link was down: a beacon sent after it went down arrived only after it came up
+    during = [(s, sent, arrived) for s, sent, arrived in run.beacon if sent > window['down']]
+    assert during, 'no beacon was sent during the partition'
+    early = [(s, sent, arrived) for s, sent, arrived in during if arrived < window['up']]
+    assert early == [], f'beacons crossed the link while it was down: {early[:5]}'
+    held = [arrived - sent for _, sent, arrived in during if sent < window['up']]
+    print(f'partition: observation log {window["lines_down"]} -> {window["lines_up"]} lines while down; '
+          f'{len(held)} beacons sent while down, all delivered after it came up, the last '
+          f'{1e3 * (max(a for _, s, a in during if s < window["up"]) - window["up"]):.0f} ms after; '
+          f'log at the end {len(run.observations)} lines')
