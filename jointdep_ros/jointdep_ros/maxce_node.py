@@ -59,7 +59,6 @@ ORACLE = 'jointdep/oracle/query'
 STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
 STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up (belief_node died) and asked again
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
-WARN_PERIOD = 5.0         # [s] between warnings about ignored messages
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
 
 
@@ -99,6 +98,7 @@ PARAMETERS: dict[str, Spec] = {
                           read_only=True),
     'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty, read_only=True),
     'tick': Spec(0.01, 'period of the state-machine timer [s, wall]', positive, read_only=True),
+    'warn_period': Spec(5.0, 'seconds between warnings about ignored messages', at_least(0.001)),
 }
 
 
@@ -170,7 +170,7 @@ class MaxceNode(Node):
     def _reject(self, topic: str, rejection: Rejection) -> None:
         """Count a refused message; one throttled warning naming the topic, the field and the counts so far."""
         line = self.rejections.add(rejection)
-        self.get_logger().warning(f'{topic}: ignored: {line}', throttle_duration_sec=WARN_PERIOD)
+        self.get_logger().warning(f'{topic}: ignored: {line}', throttle_duration_sec=float(self._param('warn_period')))
 
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)

@@ -243,6 +243,10 @@ class FakePr2(Node):
         if self._pr2 is not None:
             return _OUTCOME.REJECTED_INVALID, self._pr2.goal_problem()
         world = self._sim.world
+        if not names:
+            return _OUTCOME.REJECTED_INVALID, 'names is empty: nothing to move'
+        if len(names) > len(world.names):     # checked first: the checks below must not cost more than a bound
+            return _OUTCOME.REJECTED_INVALID, f'{len(names)} names, but the world has only {len(world.names)} joints'
         if len(names) != len(positions):
             return _OUTCOME.REJECTED_INVALID, f'names ({len(names)}) and positions ({len(positions)}) differ in length'
         if len(set(names)) != len(names):
