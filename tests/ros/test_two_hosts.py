@@ -107,15 +107,20 @@ class Hosts:
 
 
 @pytest.fixture
-def hosts() -> Iterator[Hosts]:
-    """Two fresh namespaces joined by a veth pair, each with `lo` up; both removed (with the veth) at the end."""
-    _require_namespaces()
-    number = next(_namespaces)
-    tag = f'{os.getpid()}-{number}'
-    short = f'{os.getpid():x}{number}'[-9:]              # interface names: at most 15 characters
-    hosts = Hosts(f'jointdep-{tag}-robot', f'jointdep-{tag}-workstation', f'jdr{short}', f'jdw{short}')
+def make_hosts() -> Iterator[Any]:
+    """A function making two fresh namespaces joined by a veth pair, each with `lo` up; all removed at the end.
+
+    Called in the test, not made by the fixture, so that a machine without root or `ip netns` fails the
+    test itself (FAILED, not an error in setup).
+    """
     created: list[str] = []
-    try:
+
+    def make() -> Hosts:
+        _require_namespaces()
+        number = next(_namespaces)
+        tag = f'{os.getpid()}-{number}'
+        short = f'{os.getpid():x}{number}'[-9:]              # interface names: at most 15 characters
+        hosts = Hosts(f'jointdep-{tag}-robot', f'jointdep-{tag}-workstation', f'jdr{short}', f'jdw{short}')
         for namespace in (hosts.robot, hosts.workstation):
             _ip('netns', 'add', namespace)
             created.append(namespace)
@@ -127,7 +132,10 @@ def hosts() -> Iterator[Hosts]:
             _ip('-n', namespace, 'addr', 'add', f'{address}/30', 'dev', link)
             _ip('-n', namespace, 'link', 'set', 'lo', 'up')
             _ip('-n', namespace, 'link', 'set', link, 'up')
-        yield hosts
+        return hosts
+
+    try:
+        yield make
     finally:
         failures = []
         for namespace in reversed(created):     # deleting a namespace deletes its end of the veth, and so the pair
@@ -314,7 +322,8 @@ def _assert_nothing_dropped(run: Run) -> None:
 # --- the tests -------------------------------------------------------------------------------------------
 
 def test_the_robot_on_another_host_gives_the_exploration_of_one_host(
-        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+        make_hosts: Any, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    hosts = make_hosts()
     run = _two_hosts(hosts, processes, ros_env, tmp_path)
     assert 'world pr2_cabinet' in run.logs['fake_pr2']
     _assert_every_observation_once(run)
@@ -326,7 +335,8 @@ def test_the_robot_on_another_host_gives_the_exploration_of_one_host(
 
 
 def test_a_2_mbit_link_loses_and_duplicates_nothing(
-        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+        make_hosts: Any, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    hosts = make_hosts()
     hosts.limit()
     run = _two_hosts(hosts, processes, ros_env, tmp_path)
     stats = hosts.qdisc_stats()
@@ -339,7 +349,8 @@ def test_a_2_mbit_link_loses_and_duplicates_nothing(
 
 
 def test_a_5_s_partition_mid_exploration_is_waited_out(
-        hosts: Hosts, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+        make_hosts: Any, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
+    hosts = make_hosts()
     window: dict[str, float] = {}
 
     def partition(explore: Any, log: Path) -> None:
