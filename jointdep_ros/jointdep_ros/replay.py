@@ -283,11 +283,12 @@ class Replay:
         return True
 
     def _ready(self, player: BagPlayer, listener: _Listener) -> None:
-        """Wait until the new nodes subscribe to every played topic and have published their first results."""
-        joints = len(self.world.names)
+        """Wait until the new nodes subscribe to every played topic and belief_node has published its first belief.
+
+        (cpd_node publishes its first segmentations when it hears the first joint state, i.e. once playing.)
+        """
         if not self._wait(lambda: all(p.get_subscription_count() >= 1 for p in player.publishers.values())
-                          and bool(listener.beliefs)
-                          and (not self.use_changepoints or len(listener.segments) >= joints), 60.0):
+                          and bool(listener.beliefs), 60.0):
             raise ReplayError('cpd_node and belief_node did not come up within 60 s; node logs in '
                               f'{self.run_dir}')
 

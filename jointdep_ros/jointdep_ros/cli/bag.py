@@ -16,6 +16,9 @@ from pathlib import Path
 
 from jointdep_ros.bag.errors import BagError
 
+# [s] how long `play` waits, before it exits, for reliable subscribers to acknowledge what it played
+ACK_TIMEOUT = 10.0
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the subcommands record, play and info."""
@@ -147,7 +150,9 @@ def _play(args: argparse.Namespace) -> int:
                       flush=True)
                 raise
             finally:
-                player.wait_for_acknowledgements(timeout=2.0)
+                if not player.wait_for_acknowledgements(timeout=ACK_TIMEOUT):
+                    print(f'not every reliable subscriber acknowledged every message within {ACK_TIMEOUT:g} s: '
+                          'the last messages may not have arrived', file=sys.stderr, flush=True)
         finally:
             player.close()
     finally:
