@@ -27,6 +27,15 @@ from jointdep_sim.simulation import Simulation
 ENVS = range(3)
 ACTIONS = 8
 CONFIGURATIONS = parse_configurations(STRATEGIES, 'both')
+THREE_BOLTS = '''
+name: three_bolts
+joints:
+  bolt0: {type: revolute, lower: 0.0, upper: 3.1416, position: [0.4, 0.1, 0.0], object: box}
+  bolt1: {type: revolute, lower: 0.0, upper: 3.1416, position: [0.5, 0.3, 0.0], object: box}
+  bolt2: {type: revolute, lower: 0.0, upper: 3.1416, position: [0.5, 0.5, 0.0], object: box}
+locks:
+  - {slave: bolt1, master: bolt0, free_when: [[2.7925, 3.1416]]}
+'''
 
 
 def _lines(path: Path) -> list[dict[str, Any]]:
@@ -174,3 +183,22 @@ def test_command_reports_a_bad_strategy_and_exits_1(tmp_path: Path, capsys: pyte
     expected = "jointdep experiment: strategy 'greedy': expected one of maxce, entropy, random, maxce-ce"
     assert expected in capsys.readouterr().err
     assert not (tmp_path / 'x').exists()
+
+
+def test_command_passes_max_masters_to_every_episode(tmp_path: Path) -> None:
+    parser = argparse.ArgumentParser()
+    experiment_verb.add_arguments(parser)
+    world = tmp_path / 'three.yaml'
+    world.write_text(THREE_BOLTS, encoding='utf-8')
+    entropy = {}
+    for masters in (1, 2):
+        out = tmp_path / f'masters{masters}'
+        code = experiment_verb.main(parser.parse_args(['--world', str(world), '--seeds', '1', '--actions', '1',
+                                                       '--strategies', 'maxce',
+                                                       '--cpd', 'off', '--max-masters', str(masters), '--jobs', '1',
+                                                       '--no-figure', '--out', str(out)]))
+        assert code == 0
+        assert json.loads((out / 'run.json').read_text())['max_masters'] == masters
+        entropy[masters] = [line['entropy_sum'] for line in _lines(out / 'episodes.jsonl') if line['step'] == 0]
+    # three joints: pairs of masters change the prior, so the belief after the sweep differs
+    assert len(entropy[1]) == len(entropy[2]) == 1 and entropy[1] != pytest.approx(entropy[2])

@@ -78,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
         result = run_experiment(out=args.out, envs=range(args.first_env, args.first_env + args.envs),
                                 configurations=configurations, seed=args.seed, actions=args.actions, jobs=jobs,
                                 progress=sys.stderr, figure=not args.no_figure, world=world, runner=runner,
-                                episode=episode)
+                                episode=episode, max_masters=args.max_masters)
     except JointdepError as exc:
         print(f'jointdep experiment: {exc}', file=sys.stderr)
         return 1
