@@ -10,7 +10,10 @@ arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motio
 as soon as the effort on a moving
 joint exceeds `force_limit` / `torque_limit` (a lock holds it; the arm is then stopped by an empty
 trajectory, which holds it where it is). Motion time is the robot's joint-state stamps, so a
-simulator running faster than real time is followed at its pace.
+simulator running faster than real time is followed at its pace. A motion is planned from rest: the
+arm still converging on the previous target (within tolerance, but moving) would look like the new
+motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
+arm has been still for `rest_time` (at most `rest_wait` wall seconds).
 
 Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
 repeated or unknown joint, non-finite, no robot state yet), REJECTED_LIMITS (outside the limits or out
@@ -51,6 +54,7 @@ __all__ = ['PARAMETERS', 'ArmMover', 'main']
 
 _RESULT = MoveJoints.Result
 _STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: the motion is underway
+                    # (an arm at rest in the simulation moves less than 1e-7 rad per joint state)
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
 
@@ -75,6 +79,9 @@ PARAMETERS: dict[str, Spec] = {
     'block_time': Spec(0.02, 'how long the effort must stay beyond its limit to count as blocked [s]', positive),
     'timeout': Spec(120.0, 'wall seconds a motion may take before it is given up', positive),
     'feedback_period': Spec(0.1, 'wall seconds between feedback messages', positive, read_only=True),
+    'rest_time': Spec(0.05, 'robot seconds the arm must be still (1e-4 rad) before a motion is planned', positive),
+    'rest_wait': Spec(5.0, 'wall seconds a goal waits for the arm to come to rest before it is planned anyway',
+                      positive),
 }
 
 
@@ -109,6 +116,8 @@ class ArmMover(Node):
         self._planner: ArmPlanner | None = None
         self._robot: dict[str, float] | None = None
         self._robot_stamp = 0.0
+        self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
+        self._rested = threading.Condition(self._lock)
         self._felt: dict[str, float] = {}
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
@@ -164,6 +173,10 @@ class ArmMover(Node):
                 self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
+            arm = {name: robot[name] for name in self._arm if name in robot}
+            if self._rest is None or any(abs(value - self._rest[1][name]) > _STARTED for name, value in arm.items()):
+                self._rest = (self._robot_stamp, arm)
+            self._rested.notify_all()
             motion = self._motion
             if motion is not None and motion.start is None and any(
                     abs(robot.get(name, value) - value) > _STARTED for name, value in motion.first.items()):
@@ -213,6 +226,10 @@ class ArmMover(Node):
                                               'seen yet')
         return None
 
+    def _at_rest(self) -> bool:
+        """The arm has been still for rest_time of robot time (call under the lock)."""
+        return self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
+
     def _send(self, trajectory: ArmTrajectory | None) -> None:
         """Publish an arm trajectory (from now); None: an empty one, which holds the arm where it is."""
         message = JointTrajectory()
@@ -237,6 +254,11 @@ class ArmMover(Node):
         with self._lock:
             problem = self._check(names, positions)
             trajectory = None
+            if problem is None:
+                if not self._rested.wait_for(self._at_rest, self._param('rest_wait')):
+                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s: "
+                                              'planning from where it is', throttle_duration_sec=5.0)
+                problem = self._check(names, positions)      # the wait let other goals in
             if problem is None:
                 assert self._planner is not None and self._robot is not None
                 speed = request.max_velocity if request.max_velocity > 0.0 else None

@@ -16,6 +16,7 @@ from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_ros.conversions import belief_from_msg
 from jointdep_ros.errors import ExploreError
+from jointdep_ros.robots import Robot, robot_nodes, wiring
 from jointdep_sim.ticks import QUIET_IDLE_RATE
 
 __all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps']
@@ -47,6 +48,7 @@ class ExploreSettings:
     respawn: int = 0
     resume: bool = False
     max_masters: int = 2
+    robot: Robot = Robot.GRIPPER
 
 
 def motion_journal(log: Path) -> Path:
@@ -151,19 +153,22 @@ class Exploration:
         try:
             self.graph.start_node(SIM_PACKAGE, 'fake_pr2', {'world': world, 'rate': s.rate, 'seed': s.sim_seed,
                                                             'idle_state_rate': QUIET_IDLE_RATE,
-                                                            'state_file': str(s.run_dir / 'fake_pr2_state.json')},
-                                  remaps=remaps)
+                                                            'state_file': str(s.run_dir / 'fake_pr2_state.json')}
+                                  | wiring(s.robot, 'fake_pr2'), remaps=remaps)
+            for node in robot_nodes(s.robot):      # pr2: proprioception_node, arm_mover (robot stamps, wall timers)
+                self.graph.start_node(ROS_PACKAGE, node, {'world': world}, remaps=remaps)
             if s.use_changepoints:
                 self.graph.start_node(ROS_PACKAGE, 'cpd_node', {'world': world, 'journal': str(motion_journal(s.log))}
-                                      | sim_time, remaps=remaps)
+                                      | wiring(s.robot, 'cpd_node') | sim_time, remaps=remaps)
             self.graph.start_node(ROS_PACKAGE, 'belief_node', {
                 'world': world, 'log': str(s.log), 'use_changepoints': s.use_changepoints, 'max_masters': s.max_masters,
                 'exploration': s.exploration} | sim_time, remaps=remaps)
-            self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world} | sim_time,
-                                  remaps=remaps, terminal=s.oracle == 'human')
+            self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world}
+                                  | wiring(s.robot, 'oracle_node') | sim_time, remaps=remaps,
+                                  terminal=s.oracle == 'human')
             maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective, 'max_actions': s.actions,
                      'candidates': s.candidates, 'seed': s.seed,
-                     'source': s.oracle, 'exploration': s.exploration} | sim_time
+                     'source': s.oracle, 'exploration': s.exploration} | wiring(s.robot, 'maxce_node') | sim_time
             if s.oracle == 'human':
                 maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
             if s.respawn:
@@ -352,7 +357,7 @@ class Exploration:
                               'correct': posterior.get(true_value, 0.0) >= 0.5}
         observed = {o.step for o in monitor.observations if o.source not in (FAILED_MOTION, SWEEP)}
         return {
-            'world': self.world.name, 'strategy': self.settings.strategy,
+            'world': self.world.name, 'robot': str(self.settings.robot), 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
             'truth': dict(truth),
             'initial': {'belief': initial, 'entropy_sum': initial_msg.entropy_sum, 'swept': swept,

@@ -7,28 +7,51 @@ relative: `ros2 launch ... --ros-args -r __ns:=/cabinet1` (or a PushRosNamespace
 moves the whole graph.
 `oracle:=human` asks the locking state at the terminal of oracle_node: give it one with
 `terminal:='xterm -e'` (ros2 launch does not pass its stdin to nodes); human_mover gets one the same way.
+`robot:=pr2` talks to a whole PR2 holding the furniture (fake_pr2's `robot: pr2` with `sim:=true`, a
+real PR2-like robot with `sim:=false`): proprioception_node and arm_mover join the graph and the
+other nodes read furniture/joint_states and move through arm_mover/move_joints. The nodes and these
+wiring parameters per robot come from one table, jointdep_ros.robots (as `jointdep explore --robot`);
+they override the config files' values of the same names.
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition, UnlessCondition
+from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
+from jointdep_ros.robots import ROBOT_NODES, Robot, wiring, wiring_choices
+
 RESPAWN_DELAY = 1.0   # [s] before a node that died is started again (respawn:=true)
 
 
+def _wired(executable: str, robot: LaunchConfiguration) -> dict[str, PythonExpression]:
+    """The parameters that wire `executable` to the robot chosen by `robot:=` (jointdep_ros.robots.WIRING)."""
+    return {name: PythonExpression([repr(choices), "['", robot, "']"])
+            for name, choices in wiring_choices(executable).items()}
+
+
+def _robot_needs(executable: str, robot: LaunchConfiguration) -> IfCondition:
+    """True when the robot chosen by `robot:=` needs `executable` (jointdep_ros.robots.ROBOT_NODES)."""
+    robots = [str(r) for r, nodes in ROBOT_NODES.items() if executable in nodes]
+    return IfCondition(PythonExpression(["'", robot, f"' in {robots!r}"]))
+
+
 def generate_launch_description() -> LaunchDescription:
-    """fake_pr2 or human_mover, cpd_node, belief_node, oracle_node, maxce_node with config/*.yaml."""
+    """fake_pr2 or human_mover (robot pr2: proprioception_node, arm_mover), cpd/belief/oracle/maxce_node."""
     config = PathJoinSubstitution([FindPackageShare('jointdep_ros'), 'config'])
     world = LaunchConfiguration('world')
     sim = LaunchConfiguration('sim')
+    robot = LaunchConfiguration('robot')
     use_changepoints = LaunchConfiguration('use_changepoints')
     terminal = LaunchConfiguration('terminal')
     respawn = PythonExpression(["'", LaunchConfiguration('respawn'), "'.lower() in ('true', '1', 'yes')"])
     restart = {'respawn': respawn, 'respawn_delay': RESPAWN_DELAY}
-    move_action = PythonExpression(["'fake_pr2/move_joints' if '", sim, "' == 'true' else 'human_mover/move_joints'"])
+    arm_action = wiring(Robot.PR2, 'maxce_node')['move_action']
+    move_action = PythonExpression([f"{arm_action!r} if '", robot, "' == 'pr2' else "
+                                    "('fake_pr2/move_joints' if '", sim, "' == 'true' else 'human_mover/move_joints')"])
+    human_mover = IfCondition(PythonExpression(["'", sim, "' != 'true' and '", robot, "' == 'gripper'"]))
     return LaunchDescription([
         DeclareLaunchArgument('world', default_value='pr2_cabinet', description='built-in world or world file'),
         DeclareLaunchArgument('strategy', default_value='maxce', description='maxce | entropy | random'),
@@ -36,6 +59,9 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('seed', default_value='0', description='strategy seed'),
         DeclareLaunchArgument('oracle', default_value='sim', description='sim | human'),
         DeclareLaunchArgument('sim', default_value='true', description='true: fake PR2; false: a real robot'),
+        DeclareLaunchArgument('robot', default_value=str(Robot.GRIPPER), choices=[str(r) for r in Robot],
+                              description='gripper: furniture joints on joint_states; pr2: the whole PR2 holds the '
+                                          'furniture (proprioception_node, arm_mover)'),
         DeclareLaunchArgument('use_changepoints', default_value='true', description='learn segments from F/T'),
         DeclareLaunchArgument('log', default_value='~/.ros/jointdep_observations.jsonl', description='observation log'),
         DeclareLaunchArgument('terminal', default_value='', description="prefix giving a terminal, e.g. 'xterm -e'"),
@@ -48,20 +74,26 @@ def generate_launch_description() -> LaunchDescription:
                                                                            'its observations)'),
         Node(**restart, package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
              parameters=[PathJoinSubstitution([FindPackageShare('jointdep_sim'), 'config', 'fake_pr2.yaml']),
-                         {'world': world, 'rate': LaunchConfiguration('rate')}]),
-        Node(**restart, package='jointdep_ros', executable='human_mover', condition=UnlessCondition(sim),
+                         {'world': world, 'rate': LaunchConfiguration('rate')}, _wired('fake_pr2', robot)]),
+        Node(**restart, package='jointdep_ros', executable='human_mover', condition=human_mover,
              parameters=[PathJoinSubstitution([config, 'human_mover.yaml'])], prefix=terminal),
+        Node(**restart, package='jointdep_ros', executable='proprioception_node',
+             condition=_robot_needs('proprioception_node', robot),
+             parameters=[PathJoinSubstitution([config, 'proprioception_node.yaml']), {'world': world}]),
+        Node(**restart, package='jointdep_ros', executable='arm_mover', condition=_robot_needs('arm_mover', robot),
+             parameters=[PathJoinSubstitution([config, 'arm_mover.yaml']), {'world': world}]),
         Node(**restart, package='jointdep_ros', executable='cpd_node', condition=IfCondition(use_changepoints),
-             parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world}, {'use_sim_time': sim}]),
+             parameters=[PathJoinSubstitution([config, 'cpd_node.yaml']), {'world': world},
+                         _wired('cpd_node', robot), {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='belief_node',
              parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
                          {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints,
                           'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='oracle_node', prefix=terminal,
-             parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']),
+             parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']), _wired('oracle_node', robot),
                          {'backend': LaunchConfiguration('oracle'), 'world': world}, {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='maxce_node',
-             parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']),
+             parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']), _wired('maxce_node', robot),
                          {'world': world, 'strategy': LaunchConfiguration('strategy'),
                           'max_actions': LaunchConfiguration('actions'), 'seed': LaunchConfiguration('seed'),
                           'move_action': move_action, 'source': LaunchConfiguration('oracle'),

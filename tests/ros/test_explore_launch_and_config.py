@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import math
 import re
 from pathlib import Path
 
@@ -13,13 +14,15 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
 
 from jointdep_node.processes import find_executable
+from jointdep_ros.robots import ROBOT_NODES, WIRING, Robot, robot_nodes, wiring
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'jointdep_ros' / 'config'
 LAUNCH = REPO / 'jointdep_ros' / 'launch' / 'jointdep.launch.py'
 NODES = {'belief_node': 'jointdep_ros.belief_node', 'maxce_node': 'jointdep_ros.maxce_node',
          'oracle_node': 'jointdep_ros.oracle_node', 'human_mover': 'jointdep_ros.human_mover',
-         'cpd_node': 'jointdep_ros.cpd_node'}
+         'cpd_node': 'jointdep_ros.cpd_node', 'proprioception_node': 'jointdep_ros.proprioception_node',
+         'arm_mover': 'jointdep_ros.arm_mover'}
 
 
 def _specs(node: str):
@@ -28,6 +31,10 @@ def _specs(node: str):
 
 def _sim_parameters():
     return importlib.import_module('jointdep_sim.fake_pr2').PARAMETERS
+
+
+def _declared(executable: str):
+    return _specs(executable) if executable in NODES else _sim_parameters()
 
 
 def _console_scripts(package: str) -> set[str]:
@@ -47,6 +54,34 @@ def test_config_file_sets_every_declared_parameter_to_a_valid_value(node: str) -
         spec = specs[name]
         assert type(value) is type(spec.default), (name, value, spec.default)
         assert spec.check is None or spec.check(value) is None, (name, value, spec.check(value))
+        if isinstance(value, float):           # the file shows the defaults, floats perhaps rounded
+            assert math.isclose(value, spec.default, rel_tol=1e-4), (name, value, spec.default)
+        else:
+            assert value == spec.default, (name, value, spec.default)
+
+
+@pytest.mark.parametrize('robot', list(Robot))
+def test_the_robot_table_wires_only_declared_parameters_with_valid_values(robot: Robot) -> None:
+    assert set(WIRING) <= {'fake_pr2', *NODES} and set(ROBOT_NODES) == set(Robot)
+    assert set(robot_nodes(robot)) <= set(NODES)
+    for executable in WIRING:
+        specs = _declared(executable)
+        for name, value in wiring(robot, executable).items():
+            spec = specs[name]
+            assert type(value) is type(spec.default), (executable, name, value)
+            assert spec.check is None or spec.check(value) is None, (executable, name, value, spec.check(value))
+            if robot is Robot.GRIPPER:         # the gripper's wiring is every node's default
+                assert value == spec.default, (executable, name, value, spec.default)
+
+
+def test_the_robot_table_names_the_robots_fake_pr2_simulates() -> None:
+    from jointdep_sim.pr2_fake import GROUND_TRUTH, ROBOTS
+
+    assert tuple(str(r) for r in Robot) == ROBOTS
+    for robot in Robot:
+        assert wiring(robot, 'fake_pr2') == {'robot': str(robot)}
+        for executable in WIRING:          # nothing in the graph is pointed at the ground truth
+            assert GROUND_TRUTH not in wiring(robot, executable).values()
 
 
 def _launch_nodes() -> list[ast.Call]:
@@ -56,6 +91,11 @@ def _launch_nodes() -> list[ast.Call]:
 
 def _keyword(call: ast.Call, name: str) -> ast.expr | None:
     return next((k.value for k in call.keywords if k.arg == name), None)
+
+
+def _is_wiring(entry: ast.expr) -> bool:
+    """`_wired('<executable>', robot)`: the robot table's parameters of a node (checked against the table)."""
+    return isinstance(entry, ast.Call) and getattr(entry.func, 'id', None) == '_wired'
 
 
 def test_launch_file_starts_every_node_once_with_executables_that_exist() -> None:
@@ -77,13 +117,29 @@ def test_launch_file_names_only_config_files_and_parameters_that_exist() -> None
         for entry in parameters.elts:
             if isinstance(entry, ast.Dict):
                 names = {ast.literal_eval(key) for key in entry.keys}
-                declared = set(_specs(executable) if executable in NODES else _sim_parameters())
+                declared = set(_declared(executable))
                 assert names <= declared | {'use_sim_time'}, names - declared
+            elif _is_wiring(entry):
+                assert ast.literal_eval(entry.args[0]) == executable and executable in WIRING
             else:
                 files = [c.value for c in ast.walk(entry) if isinstance(c, ast.Constant)
                          and isinstance(c.value, str) and c.value.endswith('.yaml')]
                 folder = CONFIG if executable in NODES else REPO / 'jointdep_sim' / 'config'
                 assert files == [f'{executable}.yaml'] and (folder / files[0]).is_file()
+
+
+def test_launch_file_wires_every_node_by_the_robot_table_and_starts_a_robot_s_nodes_only_for_it() -> None:
+    wired, conditional = set(), set()
+    for call in _launch_nodes():
+        executable = ast.literal_eval(_keyword(call, 'executable'))
+        if any(_is_wiring(entry) for entry in _keyword(call, 'parameters').elts):
+            wired.add(executable)
+        condition = _keyword(call, 'condition')
+        if isinstance(condition, ast.Call) and getattr(condition.func, 'id', None) == '_robot_needs':
+            assert ast.literal_eval(condition.args[0]) == executable
+            conditional.add(executable)
+    assert wired == set(WIRING)
+    assert conditional == {node for robot in Robot for node in robot_nodes(robot)}
 
 
 def test_a_node_started_with_its_config_file_takes_its_values(processes, ros_probe, tmp_path) -> None:

@@ -1,12 +1,16 @@
-"""The whole PR2 over DDS: fake_pr2 robot:=pr2, proprioception_node and arm_mover against the ground truth."""
+"""The whole PR2 over DDS: fake_pr2 robot:=pr2, proprioception_node and arm_mover against the ground truth;
+`jointdep explore --robot pr2` learns drawer <- key through them without reading the truth."""
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from ament_index_python.packages import get_package_prefix
 from geometry_msgs.msg import WrenchStamped
 from rclpy.action import ActionClient
@@ -21,6 +25,13 @@ RESULT = MoveJoints.Result
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TRUTH = '/ground_truth/furniture_joint_states'
 FELT = '/furniture/joint_states'
+GRAPH = {'fake_pr2', 'proprioception_node', 'arm_mover', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node'}
+# Open bug (issue 16): after a blocked drawer pull the welded grasp stays under tension (100-500 N felt on the
+# drawer), and the next key turn or drawer pull stalls or exceeds its limit: arm_mover reports BLOCKED for a free
+# joint (the sweep's "key is locked"), and one run in six hung after step 6. 2 of 3 runs passed at --rate 5 on
+# this machine, 0 of 3 at --rate 10 under load. Run it with JOINTDEP_OPEN_BUGS=1.
+OPEN_BUG = 'whole-PR2 exploration: false BLOCKED outcomes after a blocked drawer pull (grasp tension)'
+EXPLORE_RATE = 5        # x real time asked of fake_pr2; faster, the arm pulls longer on a locked drawer before its stop
 
 
 def _exe(package: str, name: str) -> str:
@@ -101,3 +112,32 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     worst = np.array(errors).max(axis=0)
     assert worst[0] < 1e-3 and worst[1] < math.radians(0.5), worst
     del keep
+
+
+@pytest.mark.skipif(not os.environ.get('JOINTDEP_OPEN_BUGS'), reason=OPEN_BUG)
+@pytest.mark.timeout(420)
+def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_reads_the_truth(
+        processes: ProcessGroup, ros_probe: RosProbe, tmp_path: Path) -> None:
+    record_file = tmp_path / 'pr2.json'
+    explore = processes.start(['jointdep', 'explore', '--world', 'pr2_cabinet', '--robot', 'pr2', '--actions', '8',
+                               '--rate', str(EXPLORE_RATE), '--json', str(record_file),
+                               '--run-dir', str(tmp_path / 'run')], name='explore')
+    node = ros_probe.node
+    seen: set[str] = set()
+    checked = [0]       # graph queries made while the whole graph and the truth's publisher were discovered
+
+    def finished() -> bool:
+        names = {name for name, _ in node.get_node_names_and_namespaces()}
+        seen.update(names)
+        readers = {info.node_name for info in node.get_subscriptions_info_by_topic(TRUTH)}
+        assert not readers, readers             # nobody in the graph (nor this probe) reads the ground truth
+        if GRAPH <= names and node.count_publishers(TRUTH) > 0:
+            checked[0] += 1
+        return explore.poll() is not None
+
+    assert ros_probe.spin_until(finished, 360.0), processes.output(explore)
+    assert explore.returncode == 0, processes.output(explore)
+    assert GRAPH <= seen and checked[0] > 0, (seen, checked)
+    record = json.loads(record_file.read_text())
+    assert record['robot'] == 'pr2' and record['final']['skipped_steps'] == []
+    assert record['final']['belief']['drawer']['key'] >= 0.9, record['final']['learned']

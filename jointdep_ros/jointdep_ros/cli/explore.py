@@ -1,4 +1,8 @@
-"""`jointdep explore`: run fake_pr2, cpd_node, belief_node, oracle_node and maxce_node, show and record the run."""
+"""`jointdep explore`: run fake_pr2, cpd_node, belief_node, oracle_node and maxce_node, show and record the run.
+
+With `--robot pr2` fake_pr2 simulates the whole PR2 holding the furniture, and proprioception_node
+and arm_mover join the graph (jointdep_ros.robots holds the wiring).
+"""
 
 from __future__ import annotations
 
@@ -12,6 +16,8 @@ import uuid
 from pathlib import Path
 from typing import Any
 
+from jointdep_ros.robots import Robot
+
 SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
 
@@ -20,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The run's world, strategy, budget and outputs."""
     parser.add_argument('--world', required=True,
                         help='built-in world, world YAML file, or random_SEED (three Tab. II objects)')
+    parser.add_argument('--robot', type=Robot, choices=list(Robot), default=Robot.GRIPPER,
+                        help='gripper: the floating gripper moves the furniture (default); pr2: the whole simulated '
+                             'PR2 holds it, felt through its joints (proprioception_node) and moved by its arm '
+                             '(arm_mover)')
     parser.add_argument('--strategy', choices=('maxce', 'entropy', 'random'), default='maxce')
     parser.add_argument('--objective', choices=('kl', 'cross_entropy'), default='kl',
                         help='MaxCE objective: expected KL (default) or the literal cross-entropy of eq. 1')
@@ -100,9 +110,10 @@ def main(args: argparse.Namespace) -> int:
                                actions=args.actions, seed=args.seed, candidates=args.candidates,
                                oracle=args.oracle, log=(args.log or run_dir / 'observations.jsonl').resolve(),
                                run_dir=run_dir.resolve(), timeout=args.timeout, rate=args.rate,
-                               namespace=args.namespace, respawn=args.respawn, resume=args.resume,
+                               namespace=args.namespace, respawn=args.respawn, resume=args.resume, robot=args.robot,
                                exploration=_exploration_id(args.log) if args.resume else uuid.uuid4().hex[:12])
     print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
+          f'{" on the whole PR2" if args.robot is Robot.PR2 else ""}'
           f'{"" if settings.use_changepoints else " without change points"}, {args.actions} actions, seed '
           f'{args.seed}, {args.rate:g} x real time; node logs in {run_dir}', flush=True)
     exploration = Exploration(world, settings, out=sys.stdout)
