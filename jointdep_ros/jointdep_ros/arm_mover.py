@@ -119,6 +119,7 @@ class ArmMover(Node):
         self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
         self._rested = threading.Condition(self._lock)
         self._felt: dict[str, float] = {}
+        self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
         self._felt_rules = JointRules(known=frozenset(self._chain.names))
@@ -173,6 +174,7 @@ class ArmMover(Node):
                 self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
+            self._note_ready()
             arm = {name: robot[name] for name in self._arm if name in robot}
             if self._rest is None or any(abs(value - self._rest[1][name]) > _STARTED for name, value in arm.items()):
                 self._rest = (self._robot_stamp, arm)
@@ -193,11 +195,20 @@ class ArmMover(Node):
         with self._lock:
             self._felt = sample.as_dict()
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
+            self._note_ready()
             motion = self._motion
             if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
                     motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
                     is not ArmStatus.MOVING:
                 motion.done.set()
+
+    def _note_ready(self) -> None:
+        """Say once that goals can be taken (a client may wait for this line); call under the lock."""
+        if self._announced or self._robot is None or self._planner is None or \
+                set(self._felt) != set(self._chain.names):
+            return
+        self._announced = True
+        self.get_logger().info('ready: robot joint states, robot_description and furniture joint states seen')
 
     # ------------------------------------------------------------------ MoveJoints
 

@@ -71,8 +71,9 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
             node.create_subscription(String, '/robot_description', lambda m: description.append(m.data), LATCHED)]
     client = ActionClient(node, MoveJoints, '/arm_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
-    assert probe.spin_until(lambda: len(felt) > 20 and description and len(wrenches) >= 500, 120.0), \
-        processes.output(mover)
+    ready = 'ready: robot joint states, robot_description and furniture joint states seen'
+    assert probe.spin_until(lambda: len(felt) > 20 and description and len(wrenches) >= 500
+                            and ready in processes.output(mover), 120.0), processes.output(mover)
     # what a PR2 publishes: its own joints, the wrist wrench with the hand's weight, its URDF
     names = set(robot[-1].name)
     assert {'torso_lift_joint', 'r_shoulder_pan_joint', 'r_wrist_roll_joint', 'r_gripper_l_finger_joint'} <= names
