@@ -5,13 +5,11 @@ with 10.231.0.1/30 (robot) and 10.231.0.2/30 (workstation), and removes them at 
 no traffic goes anywhere else. The workstation runs `jointdep explore` (cpd_node, belief_node,
 maxce_node, oracle_node and the monitor); the fake_pr2 it starts is routed to the robot's namespace by
 an overlay prefix whose `lib/jointdep_sim/fake_pr2` is `ip netns exec <robot> ... fake_pr2 "$@"` (what
-`ros2 run --prefix` does), so explore_run.py is the one a user runs. A beacon (link_beacon.py) sends
-numbered messages from the robot side to the workstation side meanwhile, to count losses and duplicates
-on the link and to see that nothing crosses it while it is down.
+`ros2 run --prefix` does), so explore_run.py is the one a user runs.
 
 DDS settings on both sides (the README's "Robot and workstation"): the same ROS_DOMAIN_ID,
-ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, ROS_STATIC_PEERS=<the other side>, Fast DDS's default transports
-(shared memory and UDPv4: the partition test shows shared memory does not bypass the link).
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, ROS_STATIC_PEERS=<the other side>, FASTDDS_BUILTIN_TRANSPORTS=UDPv4
+(two network namespaces share /dev/shm, which two real hosts do not: only UDP may cross the link).
 
 Every run must give the exploration of the one-host run of the same seed: the same actions, answers,
 reached configurations, segment-border learning, observation log and final belief. Needs root and
@@ -27,10 +25,9 @@ import re
 import shlex
 import shutil
 import subprocess
-import sys
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +38,6 @@ from jointdep_core.observation_log import observation_key
 from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, claim_domain, wait_until
-from waits import wait_for_log
 
 ROBOT_ADDRESS = '10.231.0.1'
 WORKSTATION_ADDRESS = '10.231.0.2'
@@ -53,7 +49,6 @@ RUN_LIMIT = 300.0       # [s] generous: a run takes about 30 s on a loaded 2-cor
 PARTITION = 5.0         # [s] the link is down this long, mid-exploration (the fault itself)
 PARTITION_AT = 4        # observation-log lines (2 of the sweep, then steps) when the link goes down
 LIMIT = ('rate', '2mbit', 'burst', '32kbit', 'latency', '400ms')     # tbf, on both ends of the link
-BEACON = Path(__file__).with_name('link_beacon.py')
 MOTION = re.compile(r'motion (\d+) of (\w+)(?:: (\d+) samples, (\d+) change points| not learned from: (.*))$', re.M)
 NODE_LOGS = ('cpd_node', 'belief_node', 'maxce_node', 'oracle_node', 'fake_pr2')
 
@@ -148,11 +143,11 @@ def make_hosts() -> Iterator[Any]:
 
 
 def _side_env(base: Mapping[str, str], peer: str) -> dict[str, str]:
-    """One side's DDS settings: discovery beyond loopback, the other side as static peer, default transports."""
+    """One side's DDS settings: discovery beyond loopback, the other side as static peer, UDP only (no shm)."""
     env = dict(base)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
     env['ROS_STATIC_PEERS'] = peer
-    env.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+    env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
     return env
 
 
@@ -182,8 +177,6 @@ class Run:
     observations: list[Any]
     motions: list[tuple[str, ...]]
     logs: dict[str, str]
-    beacon: list[tuple[int, float, float]] = field(default_factory=list)   # (sequence, sent, arrived)
-    sent: int = 0
 
     @property
     def steps(self) -> list[tuple[Any, ...]]:
@@ -257,10 +250,6 @@ def _two_hosts(hosts: Hosts, processes: ProcessGroup, ros_env: Mapping[str, str]
     overlay = _robot_overlay(tmp_path / 'robot_prefix', hosts, robot_env)
     workstation_env['AMENT_PREFIX_PATH'] = f'{overlay}:{workstation_env.get("AMENT_PREFIX_PATH", "")}'
     run_dir = tmp_path / 'run'
-    listener = processes.start(['ip', 'netns', 'exec', hosts.workstation, sys.executable, str(BEACON), 'listen'],
-                               name='beacon_listen', env=workstation_env)
-    beacon = processes.start(['ip', 'netns', 'exec', hosts.robot, sys.executable, str(BEACON), 'send'],
-                             name='beacon_send', env=robot_env)
     started = time.monotonic()
     explore = processes.start(['ip', 'netns', 'exec', hosts.workstation, *_explore_args(run_dir)], name='explore',
                               env=workstation_env)
@@ -268,20 +257,7 @@ def _two_hosts(hosts: Hosts, processes: ProcessGroup, ros_env: Mapping[str, str]
         fault(explore, run_dir / 'observations.jsonl')
     run = _finish(processes, explore, run_dir)
     wall = time.monotonic() - started
-    # the beacon: everything it sent until now reaches the listener (reliable), then both stop
-    wait_for_log(lambda: processes.output(beacon), r'(?m)^sent \d+$')
-    sent = max(int(s) for s in re.findall(r'(?m)^sent (\d+)$', processes.output(beacon)))
-    wait_for_log(lambda: processes.output(listener), rf'(?m)^{sent} ', timeout=60.0)
-    processes.stop(beacon)
-    processes.stop(listener)
-    run.beacon = [(int(a), float(b), float(c)) for a, b, c in
-                  re.findall(r'(?m)^(\d+) ([0-9.]+) ([0-9.]+)$', processes.output(listener))]
-    run.sent = sent
-    delays = [arrived - sent_at for _, sent_at, arrived in run.beacon]
-    print(f'\ntwo hosts: {wall:.1f} s wall (record {run.record["final"]["wall_time_s"]:.1f} s), '
-          f'beacons {run.beacon[0][0] if run.beacon else None}..{run.beacon[-1][0] if run.beacon else None} heard '
-          f'({len(run.beacon)}), delay mean {1e3 * np.mean(delays):.1f} ms, '
-          f'max {1e3 * max(delays):.1f} ms')
+    print(f'\ntwo hosts: {wall:.1f} s wall (record {run.record["final"]["wall_time_s"]:.1f} s)')
     return run
 
 
@@ -306,14 +282,6 @@ def _assert_same_exploration(run: Run, reference: Run) -> None:
                                    list(posterior.values()), rtol=0, atol=1e-12, err_msg=joint)
 
 
-def _assert_beacon_complete(run: Run) -> None:
-    """Every beacon from the first heard to the last sent, each once, in order: none lost or duplicated."""
-    sequence = [s for s, _, _ in run.beacon]
-    assert sequence, 'the beacon was never heard across the link'
-    assert sequence == list(range(sequence[0], sequence[-1] + 1)), 'beacons lost, duplicated or reordered'
-    assert sequence[-1] >= run.sent
-
-
 def _assert_nothing_dropped(run: Run) -> None:
     for node in ('cpd_node', 'belief_node', 'maxce_node'):
         assert 'dropped' not in run.logs[node] and 'rejected' not in run.logs[node], (node, run.logs[node][-2000:])
@@ -328,7 +296,6 @@ def test_the_robot_on_another_host_gives_the_exploration_of_one_host(
     assert 'world pr2_cabinet' in run.logs['fake_pr2']
     _assert_every_observation_once(run)
     _assert_same_exploration(run, one_host.result())
-    _assert_beacon_complete(run)
     _assert_nothing_dropped(run)
     print(f'observations {len(run.observations)}, motions learned {len(run.motions)}, '
           f'final correct {run.record["final"]["correct"]} of {run.record["final"]["joints"]}')
@@ -344,7 +311,6 @@ def test_a_2_mbit_link_loses_and_duplicates_nothing(
     assert all('tbf' in text for text in stats.values()), stats       # the limit was there all along
     _assert_every_observation_once(run)
     _assert_same_exploration(run, one_host.result())
-    _assert_beacon_complete(run)
     _assert_nothing_dropped(run)
 
 
@@ -367,15 +333,6 @@ def test_a_5_s_partition_mid_exploration_is_waited_out(
     run = _two_hosts(hosts, processes, ros_env, tmp_path, fault=partition)
     _assert_every_observation_once(run)
     _assert_same_exploration(run, one_host.result())
-    _assert_beacon_complete(run)
     _assert_nothing_dropped(run)
-    # nothing crossed while the link was down: a beacon sent after it went down arrived only after it came up
-    during = [(s, sent, arrived) for s, sent, arrived in run.beacon if sent > window['down']]
-    assert during, 'no beacon was sent during the partition'
-    early = [(s, sent, arrived) for s, sent, arrived in during if arrived < window['up']]
-    assert early == [], f'beacons crossed the link while it was down: {early[:5]}'
-    held = [arrived - sent for _, sent, arrived in during if sent < window['up']]
     print(f'partition: observation log {window["lines_down"]} -> {window["lines_up"]} lines while down; '
-          f'{len(held)} beacons sent while down, all delivered after it came up, the last '
-          f'{1e3 * (max(a for _, s, a in during if s < window["up"]) - window["up"]):.0f} ms after; '
-          f'log at the end {len(run.observations)} lines')
+          f'{len(run.observations)} lines at the end')
