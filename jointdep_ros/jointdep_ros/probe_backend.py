@@ -40,6 +40,9 @@ __all__ = ['ProbeBackend', 'probe_qos']
 
 # How often a waiting probe re-checks its deadlines [s, steady].
 WAIT_SLICE = 0.02
+# [s] of wall time after which a motion whose robot clock has not run out is given up (a stopped simulator);
+# generous, since a loaded machine runs the simulation slower than real time
+STALLED_ROBOT = 60.0
 
 
 def probe_qos() -> QoSProfile:
@@ -198,8 +201,9 @@ class ProbeBackend:
                     self._watch = None
 
     def _wait_result(self, result_future: Future, watch: _Watch, started: float, timeout: float) -> str:
-        """Wait for the result, the guard, `timeout` of the robot's time (or of wall time), or a stop."""
-        wall = time.monotonic() + max(timeout, self.timeout)
+        """Wait for the result, the guard, `timeout` of the robot's time, or a stop (STALLED_ROBOT s of wall time
+        without a result: the robot's clock stopped)."""
+        wall = time.monotonic() + max(timeout, self.timeout, STALLED_ROBOT)
         while True:
             if result_future.done():
                 return 'result'

@@ -331,4 +331,5 @@ def test_offered_qos_text_of_every_metadata_version_parses_and_adapts_like_ros2_
     assert playback_profile([_qos(QosDurability.VOLATILE, QosReliability.BEST_EFFORT)]).reliability == \
         ReliabilityPolicy.BEST_EFFORT
     assert playback_profile([]).reliability == ReliabilityPolicy.RELIABLE
-    assert playback_profile([latched]).depth == 10
+    assert playback_profile([latched]).depth == 10                 # what a late joiner gets: as recorded
+    assert playback_profile([volatile]).depth == 1000              # reliable delivery of a burst

@@ -19,6 +19,9 @@ from .errors import BagError
 
 __all__ = ['parse_offered_qos', 'playback_profile', 'qos_from_profile', 'subscription_profile']
 
+# Least writer history of a reliable, volatile topic a player publishes: none of a burst is overwritten unread
+RELIABLE_DEPTH = 1000
+
 _NS_PER_S = 1_000_000_000
 
 
@@ -61,13 +64,18 @@ def playback_profile(offered: Sequence[Qos], *, default_depth: int = 10) -> QoSP
 
     Otherwise (or with nothing recorded) reliable and volatile, which every subscriber accepts.
     The history depth is the largest recorded keep-last depth, or `default_depth` when publishers
-    reported none (DDS discovery does not carry it, so bags from `ros2 bag record` hold 0).
+    reported none (DDS discovery does not carry it, so bags from `ros2 bag record` hold 0). A reliable,
+    volatile topic gets at least RELIABLE_DEPTH: a shallow writer history overwrites messages a slow
+    reader has not yet acknowledged, and depth is not part of QoS matching.
     """
     best_effort = _all(offered, 'reliability', QosReliability.BEST_EFFORT)
     latched = _all(offered, 'durability', QosDurability.TRANSIENT_LOCAL)
     depth = max((qos.depth for qos in offered if qos.history == QosHistory.KEEP_LAST), default=0)
+    depth = depth if depth > 0 else default_depth
+    if not best_effort and not latched:
+        depth = max(depth, RELIABLE_DEPTH)
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth if depth > 0 else default_depth,
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
