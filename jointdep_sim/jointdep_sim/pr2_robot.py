@@ -16,6 +16,10 @@ Arm: a joint-space PID per joint (gains from the arm's mass matrix at the start,
 `bandwidth`, torques clipped to the URDF's effort limits) follows the latest joint trajectory
 (linear interpolation between waypoints), like ros2_control's joint trajectory controller on
 effort interfaces; a new trajectory replaces the old one, an empty one holds the arm where it is.
+The integral term is clamped per joint to the real PR2's `i_clamp` (`INTEGRAL_CLAMP`, the gains of
+its r_arm_controller): against a locked joint the hold's reference and the lock's differ by the
+push's deflection, and an unclamped integral would wind up to the effort limits (hundreds of N on
+the welded grasp) while the arm holds.
 Gravity is off: the PR2's arm is spring-counterbalanced (its gazebo model turns gravity off for the
 arm links) and the furniture's joints are horizontal or balanced.
 
@@ -51,7 +55,7 @@ from jointdep_sim.pr2_description import resolve_packages, robot_description
 from jointdep_sim.simulation import WrenchSamples
 from jointdep_sim.urdf import piece_urdf, pieces
 
-__all__ = ['ARM_JOINTS', 'FROZEN', 'GRAVITY', 'SHOULDER_ABOVE', 'SHOULDER_BACK', 'Pr2World']
+__all__ = ['ARM_JOINTS', 'FROZEN', 'GRAVITY', 'INTEGRAL_CLAMP', 'SHOULDER_ABOVE', 'SHOULDER_BACK', 'Pr2World']
 
 ARM_JOINTS = ('r_shoulder_pan_joint', 'r_shoulder_lift_joint', 'r_upper_arm_roll_joint', 'r_elbow_flex_joint',
               'r_forearm_roll_joint', 'r_wrist_flex_joint', 'r_wrist_roll_joint')
@@ -63,6 +67,9 @@ SHOULDER_ABOVE = 0.2               # height of the shoulder above the tool point
 # travel stays inside the wrist flex and elbow limits
 ARM_SEED = (0.0, 0.3, -1.57, -1.5, 1.57, -0.3, 0.0)
 GRAVITY = 9.81                     # for the hand's weight in the F/T reading [m/s^2]
+# most torque the integral term may give per arm joint [N m]: the i_clamp of the PR2's r_arm_controller
+# (pr2_controller_configuration's JointTrajectoryActionController gains)
+INTEGRAL_CLAMP = (4.0, 4.0, 4.0, 4.0, 2.0, 2.0, 2.0)
 # Joints other than the right arm's, frozen at these positions (all others at 0); the torso is placed per world.
 FROZEN = {'l_shoulder_pan_joint': 1.5, 'l_shoulder_lift_joint': 1.2, 'l_elbow_flex_joint': -2.0,
           'l_wrist_flex_joint': -0.5, 'r_gripper_l_finger_joint': 0.05, 'r_gripper_r_finger_joint': 0.05,
@@ -343,6 +350,7 @@ class Pr2World:
         inertia = np.diag(np.array(full))[:len(self._arm)]
         omega = self.bandwidth
         self._kp, self._kd, self._ki = 3.0 * inertia * omega ** 2, 3.0 * inertia * omega, inertia * omega ** 3
+        self._integral_limit = np.array(INTEGRAL_CLAMP) / self._ki      # [rad s]
 
     # ------------------------------------------------------------------ queries
 
@@ -457,7 +465,8 @@ class Pr2World:
         raw: list[tuple[float, ...]] = []
         orientation: list[tuple[float, ...]] = []
         dt = self.time_step
-        gains = list(zip(self._kp.tolist(), self._kd.tolist(), self._ki.tolist(), self._limits.tolist()))
+        gains = list(zip(self._kp.tolist(), self._kd.tolist(), self._ki.tolist(), self._limits.tolist(),
+                         self._integral_limit.tolist()))
         joint_states = pybullet.getJointStates
         command = pybullet.setJointMotorControlArray
         torque_mode = pybullet.TORQUE_CONTROL
@@ -475,7 +484,7 @@ class Pr2World:
                 base, slope, begin, finish = self._segment(t)
             elapsed = t - begin if begin > -math.inf else 0.0
             for j in arm_range:
-                kp, kd, ki, limit = gains[j]
+                kp, kd, ki, limit, clamp = gains[j]
                 error = base[j] + slope[j] * elapsed - q[j]
                 effort = kp * error + kd * (slope[j] - v[j]) + ki * integral[j]
                 if effort >= limit:
@@ -483,7 +492,7 @@ class Pr2World:
                 elif effort <= -limit:
                     effort = -limit
                 else:
-                    integral[j] += error * dt
+                    integral[j] = min(max(integral[j] + error * dt, -clamp), clamp)
                 tau[j] = effort
             command(robot, arm, torque_mode, forces=tau, physicsClientId=client)
             stepper(physicsClientId=client)
