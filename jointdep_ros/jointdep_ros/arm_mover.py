@@ -9,8 +9,13 @@ forward kinematics, efforts from the wrist wrench projected, the hand's weight r
 arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motion REACHED, or BLOCKED
 as soon as the effort on a moving
 joint exceeds `force_limit` / `torque_limit` (a lock holds it; the arm is then stopped by an empty
-trajectory, which holds it where it is). Motion time is the robot's joint-state stamps, so a
-simulator running faster than real time is followed at its pace. A motion is planned from rest: the
+trajectory, which holds it where it is). The hand holds the part rigidly, so an arm stopped where it
+pushed keeps the push in the grasp (hand, part and lock yield elastically, and a position hold
+fights their relaxation): after a motion that did not reach its goal the arm is held again
+`_RELEASE_HOLDS` times, `_RELEASE_PERIOD` of robot time apart (each hold takes the pose the arm has
+yielded to and drops what the controller integrated; at most `rest_wait` wall seconds), and only
+then is the result sent, with the positions felt there. Motion time is the robot's joint-state
+stamps, so a simulator running faster than real time is followed at its pace. A motion is planned from rest: the
 arm still converging on the previous target (within tolerance, but moving) would look like the new
 motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
 arm has been still for `rest_time` (at most `rest_wait` wall seconds).
@@ -25,6 +30,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration
@@ -55,6 +61,8 @@ __all__ = ['PARAMETERS', 'ArmMover', 'main']
 _RESULT = MoveJoints.Result
 _STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: the motion is underway
                     # (an arm at rest in the simulation moves less than 1e-7 rad per joint state)
+_RELEASE_HOLDS = 3      # holds after the stopping one, once a motion did not reach its goal
+_RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simulation: < 1 N left, 60 N after one hold)
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
 
@@ -122,6 +130,7 @@ class ArmMover(Node):
         self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
+        self._stopping = False             # shutting down: a stopped arm is held, not released
         self._felt_rules = JointRules(known=frozenset(self._chain.names))
         self._in_flight = InFlight()
         self.rejections = RejectionCounts()
@@ -241,6 +250,18 @@ class ArmMover(Node):
         """The arm has been still for rest_time of robot time (call under the lock)."""
         return self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
 
+    def _release(self) -> None:
+        """Let the push of a stopped motion out of the grasp: hold the arm again, _RELEASE_PERIOD apart (under the lock)."""
+        deadline = time.monotonic() + self._param('rest_wait')
+        for _ in range(_RELEASE_HOLDS):
+            sent = self._robot_stamp
+            if not self._rested.wait_for(lambda: self._stopping or self._robot_stamp - sent >= _RELEASE_PERIOD,
+                                         max(0.0, deadline - time.monotonic())) or self._stopping:
+                self.get_logger().warning('the arm was held but not released (no robot joint states, or shutting '
+                                          'down)', throttle_duration_sec=5.0)
+                return
+            self._send(None)
+
     def _send(self, trajectory: ArmTrajectory | None) -> None:
         """Publish an arm trajectory (from now); None: an empty one, which holds the arm where it is."""
         message = JointTrajectory()
@@ -314,9 +335,11 @@ class ArmMover(Node):
                 handle.publish_feedback(MoveJoints.Feedback(current=current))
         finally:
             with self._lock:
-                motion, self._motion = self._motion, None
+                motion = self._motion               # still set while releasing: other goals are busy
                 if cancelled or timed_out or motion is None or motion.watch.status is not ArmStatus.REACHED:
                     self._send(None)
+                    self._release()
+                self._motion = None
                 felt = dict(self._felt)
         watch = motion.watch if motion is not None else None
         achieved = [felt.get(n, math.nan) for n in names]
@@ -339,8 +362,10 @@ class ArmMover(Node):
         return _RESULT(outcome=outcome, reached=reached, achieved=achieved, message=watch.message)
 
     def interrupt(self, timeout: float = 2.0) -> None:
-        """Stop a motion in progress (Ctrl-C): hold the arm and let the goal's result be sent."""
+        """Stop a motion in progress (Ctrl-C): hold the arm (no release) and let the goal's result be sent."""
         with self._lock:
+            self._stopping = True
+            self._rested.notify_all()
             if self._motion is not None:
                 self._motion.watch.status = ArmStatus.TIMED_OUT
                 self._motion.watch.message = 'arm_mover is shutting down'

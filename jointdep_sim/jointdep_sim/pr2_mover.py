@@ -7,7 +7,7 @@ come out. Nothing here reads the simulator's ground truth. Used by the tests and
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +28,10 @@ from jointdep_sim.pr2_robot import Pr2World
 __all__ = ['Felt', 'Pr2Driver', 'Pr2Mover']
 
 _SENSE_STEPS = 10     # proprioception runs every this many physics steps (100 Hz, like /joint_states)
+# after a motion that did not reach its goal the arm is held again this many times, this far apart [s]
+# (as arm_mover does): each hold takes the pose the arm has yielded to and drops the controller's integral
+_RELEASE_HOLDS = 3
+_RELEASE_PERIOD = 0.05
 _MAX_SETTLE = 1000    # felt states a motion's borders must be learned within (10 s)
 
 
@@ -111,13 +115,21 @@ class Pr2Mover:
             if watch.status is ArmStatus.MOVING and self.sim.time - begin > timeout:
                 watch.status, watch.message = ArmStatus.TIMED_OUT, f'no outcome after {timeout:g} s'
         if watch.status is not ArmStatus.REACHED:
-            self.sim.follow(trajectory.joints, [], [])       # hold where the arm is: stop pushing
-            self.idle(_SENSE_STEPS * self.sim.time_step, on_state)
+            self.release(trajectory.joints, on_state)
         width = len(self.sense.names)
         return Felt(watch.status, watch.message, self.sense.names,
                     np.concatenate(times) if times else np.zeros(0),
                     np.vstack(positions) if positions else np.zeros((0, width)),
                     np.vstack(efforts) if efforts else np.zeros((0, width)))
+
+    def release(self, joints: Sequence[str],
+                on_state: Callable[[float, dict[str, float], dict[str, float]], None] | None = None) -> None:
+        """Stop pushing and let the push out of the grasp: hold where the arm is, then again where it has yielded to."""
+        self.sim.follow(joints, [], [])
+        for _ in range(_RELEASE_HOLDS):
+            self.idle(_RELEASE_PERIOD, on_state)
+            self.sim.follow(joints, [], [])
+        self.idle(_SENSE_STEPS * self.sim.time_step, on_state)
 
     def idle(self, seconds: float,
              on_state: Callable[[float, dict[str, float], dict[str, float]], None] | None = None) -> None:

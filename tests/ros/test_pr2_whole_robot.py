@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +25,6 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 TRUTH = '/ground_truth/furniture_joint_states'
 FELT = '/furniture/joint_states'
 GRAPH = {'fake_pr2', 'proprioception_node', 'arm_mover', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node'}
-# Open bug (issue 16): after a blocked drawer pull the welded grasp stays under tension (100-500 N felt on the
-# drawer), and the next key turn or drawer pull stalls or exceeds its limit: arm_mover reports BLOCKED for a free
-# joint (the sweep's "key is locked"), and one run in six hung after step 6. 2 of 3 runs passed at --rate 5 on
-# this machine, 0 of 3 at --rate 10 under load. Run it with JOINTDEP_OPEN_BUGS=1.
-OPEN_BUG = 'whole-PR2 exploration: false BLOCKED outcomes after a blocked drawer pull (grasp tension)'
 EXPLORE_RATE = 5        # x real time asked of fake_pr2; faster, the arm pulls longer on a locked drawer before its stop
 
 
@@ -115,7 +109,6 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     del keep
 
 
-@pytest.mark.skipif(not os.environ.get('JOINTDEP_OPEN_BUGS'), reason=OPEN_BUG)
 @pytest.mark.timeout(420)
 def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_reads_the_truth(
         processes: ProcessGroup, ros_probe: RosProbe, tmp_path: Path) -> None:

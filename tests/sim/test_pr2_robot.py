@@ -119,6 +119,23 @@ def test_a_locked_drawer_pull_is_stopped_by_the_force_limit() -> None:
         assert abs(mover.sense.efforts(sim.robot_positions(), *sim.wrench())['drawer']) < 30.0
 
 
+def test_a_release_after_a_long_push_on_the_locked_drawer_leaves_no_tension_in_the_grasp() -> None:
+    with Pr2World(load_world('pr2_cabinet'), seed=7) as sim:
+        mover = Pr2Mover(sim)
+        trajectory = mover.planner.plan(sim.robot_positions(), mover.felt(), {'drawer': 0.2},
+                                        linear_velocity=0.15, angular_velocity=1.5)
+        sim.follow(trajectory.joints, trajectory.times[1:].tolist(), trajectory.positions[1:].tolist())
+        sim.step(500)                                   # the stop comes late (as over DDS): the arm pulls on
+        pushed = mover.sense.efforts(sim.robot_positions(), *sim.wrench())['drawer']
+        mover.release(trajectory.joints)
+        felt: list[float] = []
+        mover.idle(5.0, lambda t, positions, efforts: felt.append(efforts['drawer']))
+        assert pushed > 200.0                           # N: well beyond the force limit
+        assert max(abs(f) for f in felt) < 2.0          # N: the hold keeps no push, also after 5 s
+        assert mover.move({'key': 1.45}).status is ArmStatus.REACHED
+        assert mover.move({'drawer': 0.1}).status is ArmStatus.REACHED
+
+
 def test_drawer_pull_feels_the_friction_along_its_axis() -> None:
     world = load_world('pr2_cabinet')
     with Pr2World(world, seed=5, configuration={'key': 1.45}) as sim:
