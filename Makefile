@@ -8,13 +8,15 @@ PACKAGES := jointdep_msgs jointdep_core jointdep_node jointdep_sim jointdep_ros
 SOURCES := $(shell find $(PACKAGES) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 # Everything below runs with the venv active and the workspace sourced (colcon's scripts need `set +u`).
 WITH_WS := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
+# Test worker processes (pytest-xdist): most tests wait on simulated motions, so two keep two cores busy.
+TEST_JOBS ?= 2
 ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDOM % 100 + 1 )) ROS_LOG_DIR=$(CURDIR)/log/ros
 
 .PHONY: help setup test demo bench bags lint clean freeze python-check
 
 help:
 	@echo "make setup   create .venv with the pinned dependencies and colcon build the four packages"
-	@echo "make test    setup, then pytest over tests/ (localhost DDS, random domain id)"
+	@echo "make test    setup, then pytest over tests/ in TEST_JOBS=2 workers (localhost DDS, a domain id per test)"
 	@echo "make demo    setup, then explore pr2_cabinet headless with MaxCE"
 	@echo "make bench   setup, then run the benchmarks in tests/bench (prints figures)"
 	@echo "make bags    regenerate the shipped bags in bags/ from the simulator (~3 min)"
@@ -42,7 +44,7 @@ install/.jointdep-built: $(VENV)/.jointdep-installed $(SOURCES)
 	@touch $@
 
 test: setup
-	$(WITH_WS) && export $(ROS_TEST_ENV) && echo "ROS_DOMAIN_ID=$$ROS_DOMAIN_ID" && python -m pytest tests
+	$(WITH_WS) && export $(ROS_TEST_ENV) && echo "ROS_DOMAIN_ID=$$ROS_DOMAIN_ID" && python -m pytest tests -n $(TEST_JOBS) --dist worksteal
 
 demo: setup
 	$(WITH_WS) && export $(ROS_TEST_ENV) && jointdep explore --world pr2_cabinet --actions 8 --seed 0 --plot demo_fig6.png

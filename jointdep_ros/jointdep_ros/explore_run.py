@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from jointdep_core.observation_log import read_observation_log
 from jointdep_core.observations import FAILED_MOTION, SWEEP
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
@@ -25,6 +26,7 @@ SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
 HUMAN_ORACLE_TIMEOUT = 3600.0  # a person may take a while; maxce_node waits this long per answer
 RESPAWN_ORACLE_ATTEMPTS = 6     # with --respawn, oracle calls per step: a restarting fake_pr2 is waited for
+FINAL_WAIT = 30.0               # [s] at most this long for the belief of the last logged observations
 
 
 @dataclass(frozen=True)
@@ -201,16 +203,35 @@ class Exploration:
                                        f'node logs in {self.settings.run_dir}')
             if maxce.process.returncode != 0:
                 raise ExploreError(f'maxce_node failed (exit status {maxce.process.returncode}):\n{maxce.tail()}')
-            count = len(self._monitor.observations)
-            end = time.monotonic() + 10.0
-            while (not self._monitor.reset_seen and self._monitor.base + count not in self._monitor.beliefs
-                   and time.monotonic() < end):
-                self._monitor.spin(0.1)
-            self._monitor.spin(0.2)
+            self._await_final_belief()
             self._print_progress()
             return self.record()
         finally:
             self.graph.stop_all(timeout=10.0)
+
+    def _await_final_belief(self) -> None:
+        """Spin until the monitor holds every logged observation and a belief of them all (at most FINAL_WAIT).
+
+        belief_node logs an observation before it publishes the belief that holds it, so the log says how many
+        the final belief must hold; on a slow link the last ones may still be on their way when maxce_node ends.
+        """
+        monitor = self._monitor
+        assert monitor is not None
+        logged = len(read_observation_log(self.settings.log).observations) if self.settings.log.exists() else 0
+
+        def caught_up() -> bool:
+            latest = monitor.latest
+            return (latest is not None and latest.observations >= logged
+                    and (monitor.reset_seen or monitor.base + len(monitor.observations) >= logged))
+
+        end = time.monotonic() + FINAL_WAIT
+        while not caught_up() and time.monotonic() < end:
+            monitor.spin(0.1)
+        if not caught_up():
+            held = monitor.latest.observations if monitor.latest is not None else 0
+            self.out.write(f'warning    the last belief received holds {held} of the {logged} observations in '
+                           f'{self.settings.log}: the record ends there\n')
+            self.out.flush()
 
     def _check_children(self, maxce: Child) -> Child:
         """Restart (with --respawn, up to its budget) or report a node that died; the maxce_node Child to watch."""

@@ -301,8 +301,6 @@ def test_the_robot_on_another_host_gives_the_exploration_of_one_host(
           f'final correct {run.record["final"]["correct"]} of {run.record["final"]["joints"]}')
 
 
-@pytest.mark.skip(reason='open bug: at 2 Mbit/s the --json record of jointdep explore took its final belief before '
-                         'belief_node had published the last observations (record 6, log 8) in a clean make test run')
 def test_a_2_mbit_link_loses_and_duplicates_nothing(
         make_hosts: Any, one_host: Reference, processes: ProcessGroup, ros_env: dict[str, str], tmp_path: Path) -> None:
     hosts = make_hosts()

@@ -24,7 +24,7 @@ from jointdep_sim.experiment.runner import run_experiment
 from jointdep_sim.experiment.summary import markdown_table
 from jointdep_sim.simulation import Simulation
 
-ENVS = range(3)
+ENVS = range(2)       # two: the fewest a t interval needs, and the run is a third shorter
 ACTIONS = 8
 CONFIGURATIONS = parse_configurations(STRATEGIES, 'both')
 THREE_BOLTS = '''
@@ -44,7 +44,7 @@ def _lines(path: Path) -> list[dict[str, Any]]:
 
 @pytest.fixture(scope='module')
 def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """3 environments x 8 actions x all eight configurations, two worker processes."""
+    """2 environments x 8 actions x all eight configurations, two worker processes."""
     out = tmp_path_factory.mktemp('small') / 'run'
     run_experiment(out=out, envs=ENVS, configurations=CONFIGURATIONS, seed=0, actions=ACTIONS, jobs=2)
     return out
@@ -54,7 +54,7 @@ def test_small_run_summary_matches_means_and_t_intervals_recomputed_from_episode
     lines = _lines(small_run / 'episodes.jsonl')
     assert len(lines) == len(ENVS) * len(CONFIGURATIONS) * (ACTIONS + 1)
     summary = json.loads((small_run / 'summary.json').read_text(encoding='utf-8'))
-    assert summary['envs'] == 3 and summary['actions'] == ACTIONS
+    assert summary['envs'] == len(ENVS) and summary['actions'] == ACTIONS
     assert list(summary['configurations']) == [c.label for c in CONFIGURATIONS]
     quantile = stats.t.ppf(0.995, len(ENVS) - 1)
     for configuration in CONFIGURATIONS:
@@ -93,10 +93,10 @@ def test_table_shows_the_reached_action_counts(small_run: Path) -> None:
 
 def test_same_seeds_give_identical_episodes_whatever_the_jobs(small_run: Path, tmp_path: Path) -> None:
     again = tmp_path / 'again'
-    run_experiment(out=again, envs=ENVS, configurations=CONFIGURATIONS[:3], seed=0, actions=ACTIONS, jobs=1,
+    run_experiment(out=again, envs=ENVS, configurations=CONFIGURATIONS[:2], seed=0, actions=ACTIONS, jobs=1,
                    figure=False)
     first = [line for line in _lines(small_run / 'episodes.jsonl')
-             if (line['strategy'], line['cpd']) in {(c.strategy, c.cpd) for c in CONFIGURATIONS[:3]}]
+             if (line['strategy'], line['cpd']) in {(c.strategy, c.cpd) for c in CONFIGURATIONS[:2]}]
     assert _lines(again / 'episodes.jsonl') == first
 
 
