@@ -8,12 +8,12 @@ controller takes it). While it runs, proprioception_node's furniture joint state
 forward kinematics, efforts from the wrist wrench projected, the hand's weight removed) are what the
 arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motion REACHED, or BLOCKED
 as soon as the effort on a moving
-joint exceeds `force_limit` / `torque_limit` (a lock holds it; the arm is then stopped by an empty
-trajectory, which holds it where it is). The hand holds the part rigidly, so an arm stopped where it
-pushed keeps the push in the grasp (hand, part and lock yield elastically, and a position hold
-fights their relaxation): after a motion that did not reach its goal the arm is held again
-`_RELEASE_HOLDS` times, `_RELEASE_PERIOD` of robot time apart (each hold takes the pose the arm has
-yielded to and drops what the controller integrated; at most `rest_wait` wall seconds), and only
+joint exceeds `force_limit` / `torque_limit` (a lock holds it). The hand holds the part rigidly, so
+an arm that pushed against the furniture (a lock, a joint limit, friction) keeps the push in the
+grasp: hand, part and lock yield elastically, and a position hold fights their relaxation with what
+its integral term has gathered. So every motion ends with a release: an empty trajectory holds the
+arm where it is, and `_RELEASE_HOLDS` more, `_RELEASE_PERIOD` of robot time apart, hold it where it
+has yielded to (each drops what the controller integrated; at most `rest_wait` wall seconds); only
 then is the result sent, with the positions felt there. Motion time is the robot's joint-state
 stamps, so a simulator running faster than real time is followed at its pace. A motion is planned from rest: the
 arm still converging on the previous target (within tolerance, but moving) would look like the new
@@ -61,8 +61,8 @@ __all__ = ['PARAMETERS', 'ArmMover', 'main']
 _RESULT = MoveJoints.Result
 _STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: the motion is underway
                     # (an arm at rest in the simulation moves less than 1e-7 rad per joint state)
-_RELEASE_HOLDS = 3      # holds after the stopping one, once a motion did not reach its goal
-_RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simulation: < 1 N left, 60 N after one hold)
+_RELEASE_HOLDS = 3      # holds after the one that ends a motion
+_RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simulation: < 2 N left, 60 N after one hold)
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
 
@@ -251,7 +251,10 @@ class ArmMover(Node):
         return self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
 
     def _release(self) -> None:
-        """Let the push of a stopped motion out of the grasp: hold the arm again, _RELEASE_PERIOD apart (under the lock)."""
+        """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock)."""
+        self._send(None)
+        if self._stopping:
+            return
         deadline = time.monotonic() + self._param('rest_wait')
         for _ in range(_RELEASE_HOLDS):
             sent = self._robot_stamp
@@ -336,9 +339,7 @@ class ArmMover(Node):
         finally:
             with self._lock:
                 motion = self._motion               # still set while releasing: other goals are busy
-                if cancelled or timed_out or motion is None or motion.watch.status is not ArmStatus.REACHED:
-                    self._send(None)
-                    self._release()
+                self._release()
                 self._motion = None
                 felt = dict(self._felt)
         watch = motion.watch if motion is not None else None

@@ -28,8 +28,8 @@ from jointdep_sim.pr2_robot import Pr2World
 __all__ = ['Felt', 'Pr2Driver', 'Pr2Mover']
 
 _SENSE_STEPS = 10     # proprioception runs every this many physics steps (100 Hz, like /joint_states)
-# after a motion that did not reach its goal the arm is held again this many times, this far apart [s]
-# (as arm_mover does): each hold takes the pose the arm has yielded to and drops the controller's integral
+# after every motion the arm is held, then again this many times, this far apart [s] (as arm_mover does): each
+# hold takes the pose the arm has yielded to and drops what the controller integrated against the furniture
 _RELEASE_HOLDS = 3
 _RELEASE_PERIOD = 0.05
 _MAX_SETTLE = 1000    # felt states a motion's borders must be learned within (10 s)
@@ -114,8 +114,7 @@ class Pr2Mover:
             watch.update(self.sim.time - begin, felt, mean)
             if watch.status is ArmStatus.MOVING and self.sim.time - begin > timeout:
                 watch.status, watch.message = ArmStatus.TIMED_OUT, f'no outcome after {timeout:g} s'
-        if watch.status is not ArmStatus.REACHED:
-            self.release(trajectory.joints, on_state)
+        self.release(trajectory.joints, on_state)
         width = len(self.sense.names)
         return Felt(watch.status, watch.message, self.sense.names,
                     np.concatenate(times) if times else np.zeros(0),
@@ -124,7 +123,7 @@ class Pr2Mover:
 
     def release(self, joints: Sequence[str],
                 on_state: Callable[[float, dict[str, float], dict[str, float]], None] | None = None) -> None:
-        """Stop pushing and let the push out of the grasp: hold where the arm is, then again where it has yielded to."""
+        """Stop pushing and keep no push in the grasp: hold where the arm is, then again where it has yielded to."""
         self.sim.follow(joints, [], [])
         for _ in range(_RELEASE_HOLDS):
             self.idle(_RELEASE_PERIOD, on_state)
