@@ -4,8 +4,10 @@ A PR2 publishes its own joints on joint_states (every movable joint of its URDF,
 wrench on ft/r_gripper_motor (1 kHz, frame r_wrist_roll_link, the hand's weight in it) and, through
 robot_state_publisher, its URDF on robot_description (std_msgs/String, reliable, transient local);
 it takes arm commands on r_arm_controller/joint_trajectory (trajectory_msgs/JointTrajectory, the
-topic interface of ros2_control's joint trajectory controller). The furniture's true configuration
-goes only to `ground_truth_topic`, for tests; nothing in the exploration graph reads it.
+topic interface of ros2_control's joint trajectory controller; a joint whose tracking error exceeds
+its `constraints.<joint>.trajectory` aborts the trajectory and the arm holds, with a warning). The
+furniture's true configuration goes only to `ground_truth_topic`, for tests; nothing in the
+exploration graph reads it.
 
 fake_pr2 keeps its clock, rate and lock: `Pr2Ticker` steps the Pr2World by joint-state periods as
 ticks.Ticker does for the gripper, `Pr2Topics` adds the PR2's own topics to the node.
@@ -21,7 +23,7 @@ from typing import Any
 
 import numpy as np
 from jointdep_core.world_types import World
-from jointdep_node.parameters import Spec, one_of, topic_name
+from jointdep_node.parameters import Spec, one_of, positive, topic_name
 from numpy.typing import NDArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -30,7 +32,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from jointdep_sim.errors import SimulationError
-from jointdep_sim.pr2_robot import Pr2World
+from jointdep_sim.pr2_robot import ARM_JOINTS, PATH_TOLERANCE, PathAbort, Pr2World
 from jointdep_sim.simulation import WrenchSamples
 
 __all__ = ['GROUND_TRUTH', 'JOINT_STATE_PERIOD', 'PR2_PARAMETERS', 'PR2_TOPICS', 'ROBOTS', 'Pr2Fake', 'Pr2Ticker',
@@ -54,6 +56,10 @@ PR2_PARAMETERS: dict[str, Spec] = {
                   'holding the grasp, its own joints on joint_states', one_of(*ROBOTS), read_only=True),
     **{name: Spec(default, description, topic_name, read_only=True)
        for name, (default, description) in PR2_TOPICS.items()},
+    # the joint trajectory controller's path tolerances, named as ros2_control's constraints.<joint>.trajectory
+    **{f'constraints.{joint}.trajectory': Spec(
+        PATH_TOLERANCE[joint], f'tracking error of {joint} that aborts a running trajectory and holds the arm [rad]',
+        positive, read_only=True) for joint in ARM_JOINTS},
 }
 
 
@@ -152,7 +158,10 @@ class Pr2Fake:
                  stamp: Callable[[Any, float], None], configuration: dict[str, float] | None = None) -> None:
         self.simulation = Pr2World(world, seed=int(values['seed']), force_noise=float(values['force_noise']),
                                    torque_noise=float(values['torque_noise']), force_bias=values['force_bias'],
-                                   torque_bias=values['torque_bias'], configuration=configuration)
+                                   torque_bias=values['torque_bias'], configuration=configuration,
+                                   path_tolerance={joint: float(values[f'constraints.{joint}.trajectory'])
+                                                   for joint in ARM_JOINTS},
+                                   on_abort=lambda abort: _log_abort(node, abort))
         self.ticker = Pr2Ticker(self.simulation)
         self.topics = Pr2Topics(node, self.simulation, lock, stamp, trajectory_topic=values['trajectory_topic'],
                                 robot_description_topic=values['robot_description_topic'],
@@ -162,3 +171,9 @@ class Pr2Fake:
     def goal_problem() -> str:
         """Why fake_pr2 does not move furniture joints itself with the whole robot."""
         return 'robot pr2: furniture joints are moved by the arm: send MoveJoints to arm_mover'
+
+
+def _log_abort(node: Node, abort: PathAbort) -> None:
+    """Say which joint left its path, as the joint trajectory controller does when it aborts."""
+    node.get_logger().warning(f'r_arm_controller: trajectory aborted at t={abort.t:.3f} s, holding: {abort.joint} '
+                              f'{abort.error * 1e3:.2f} mrad off its path (tolerance {abort.tolerance * 1e3:.2f} mrad)')

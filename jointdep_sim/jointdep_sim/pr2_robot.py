@@ -16,6 +16,12 @@ Arm: a joint-space PID per joint (gains from the arm's mass matrix at the start,
 `bandwidth`, torques clipped to the URDF's effort limits) follows the latest joint trajectory
 (linear interpolation between waypoints), like ros2_control's joint trajectory controller on
 effort interfaces; a new trajectory replaces the old one, an empty one holds the arm where it is.
+Path tolerances, as the controller's `constraints.<joint>.trajectory`: while a trajectory runs, a
+joint whose tracking error exceeds its `path_tolerance` aborts it in that physics step and the arm
+is held where it is (`aborts` lists them). `PATH_TOLERANCE`: 2 mrad for the six joints that carry a
+pull (a free motion tracks within 0.6 mrad at the default speeds, 1.9 mrad at 0.5 m/s; pulling a
+locked drawer they pass 2 mrad at about 100 N, where the error grows 60 mrad/s), 20 mrad for the
+wrist roll (5 mrad turning the key through its 0.3 N m feedback band at 1.5 rad/s, 8 mrad at 4 rad/s).
 The integral term is clamped per joint to the real PR2's `i_clamp` (`INTEGRAL_CLAMP`, the gains of
 its r_arm_controller): against a locked joint the hold's reference and the lock's differ by the
 push's deflection, and an unclamped integral would wind up to the effort limits (hundreds of N on
@@ -41,7 +47,7 @@ import tempfile
 import weakref
 import xml.etree.ElementTree as ET
 from bisect import bisect_left, bisect_right
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,7 +61,8 @@ from jointdep_sim.pr2_description import resolve_packages, robot_description
 from jointdep_sim.simulation import WrenchSamples
 from jointdep_sim.urdf import piece_urdf, pieces
 
-__all__ = ['ARM_JOINTS', 'FROZEN', 'GRAVITY', 'INTEGRAL_CLAMP', 'SHOULDER_ABOVE', 'SHOULDER_BACK', 'Pr2World']
+__all__ = ['ARM_JOINTS', 'FROZEN', 'GRAVITY', 'INTEGRAL_CLAMP', 'PATH_TOLERANCE', 'SHOULDER_ABOVE', 'SHOULDER_BACK',
+           'PathAbort', 'Pr2World']
 
 ARM_JOINTS = ('r_shoulder_pan_joint', 'r_shoulder_lift_joint', 'r_upper_arm_roll_joint', 'r_elbow_flex_joint',
               'r_forearm_roll_joint', 'r_wrist_flex_joint', 'r_wrist_roll_joint')
@@ -70,12 +77,24 @@ GRAVITY = 9.81                     # for the hand's weight in the F/T reading [m
 # most torque the integral term may give per arm joint [N m]: the i_clamp of the PR2's r_arm_controller
 # (pr2_controller_configuration's JointTrajectoryActionController gains)
 INTEGRAL_CLAMP = (4.0, 4.0, 4.0, 4.0, 2.0, 2.0, 2.0)
+# most tracking error per arm joint while a trajectory runs before the controller aborts it [rad]
+PATH_TOLERANCE = dict(zip(ARM_JOINTS, (0.002, 0.002, 0.002, 0.002, 0.002, 0.002, 0.02)))
 # Joints other than the right arm's, frozen at these positions (all others at 0); the torso is placed per world.
 FROZEN = {'l_shoulder_pan_joint': 1.5, 'l_shoulder_lift_joint': 1.2, 'l_elbow_flex_joint': -2.0,
           'l_wrist_flex_joint': -0.5, 'r_gripper_l_finger_joint': 0.05, 'r_gripper_r_finger_joint': 0.05,
           'r_gripper_l_finger_tip_joint': 0.05, 'r_gripper_r_finger_tip_joint': 0.05}
 _SHOULDER = (-0.05, -0.188, 0.051 + 0.739675)   # right shoulder pan joint in base_footprint, torso at 0 [m]
 _RIGID = 1e5                       # maximum force of the grasp constraint [N]
+
+
+@dataclass(frozen=True)
+class PathAbort:
+    """A trajectory the arm's controller aborted: when [s], which joint, its tracking error and tolerance [rad]."""
+
+    t: float
+    joint: str
+    error: float
+    tolerance: float
 
 
 @dataclass(frozen=True)
@@ -162,13 +181,17 @@ class Pr2World:
     Settings (keyword-only, SI): `time_step` [s]; F/T noise standard deviations `force_noise` [N] and
     `torque_noise` [N m] and biases; `bandwidth` of the arm's joint controller [rad/s]; `lock_force`
     [N | N m]; `solver_iterations` of pybullet's constraint solver; `configuration`: start positions
-    of some furniture joints (others at their lower limit; the grasp is made there).
+    of some furniture joints (others at their lower limit; the grasp is made there); `path_tolerance`
+    per arm joint [rad] (those not named: `PATH_TOLERANCE`); `on_abort` is called with every
+    trajectory the controller aborts.
     """
 
     def __init__(self, world: World, *, seed: int = 0, time_step: float = 1e-3, force_noise: float = 0.05,
                  torque_noise: float = 0.002, force_bias: Iterable[float] = (0.0, 0.0, 0.0),
                  torque_bias: Iterable[float] = (0.0, 0.0, 0.0), bandwidth: float = 40.0, lock_force: float = 1e4,
-                 solver_iterations: int = 20, configuration: Mapping[str, float] | None = None) -> None:
+                 solver_iterations: int = 20, configuration: Mapping[str, float] | None = None,
+                 path_tolerance: Mapping[str, float] | None = None,
+                 on_abort: Callable[[PathAbort], None] | None = None) -> None:
         if world.grasp is None:
             raise SimulationError(f'{world.name}: robot pr2 needs a grasp entry in the world file '
                                   '(which joint\'s part the gripper holds, and where)')
@@ -177,6 +200,17 @@ class Pr2World:
         self.world = world
         self.grasp = world.grasp
         self.time_step = float(time_step)
+        tolerance = dict(PATH_TOLERANCE)
+        for name, value in (path_tolerance or {}).items():
+            if name not in tolerance:
+                raise SimulationError(f'path_tolerance: unknown arm joint {name!r}; the arm has '
+                                      f'{", ".join(ARM_JOINTS)}')
+            if not (math.isfinite(value) and value > 0.0):
+                raise SimulationError(f'path_tolerance of {name}: need a finite value > 0 rad, got {value!r}')
+            tolerance[name] = float(value)
+        self.path_tolerance = tolerance
+        self.aborts: list[PathAbort] = []
+        self._on_abort = on_abort
         self.lock_force = float(lock_force)
         self.bandwidth = float(bandwidth)
         self._rng = np.random.default_rng(seed)
@@ -440,6 +474,15 @@ class Pr2World:
         stamps = np.concatenate([[0.0], stamps if stamps[0] > 0.0 else stamps + 1e-9])
         self._trajectory = (self.time + stamps, full)
 
+    def _abort(self, t: float, joint: int, error: float, q: NDArray[np.float64]) -> None:
+        """A joint is off its path beyond its tolerance: drop the trajectory, hold the arm where it is."""
+        self._trajectory = None
+        self._reference = q.copy()
+        abort = PathAbort(t, ARM_JOINTS[joint], float(error), self.path_tolerance[ARM_JOINTS[joint]])
+        self.aborts.append(abort)
+        if self._on_abort is not None:
+            self._on_abort(abort)
+
     def _segment(self, t: float) -> tuple[list[float], list[float], float, float]:
         """The trajectory segment holding time t: its start positions and slopes, its start and end time."""
         hold = self._reference.tolist()
@@ -476,6 +519,7 @@ class Pr2World:
         names, indices, lower, edges = self.piece.joints, self._index, self._lower.tolist(), self._edges
         q, v, integral = self._q.tolist(), self._v.tolist(), self._integral.tolist()
         tau = self._tau.tolist()
+        tolerances = [self.path_tolerance[name] for name in ARM_JOINTS]
         base, slope, begin, finish = self._segment((self._steps + 1) * dt)
         arm_range = range(len(arm))
         for _ in range(n):
@@ -483,9 +527,18 @@ class Pr2World:
             if t >= finish:
                 base, slope, begin, finish = self._segment(t)
             elapsed = t - begin if begin > -math.inf else 0.0
+            errors = [base[j] + slope[j] * elapsed - q[j] for j in arm_range]
+            if self._trajectory is not None:
+                off = [j for j in arm_range if abs(errors[j]) > tolerances[j]]
+                if off:
+                    self._abort(t, off[0], errors[off[0]], np.array(q))
+                    integral = [0.0] * len(arm)
+                    base, slope, begin, finish = self._segment(t)
+                    elapsed = 0.0
+                    errors = [0.0] * len(arm)
             for j in arm_range:
                 kp, kd, ki, limit, clamp = gains[j]
-                error = base[j] + slope[j] * elapsed - q[j]
+                error = errors[j]
                 effort = kp * error + kd * (slope[j] - v[j]) + ki * integral[j]
                 if effort >= limit:
                     effort = limit

@@ -115,6 +115,39 @@ def test_a_key_held_on_its_axis_is_turned_by_the_wrist_roll_alone(pr2: RobotMode
         planner.plan(robot, {'drawer': 0.0, 'key': 0.0}, {'drawer': 0.5}, linear_velocity=0.1, angular_velocity=1.0)
 
 
+@pytest.mark.parametrize('tilt', [5e-6, 1e-3, 4e-3])
+def test_a_key_a_little_off_the_roll_axis_is_still_turned_by_the_roll_and_the_offset_rides_along(
+        pr2: RobotModel, tilt: float) -> None:
+    sense = Proprioception(pr2, FurnitureChain(load_world('pr2_cabinet')))
+    robot = dict(SEED, torso_lift_joint=0.2)
+    sense.calibrate(robot)
+    bent = dict(robot, r_wrist_flex_joint=robot['r_wrist_flex_joint'] + tilt)    # the tool tilted off the key axis
+    felt, residual = sense.positions(bent)
+    assert residual == pytest.approx(tilt, rel=0.05)
+    turn = ArmPlanner(sense).plan(bent, felt, {'key': felt['key'] + 1.0}, linear_velocity=0.1, angular_velocity=1.0)
+    assert turn.roll_only
+    moved = dict(zip(PR2_RIGHT_ARM, turn.positions[-1] - turn.positions[0]))
+    assert moved.pop('r_wrist_roll_joint') == pytest.approx(-1.0, abs=3.0 * tilt)
+    assert max(abs(value) for value in moved.values()) < 3.0 * tilt     # rad: only the misalignment is corrected
+    for row in turn.positions:
+        along = sense.positions({**bent, **dict(zip(PR2_RIGHT_ARM, row))})
+        assert along[0]['drawer'] == pytest.approx(felt['drawer'], abs=1e-9)    # m: the key turns in place
+        assert along[1] == pytest.approx(residual, rel=1e-3)                    # the tilt is kept, not pushed out
+    assert along[0]['key'] == pytest.approx(felt['key'] + 1.0, abs=1e-9)
+
+
+def test_a_key_far_off_the_roll_axis_is_turned_by_the_whole_arm(pr2: RobotModel) -> None:
+    sense = Proprioception(pr2, FurnitureChain(load_world('pr2_cabinet')))
+    robot = dict(SEED, torso_lift_joint=0.2)
+    sense.calibrate(robot)
+    bent = dict(robot, r_wrist_flex_joint=robot['r_wrist_flex_joint'] + 0.02)
+    felt, _ = sense.positions(bent)
+    turn = ArmPlanner(sense).plan(bent, felt, {'key': 1.0}, linear_velocity=0.1, angular_velocity=1.0)
+    assert not turn.roll_only
+    end = sense.positions({**bent, **dict(zip(PR2_RIGHT_ARM, turn.positions[-1]))})[0]
+    assert end == pytest.approx({'drawer': felt['drawer'], 'key': 1.0}, abs=1e-9)
+
+
 def _trajectory(start: dict[str, float], goal: dict[str, float]) -> ArmTrajectory:
     return ArmTrajectory(PR2_RIGHT_ARM, np.array([0.0, 1.0]), np.zeros((2, 7)), (start, goal), False)
 

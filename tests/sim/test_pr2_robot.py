@@ -21,6 +21,7 @@ MILLIMETRE = 1e-3
 HALF_DEGREE = math.radians(0.5)
 TWO_DEGREES = math.radians(2.0)
 LIMIT_ZONE = math.radians(7.0)    # speed ramps at the turning points of a sweep
+NO_PATH_TOLERANCE = dict.fromkeys(ARM_JOINTS, 10.0)    # rad: a controller that never aborts a trajectory
 
 
 @pytest.fixture(scope='module')
@@ -79,8 +80,11 @@ def test_proprioception_matches_ground_truth_throughout_an_exploration() -> None
                 ({'drawer': 0.1}, ArmStatus.BLOCKED), ({'key': 1.35}, ArmStatus.REACHED),
                 ({'drawer': 0.05, 'key': 1.5}, ArmStatus.REACHED), ({'key': 0.3}, ArmStatus.REACHED)]
         for targets, expected in plan:
+            aborts = len(sim.aborts)
             felt = mover.move(targets, observer=compare)
             assert felt.status is expected, (targets, felt.message)
+            if expected is ArmStatus.REACHED:           # the path tolerance never stops a free motion
+                assert len(sim.aborts) == aborts, (targets, sim.aborts[aborts:])
             for name, value in targets.items():
                 if expected is ArmStatus.REACHED:
                     tolerance = 1.5e-3 if name == 'drawer' else math.radians(0.6)   # the watch's, and a bit
@@ -109,7 +113,7 @@ def test_proprioception_follows_ground_truth_at_every_update_while_moving() -> N
 
 
 def test_a_locked_drawer_pull_is_stopped_by_the_force_limit() -> None:
-    with Pr2World(load_world('pr2_cabinet'), seed=4) as sim:
+    with Pr2World(load_world('pr2_cabinet'), seed=4, path_tolerance=NO_PATH_TOLERANCE) as sim:
         mover = Pr2Mover(sim, force_limit=30.0)
         felt = mover.move({'drawer': 0.2})
         assert felt.status is ArmStatus.BLOCKED
@@ -119,8 +123,28 @@ def test_a_locked_drawer_pull_is_stopped_by_the_force_limit() -> None:
         assert abs(mover.sense.efforts(sim.robot_positions(), *sim.wrench())['drawer']) < 30.0
 
 
+def test_a_pull_on_the_locked_drawer_is_aborted_by_the_path_tolerance_in_robot_time() -> None:
+    with Pr2World(load_world('pr2_cabinet'), seed=8) as sim:
+        mover = Pr2Mover(sim)
+        trajectory = mover.planner.plan(sim.robot_positions(), mover.felt(), {'drawer': 0.2},
+                                        linear_velocity=0.15, angular_velocity=1.5)
+        sim.follow(trajectory.joints, trajectory.times[1:].tolist(), trajectory.positions[1:].tolist())
+        begin = sim.time
+        felt: list[float] = []
+        mover.idle(1.0, lambda t, positions, efforts: felt.append(efforts['drawer']))   # nobody stops the arm
+        assert not sim.following
+        [abort] = sim.aborts
+        assert abort.joint != 'r_wrist_roll_joint' and abs(abort.error) > abort.tolerance == 0.002
+        assert abort.t - begin < 0.1                                     # s: within the first 2 mm of the pull
+        assert max(abs(f) for f in felt) < 150.0                          # N (about 470 N without the tolerance)
+        assert abs(felt[-1]) < 40.0                                       # the arm holds: it no longer pulls
+        truth = sim.configuration()
+        assert truth['drawer'] < 1e-4 and abs(truth['key']) < math.radians(0.5)
+
+
 def test_a_release_after_a_long_push_on_the_locked_drawer_leaves_no_tension_in_the_grasp() -> None:
-    with Pr2World(load_world('pr2_cabinet'), seed=7) as sim:
+    # a controller that never aborts (ros2_control's on its topic interface): the stop comes late, as over DDS
+    with Pr2World(load_world('pr2_cabinet'), seed=7, path_tolerance=NO_PATH_TOLERANCE) as sim:
         mover = Pr2Mover(sim)
         trajectory = mover.planner.plan(sim.robot_positions(), mover.felt(), {'drawer': 0.2},
                                         linear_velocity=0.15, angular_velocity=1.5)
@@ -200,6 +224,11 @@ def test_bad_requests_name_the_problem() -> None:
     del data['grasp']
     with pytest.raises(SimulationError, match='pr2_cabinet: robot pr2 needs a grasp entry'):
         Pr2World(parse_world(data))
+    with pytest.raises(SimulationError, match="path_tolerance: unknown arm joint 'r_elbow'"):
+        Pr2World(load_world('pr2_cabinet'), path_tolerance={'r_elbow': 0.01})
+    with pytest.raises(SimulationError, match=r'path_tolerance of r_elbow_flex_joint: need a finite value > 0 rad, '
+                                              r'got -0\.01'):
+        Pr2World(load_world('pr2_cabinet'), path_tolerance={'r_elbow_flex_joint': -0.01})
     with Pr2World(load_world('pr2_cabinet')) as sim:
         with pytest.raises(SimulationError, match="unknown arm joint 'l_shoulder_pan_joint'"):
             sim.follow(['l_shoulder_pan_joint'], [1.0], [[0.0]])

@@ -3,11 +3,15 @@
 `ArmPlanner.plan` turns furniture targets into an arm joint trajectory: the chain's positions are
 interpolated from where they are to the targets (smoothstep in time, at most `max_velocity` on
 average, 1.5 times that at the peak), and each waypoint's grasp-frame pose becomes arm joint positions.
-A revolute joint whose axis is the wrist roll's axis (a key held on its axis) is turned by the
-wrist roll alone; anything else (a drawer pulled along its axis) is a Cartesian path through
-inverse kinematics. `MotionWatch` decides from the felt positions and efforts when a motion is
-reached, blocked (the effort on a moving joint beyond its limit: a lock holds it; or short of the
-goal after the planned end with nothing moving for the settle time) or timed out.
+A revolute joint whose axis is the wrist roll's axis within `_ALIGNED` (a key held on its axis) is
+turned by the wrist roll: each waypoint starts from the previous one with the roll turned on, and
+inverse kinematics from there absorbs the misalignment (a correction of the order of the axis error
+times the turn, not a new path through the arm's redundancy); anything else (a drawer pulled along
+its axis) is a Cartesian path through inverse kinematics. Both keep the tool where it is relative to
+the grasp frame (the offset an elastic grasp has at the start rides along, it is not pushed out).
+`MotionWatch` decides from the felt positions and efforts when a motion is reached, blocked (the
+effort on a moving joint beyond its limit: a lock holds it; or short of the goal after the planned
+end with nothing moving for the settle time) or timed out.
 """
 
 from __future__ import annotations
@@ -22,12 +26,17 @@ from numpy.typing import NDArray
 
 from jointdep_core.kinematics.errors import KinematicsError
 from jointdep_core.kinematics.proprioception import Proprioception
+from jointdep_core.kinematics.robot import Pose
 
 __all__ = ['PR2_RIGHT_ARM', 'ArmPlanner', 'ArmStatus', 'ArmTrajectory', 'MotionWatch']
 
 PR2_RIGHT_ARM = ('r_shoulder_pan_joint', 'r_shoulder_lift_joint', 'r_upper_arm_roll_joint', 'r_elbow_flex_joint',
                  'r_forearm_roll_joint', 'r_wrist_flex_joint', 'r_wrist_roll_joint')
-_ALIGNED = 1e-6          # a joint axis this close to the roll axis (and through the tool) is turned by the roll
+# a joint axis within this angle of the roll axis [rad] and this close to the tool point [m] is turned by the roll:
+# the held arm tilts by a few urad elastically, and a grasp is placed to a few mrad; a turn of at most pi about
+# an axis 5 mrad off needs a correction of at most 10 mrad / 5 mm at the tool
+_ALIGNED = 5e-3
+_ON_AXIS = 5e-3
 _STEP_TIME = 0.02        # waypoint spacing in time [s]
 _MIN_DURATION = 0.2      # shortest motion [s]
 
@@ -85,7 +94,7 @@ class ArmPlanner:
         column = self.sense.chain.jacobian(furniture)[:, index]
         rotation = self.sense.tool_in_world(robot)[0]
         roll_axis = rotation[:, 0]
-        if np.linalg.norm(column[:3]) > _ALIGNED or np.linalg.norm(np.cross(column[3:], roll_axis)) > _ALIGNED:
+        if np.linalg.norm(column[:3]) > _ON_AXIS or np.linalg.norm(np.cross(column[3:], roll_axis)) > _ALIGNED:
             return 0.0
         return float(np.sign(column[3:] @ roll_axis))
 
@@ -107,21 +116,32 @@ class ArmPlanner:
         share = times / duration
         share = share * share * (3.0 - 2.0 * share)
         sign = self._roll_sign(robot, start, moving)
+        offset = _relative(self.sense.chain.pose(start), self.sense.tool_in_world(robot))
         current = {name: float(robot[name]) for name in self.arm}
+        turned = 0.0
         rows = []
         for s in share:
             config = {name: start[name] + s * (goal[name] - start[name]) for name in start}
+            seed = dict(robot)
+            seed.update(current)
             if sign:
                 joint = moving[0]
-                current = dict(current)
-                current[self.roll] = float(robot[self.roll]) + sign * (config[joint] - start[joint])
-            else:
-                target = self.sense.world_to_base(self.sense.chain.pose(config))
-                seed = dict(robot)
-                seed.update(current)
-                current = self.sense.robot.inverse(seed, self.sense.hand.tool, target, self.arm)
+                seed[self.roll] += sign * (config[joint] - start[joint]) - turned
+                turned = sign * (config[joint] - start[joint])
+            target = self.sense.world_to_base(_compose(self.sense.chain.pose(config), offset))
+            current = self.sense.robot.inverse(seed, self.sense.hand.tool, target, self.arm)
             rows.append([current[name] for name in self.arm])
         return ArmTrajectory(self.arm, times, np.array(rows), (start, goal), bool(sign))
+
+
+def _relative(frame: Pose, pose: Pose) -> Pose:
+    """`pose` expressed in `frame` (both rotation, origin in the same frame)."""
+    return frame[0].T @ pose[0], frame[0].T @ (pose[1] - frame[1])
+
+
+def _compose(frame: Pose, local: Pose) -> Pose:
+    """A pose given in `frame` expressed where `frame` is given."""
+    return frame[0] @ local[0], frame[0] @ local[1] + frame[1]
 
 
 class MotionWatch:
