@@ -2,23 +2,28 @@
 
 A goal names furniture joints of the chain that carries the held part (pr2_cabinet: the drawer and
 the key). jointdep_core.kinematics.ArmPlanner turns it into an arm trajectory (a key turn: the wrist
-roll alone; a drawer pull: a Cartesian path along the drawer's axis through inverse kinematics),
-sent on `trajectory_topic` (trajectory_msgs/JointTrajectory, as ros2_control's joint trajectory
-controller takes it). While it runs, proprioception_node's furniture joint states (positions by
-forward kinematics, efforts from the wrist wrench projected, the hand's weight removed) are what the
-arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motion REACHED, or BLOCKED
-as soon as the effort on a moving
-joint exceeds `force_limit` / `torque_limit` (a lock holds it). The hand holds the part rigidly, so
-an arm that pushed against the furniture (a lock, a joint limit, friction) keeps the push in the
-grasp: hand, part and lock yield elastically, and a position hold fights their relaxation with what
-its integral term has gathered. So every motion ends with a release: an empty trajectory holds the
-arm where it is, and `_RELEASE_HOLDS` more, `_RELEASE_PERIOD` of robot time apart, hold it where it
-has yielded to (each drops what the controller integrated; at most `rest_wait` wall seconds); only
-then is the result sent, with the positions felt there. Motion time is the robot's joint-state
-stamps, so a simulator running faster than real time is followed at its pace. A motion is planned from rest: the
-arm still converging on the previous target (within tolerance, but moving) would look like the new
-motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
-arm has been still for `rest_time` (at most `rest_wait` wall seconds).
+roll; a drawer pull: a Cartesian path along the drawer's axis through inverse kinematics), sent on
+`trajectory_topic` (trajectory_msgs/JointTrajectory, as ros2_control's joint trajectory controller
+takes it). While it runs, proprioception_node's furniture joint states (positions by forward
+kinematics, efforts from the wrist wrench projected, the hand's weight removed) are what the
+arm_mover feels (one node owns the 1 kHz F/T stream); MotionWatch ends the motion REACHED, or
+BLOCKED as soon as the effort on a moving joint exceeds `force_limit` / `torque_limit` (a lock holds
+it). A controller that aborts a trajectory on its path tolerance (fake_pr2's, as ros2_control's
+`constraints.<joint>.trajectory`) stops a pull on a lock in robot time, before this node's stop
+arrives: the arm holds, the joint stays short of its goal, and the motion ends BLOCKED all the same
+(the effort felt beyond the limit, or nothing moving for `settle_time` after the planned end).
+
+The hand holds the part rigidly, so an arm that pushed against the furniture (a lock, a joint limit,
+friction) keeps the push in the grasp: hand, part and lock yield elastically, and a position hold
+fights their relaxation with what its integral term has gathered. So every motion ends with a
+release: an empty trajectory holds the arm where it is, and `_RELEASE_HOLDS` more,
+`_RELEASE_PERIOD` of robot time apart, hold it where it has yielded to (each drops what the
+controller integrated; at most `rest_wait` wall seconds); only then is the result sent, with the
+positions felt there. Motion time is the robot's joint-state stamps, so a simulator running faster
+than real time is followed at its pace. A motion is planned from rest: the arm still converging on
+the previous target (within tolerance, but moving) would look like the new motion's start and run
+its clock before a late trajectory arrives, so a goal first waits until the arm has been still for
+`rest_time` (at most `rest_wait` wall seconds).
 
 Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
 repeated or unknown joint, non-finite, no robot state yet), REJECTED_LIMITS (outside the limits or out

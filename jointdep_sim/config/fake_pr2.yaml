@@ -21,3 +21,13 @@ fake_pr2:
     torque_noise: 0.002                 # std of each torque component [N m]
     force_bias: [0.0, 0.0, 0.0]         # [N]
     torque_bias: [0.0, 0.0, 0.0]        # [N m]
+    # robot: pr2 only: the arm controller's path tolerances [rad], as ros2_control's constraints.<joint>.trajectory;
+    # a joint further than this off its path aborts the running trajectory and the arm holds
+    constraints:
+      r_shoulder_pan_joint: {trajectory: 0.002}
+      r_shoulder_lift_joint: {trajectory: 0.002}
+      r_upper_arm_roll_joint: {trajectory: 0.002}
+      r_elbow_flex_joint: {trajectory: 0.002}
+      r_forearm_roll_joint: {trajectory: 0.002}
+      r_wrist_flex_joint: {trajectory: 0.002}
+      r_wrist_roll_joint: {trajectory: 0.02}

@@ -25,7 +25,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 TRUTH = '/ground_truth/furniture_joint_states'
 FELT = '/furniture/joint_states'
 GRAPH = {'fake_pr2', 'proprioception_node', 'arm_mover', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node'}
-EXPLORE_RATE = 5        # x real time asked of fake_pr2; faster, the arm pulls longer on a locked drawer before its stop
+EXPLORE_RATE = 5        # x real time asked of fake_pr2 (a pull on the locked drawer is stopped by its controller)
+PULL_FORCE = 150.0      # N: most felt on the locked drawer (the controller's path tolerance trips at about 110 N)
 
 
 def _exe(package: str, name: str) -> str:
@@ -106,6 +107,8 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     assert len(errors) > 0.9 * len(felt) > 500
     worst = np.array(errors).max(axis=0)
     assert worst[0] < 1e-3 and worst[1] < math.radians(0.5), worst
+    pulled = max(abs(dict(zip(state.name, state.effort))['drawer']) for state in felt)
+    assert pulled < PULL_FORCE, pulled
     del keep
 
 
@@ -117,6 +120,9 @@ def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_rea
                                '--rate', str(EXPLORE_RATE), '--json', str(record_file),
                                '--run-dir', str(tmp_path / 'run')], name='explore')
     node = ros_probe.node
+    pulled = [0.0]          # the most felt on the drawer [N]
+    keep = node.create_subscription(JointState, FELT, lambda m: pulled.__setitem__(0, max(
+        [pulled[0], *(abs(e) for n, e in zip(m.name, m.effort) if n == 'drawer')])), 1000)
     seen: set[str] = set()
     checked = [0]       # graph queries made while the whole graph and the truth's publisher were discovered
 
@@ -135,3 +141,5 @@ def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_rea
     record = json.loads(record_file.read_text())
     assert record['robot'] == 'pr2' and record['final']['skipped_steps'] == []
     assert record['final']['belief']['drawer']['key'] >= 0.9, record['final']['learned']
+    assert 0.0 < pulled[0] < PULL_FORCE, pulled
+    del keep
