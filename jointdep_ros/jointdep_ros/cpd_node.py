@@ -29,7 +29,7 @@ from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
-from jointdep_node.qos import sensor_qos, state_qos
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
 from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import segmentation_to_msg
 from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
@@ -40,8 +40,6 @@ __all__ = ['PARAMETERS', 'CpdNode', 'main']
 SEGMENTS = 'jointdep/segments'
 # Subscription history: 20 s of a 1 kHz F/T stream, so that a detection run or a burst of replayed
 # samples never pushes unread samples out of the queue (a few MB at most).
-WRENCH_DEPTH = 20000
-STATE_DEPTH = 20000      # 200 s of 100 Hz joint states: 20 s of wall time at 10 x real time
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
@@ -105,7 +103,7 @@ class CpdNode(Node):
             self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
                                      sensor_qos(WRENCH_DEPTH))
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
-                                 sensor_qos(STATE_DEPTH))
+                                 sensor_qos(JOINT_STATE_DEPTH))
         self._heard = False
         self.get_logger().info(f"learning segments of {', '.join(self.world.names)} from "
                                f"{params['joint_states_topic']} (force {self._mode})")

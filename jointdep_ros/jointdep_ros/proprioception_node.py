@@ -38,7 +38,7 @@ from jointdep_core.kinematics import FurnitureChain, KinematicsError, Propriocep
 from jointdep_core.kinematics.proprioception import HandFrames, WrenchProjector
 from jointdep_core.world import World, load_world
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
-from jointdep_node.qos import sensor_qos
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from jointdep_node.spinning import spin_node
 from jointdep_ros.validation import (
     DEFAULT_MAX_WRENCH, Rejection, RejectionCounts, validate_joint_state, validate_wrench,
@@ -47,7 +47,6 @@ from jointdep_ros.validation import (
 __all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
            'parse_calibration', 'parse_wrench_cdr']
 
-WRENCH_DEPTH = 20000     # 20 s of a 1 kHz F/T stream in the subscription's queue
 _KEEP = 2.0              # seconds of F/T samples kept for states that arrive late [s]
 DRAIN = 2000             # F/T samples taken per callback at most
 
@@ -246,12 +245,12 @@ class ProprioceptionNode(Node):
         self._warned = -math.inf
         self.rejections = RejectionCounts()
         self.published = 0
-        self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], 1000)
+        self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], JOINT_STATE_DEPTH)
         self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos())
         self._wrench_subscription = self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
                                                              sensor_qos(WRENCH_DEPTH), raw=True)
         self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
-                                 sensor_qos(1000))
+                                 sensor_qos(JOINT_STATE_DEPTH))
         self.create_timer(0.05, self._flush)
         self.get_logger().info(f"feeling {', '.join(self._chain.names)} of {self.world.name} through "
                                f"{self._hand.tool}; publishing {self._pub.topic_name}")

@@ -43,6 +43,7 @@ from sensor_msgs.msg import JointState
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH
 from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_fake import PR2_PARAMETERS, Pr2Fake
@@ -53,8 +54,6 @@ __all__ = ['PARAMETERS', 'FakePr2', 'main']
 
 # Publisher histories: reliable readers that fall behind (1 kHz of joint states at 10 x real time) must
 # not lose samples, so the writer keeps several seconds of wall time of each stream.
-JOINT_STATE_DEPTH = 5000
-WRENCH_DEPTH = 20000
 _MAX_TICKS = 200     # at most this many ticks per timer callback, so goals and queries are served in between
 _OUTCOME = MoveJoints.Result
 

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from jointdep_core.world_types import World
 from jointdep_node.parameters import Spec, one_of, positive, topic_name
+from jointdep_node.qos import JOINT_STATE_DEPTH
 from numpy.typing import NDArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -123,7 +124,7 @@ class Pr2Topics:
         self.rejected = 0
         self._description = node.create_publisher(String, robot_description_topic, description_qos())
         self._description.publish(String(data=simulation.robot_description))
-        self._truth = node.create_publisher(JointState, ground_truth_topic, 100)
+        self._truth = node.create_publisher(JointState, ground_truth_topic, JOINT_STATE_DEPTH)
         self._trajectories = node.create_subscription(JointTrajectory, trajectory_topic, self._on_trajectory, 10)
 
     def _on_trajectory(self, message: JointTrajectory) -> None:
