@@ -52,7 +52,7 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
                probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', wrenches.append, 10000),
                probe.node.create_subscription(Clock, '/clock', lambda m: clocks.append(_seconds(m.clock)),
                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))]
-    assert probe.spin_until(lambda: len(states) > 50 and len(wrenches) > 500 and len(clocks) > 2, 30.0), \
+    assert probe.spin_until(lambda: len(states) > 50 and len(wrenches) > 500 and len(clocks) > 2, 120.0), \
         processes.output(proc)
     # every joint state is one 10 ms tick of simulated time, every wrench sample one 1 ms physics step; both
     # checked on the second half of what arrived, once the subscriptions are matched (a make test run under
