@@ -18,7 +18,8 @@ def test_maxce_with_change_points_classifies_most_joints_of_random_environments(
     for seed in SEEDS:
         out = tmp_path / f'random_{seed}.json'
         proc = processes.start(['jointdep', 'explore', '--world', f'random_{seed}', '--actions', str(ACTIONS),
-                                '--seed', str(seed), '--rate', str(RATE), '--json', str(out), '--run-dir', str(tmp_path / f'run{seed}')],
+                                '--seed', str(seed), '--rate', str(RATE), '--json', str(out),
+                                '--run-dir', str(tmp_path / f'run{seed}')],
                                name=f'explore_random_{seed}')
         assert wait_until(lambda: proc.poll() is not None, 400.0), processes.output(proc)
         assert proc.returncode == 0, processes.output(proc)
