@@ -27,7 +27,7 @@ import math
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from geometry_msgs.msg import WrenchStamped
 from jointdep_core.world import load_world
@@ -46,9 +46,12 @@ from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_em
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH
 from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
-from jointdep_sim.pr2_fake import PR2_PARAMETERS, Pr2Fake
+from jointdep_sim.pr2_parameters import PR2_PARAMETERS
 from jointdep_sim.simulation import Simulation, WrenchSamples
 from jointdep_sim.ticks import Ticker, idle_every
+
+if TYPE_CHECKING:
+    from jointdep_sim.pr2_fake import Pr2Fake
 
 __all__ = ['PARAMETERS', 'FakePr2', 'main']
 
@@ -111,7 +114,10 @@ class FakePr2(Node):
         self._state_file = Path(values['state_file']).expanduser() if values['state_file'] else None
         start = self._restored(world.names)
         self._lock = threading.Lock()
-        self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, start) if values['robot'] == 'pr2' else None
+        self._pr2: Pr2Fake | None = None
+        if values['robot'] == 'pr2':
+            from jointdep_sim.pr2_fake import Pr2Fake   # the whole PR2 (pybullet's PR2, scipy): only when asked for
+            self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, start)
         if self._pr2 is not None:
             self._sim, self._ticker = self._pr2.simulation, self._pr2.ticker   # type: ignore[assignment]
         else:

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from jointdep_core.world_types import World
-from jointdep_node.parameters import Spec, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH
 from numpy.typing import NDArray
 from rclpy.node import Node
@@ -33,35 +32,12 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from jointdep_sim.errors import SimulationError
-from jointdep_sim.pr2_robot import ARM_JOINTS, PATH_TOLERANCE, PathAbort, Pr2World
+from jointdep_sim.pr2_parameters import GROUND_TRUTH, PR2_TOPICS
+from jointdep_sim.pr2_robot import ARM_JOINTS, PathAbort, Pr2World
 from jointdep_sim.simulation import WrenchSamples
 
-__all__ = ['GROUND_TRUTH', 'JOINT_STATE_PERIOD', 'PR2_PARAMETERS', 'PR2_TOPICS', 'ROBOTS', 'Pr2Fake', 'Pr2Ticker',
-           'Pr2Topics', 'Tick', 'description_qos']
-
-ROBOTS = ('gripper', 'pr2')
+__all__ = ['JOINT_STATE_PERIOD', 'Pr2Fake', 'Pr2Ticker', 'Pr2Topics', 'Tick', 'description_qos']
 JOINT_STATE_PERIOD = 0.01   # [s] joint_states at 100 Hz, as on the PR2
-GROUND_TRUTH = 'ground_truth/furniture_joint_states'
-# topic parameters of robot: pr2 (relative names, resolved in the node's namespace)
-PR2_TOPICS = {
-    'trajectory_topic': ('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the right arm taken'),
-    'robot_description_topic': ('robot_description', 'std_msgs/String with the URDF, transient local'),
-    'ground_truth_topic': (GROUND_TRUTH, "sensor_msgs/JointState of the furniture's true configuration (tests only)"),
-}
-
-
-# fake_pr2's parameters for the whole robot (its own parameters keep their meaning: `joint_states_topic` then
-# carries the robot's joints; noise, bias and seed are the F/T sensor's; MoveJoints goals go to arm_mover)
-PR2_PARAMETERS: dict[str, Spec] = {
-    'robot': Spec('gripper', 'gripper: the floating PR2 gripper, furniture joints on joint_states; pr2: the whole PR2 '
-                  'holding the grasp, its own joints on joint_states', one_of(*ROBOTS), read_only=True),
-    **{name: Spec(default, description, topic_name, read_only=True)
-       for name, (default, description) in PR2_TOPICS.items()},
-    # the joint trajectory controller's path tolerances, named as ros2_control's constraints.<joint>.trajectory
-    **{f'constraints.{joint}.trajectory': Spec(
-        PATH_TOLERANCE[joint], f'tracking error of {joint} that aborts a running trajectory and holds the arm [rad]',
-        positive, read_only=True) for joint in ARM_JOINTS},
-}
 
 
 def description_qos() -> QoSProfile:

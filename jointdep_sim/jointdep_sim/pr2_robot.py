@@ -58,14 +58,13 @@ from scipy.spatial.transform import Rotation
 
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_description import resolve_packages, robot_description
+from jointdep_sim.pr2_parameters import ARM_JOINTS, PATH_TOLERANCE
 from jointdep_sim.simulation import WrenchSamples
 from jointdep_sim.urdf import piece_urdf, pieces
 
 __all__ = ['ARM_JOINTS', 'FROZEN', 'GRAVITY', 'INTEGRAL_CLAMP', 'PATH_TOLERANCE', 'SHOULDER_ABOVE', 'SHOULDER_BACK',
            'PathAbort', 'Pr2World']
 
-ARM_JOINTS = ('r_shoulder_pan_joint', 'r_shoulder_lift_joint', 'r_upper_arm_roll_joint', 'r_elbow_flex_joint',
-              'r_forearm_roll_joint', 'r_wrist_flex_joint', 'r_wrist_roll_joint')
 WRIST_LINK = 'r_wrist_roll_link'
 TOOL_OFFSET = (0.18, 0.0, 0.0)     # r_gripper_tool_frame in r_wrist_roll_link (r_gripper_palm + tool joints)
 SHOULDER_BACK = 0.9                # horizontal distance of the right shoulder behind the tool point [m]
@@ -77,8 +76,6 @@ GRAVITY = 9.81                     # for the hand's weight in the F/T reading [m
 # most torque the integral term may give per arm joint [N m]: the i_clamp of the PR2's r_arm_controller
 # (pr2_controller_configuration's JointTrajectoryActionController gains)
 INTEGRAL_CLAMP = (4.0, 4.0, 4.0, 4.0, 2.0, 2.0, 2.0)
-# most tracking error per arm joint while a trajectory runs before the controller aborts it [rad]
-PATH_TOLERANCE = dict(zip(ARM_JOINTS, (0.002, 0.002, 0.002, 0.002, 0.002, 0.002, 0.02)))
 # Joints other than the right arm's, frozen at these positions (all others at 0); the torso is placed per world.
 FROZEN = {'l_shoulder_pan_joint': 1.5, 'l_shoulder_lift_joint': 1.2, 'l_elbow_flex_joint': -2.0,
           'l_wrist_flex_joint': -0.5, 'r_gripper_l_finger_joint': 0.05, 'r_gripper_r_finger_joint': 0.05,

@@ -75,7 +75,7 @@ def test_the_robot_table_wires_only_declared_parameters_with_valid_values(robot:
 
 
 def test_the_robot_table_names_the_robots_fake_pr2_simulates() -> None:
-    from jointdep_sim.pr2_fake import GROUND_TRUTH, ROBOTS
+    from jointdep_sim.pr2_parameters import GROUND_TRUTH, ROBOTS
 
     assert tuple(str(r) for r in Robot) == ROBOTS
     for robot in Robot:

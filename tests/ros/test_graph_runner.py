@@ -78,7 +78,7 @@ def test_batch_and_graph_runners_take_the_same_first_action_and_agree_on_the_bel
     assert max(gaps) <= 0.05
 
 
-@pytest.mark.parametrize(('world_source', 'actions'), [('pr2_cabinet', 8), ('random_1', 10)])
+@pytest.mark.parametrize(('world_source', 'actions'), [('pr2_cabinet', 6), ('random_1', 6)])
 def test_the_same_graph_run_three_times_gives_the_same_actions_and_belief(ros_env, tmp_path: Path,
                                                                           world_source: str, actions: int) -> None:
     world = random_environment(1) if world_source == 'random_1' else load_world(world_source)

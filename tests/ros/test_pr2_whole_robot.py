@@ -19,6 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from support import ProcessGroup, RosProbe
 
 RESULT = MoveJoints.Result
@@ -61,11 +62,12 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     node = probe.node
     keep = [node.create_subscription(JointState, '/joint_states', lambda m: robot.append(m) if len(robot) < 50
                                      else None, 1000),
-            node.create_subscription(JointState, FELT, felt.append, 1000),
+            node.create_subscription(JointState, FELT, felt.append, sensor_qos(JOINT_STATE_DEPTH)),
             node.create_subscription(JointState, TRUTH, lambda m: truth.__setitem__(
-                round(_seconds(m.header.stamp), 4), dict(zip(m.name, m.position))), 1000),
+                round(_seconds(m.header.stamp), 4), dict(zip(m.name, m.position))), sensor_qos(JOINT_STATE_DEPTH)),
             node.create_subscription(WrenchStamped, '/ft/r_gripper_motor',
-                                     lambda m: wrenches.append(m) if len(wrenches) < 500 else None, 10000),
+                                     lambda m: wrenches.append(m) if len(wrenches) < 500 else None,
+                                     sensor_qos(WRENCH_DEPTH)),
             node.create_subscription(String, '/robot_description', lambda m: description.append(m.data), LATCHED)]
     client = ActionClient(node, MoveJoints, '/arm_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
@@ -83,7 +85,10 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     weight = np.mean([[w.wrench.force.x, w.wrench.force.y, w.wrench.force.z] for w in wrenches], axis=0)
     assert np.linalg.norm(weight) > 10.0                                        # 1.46 kg of hand
     assert set(felt[-1].name) == {'drawer', 'key'}
-    node.destroy_subscription(keep.pop(3))          # a 1 kHz stream is costly for a Python reader: enough seen
+    # the robot's 100 Hz joint states and the 1 kHz wrench are costly for a Python reader that must not fall behind
+    # on the two streams it compares (a reader whose queue overflows loses samples, reliable or not): enough seen
+    node.destroy_subscription(keep.pop(3))
+    node.destroy_subscription(keep.pop(0))
     # the graph's nodes never read the ground truth: only this test subscribes to it
     subscribers = {info.node_name for info in node.get_subscriptions_info_by_topic(TRUTH)}
     assert subscribers == {node.get_name()}, subscribers
@@ -99,7 +104,8 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
                 assert abs(achieved - target) <= (1e-3 if name == 'drawer' else math.radians(0.5))
     assert _move(probe, client, {'lid': 0.1}).outcome == RESULT.REJECTED_INVALID
     assert _move(probe, client, {'key': 4.0}).outcome == RESULT.REJECTED_LIMITS
-    probe.spin(0.5)
+    # every felt state up to the last one has its truth sample (both streams are read in full, however late)
+    assert probe.spin_until(lambda: round(_seconds(felt[-1].header.stamp), 4) in truth, 60.0)
     # the felt furniture against the simulator's truth at the same stamps, throughout
     errors = []
     for state in felt:

@@ -17,6 +17,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from support import ProcessGroup, RosProbe
 
 EXECUTABLE = str(Path(get_package_prefix('jointdep_sim')) / 'lib' / 'jointdep_sim' / 'fake_pr2')
@@ -48,8 +49,11 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
     states: list[JointState] = []
     wrenches: list[WrenchStamped] = []
     clocks: list[float] = []
-    streams = [probe.node.create_subscription(JointState, '/joint_states', states.append, 1000),
-               probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', wrenches.append, 10000),
+    # queues as deep as the publishers': a Python reader falling behind on a busy machine must not lose samples
+    streams = [probe.node.create_subscription(JointState, '/joint_states', states.append,
+                                              sensor_qos(JOINT_STATE_DEPTH)),
+               probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', wrenches.append,
+                                              sensor_qos(WRENCH_DEPTH)),
                probe.node.create_subscription(Clock, '/clock', lambda m: clocks.append(_seconds(m.clock)),
                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))]
     assert probe.spin_until(lambda: len(states) > 50 and len(wrenches) > 500 and len(clocks) > 2, 120.0), \

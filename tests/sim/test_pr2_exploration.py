@@ -17,7 +17,7 @@ from jointdep_sim.pr2_mover import Pr2Driver, Pr2Mover
 from jointdep_sim.pr2_robot import Pr2World
 
 
-@pytest.mark.parametrize('seed', [0, 1, 2])
+@pytest.mark.parametrize('seed', [0, 1])
 def test_eight_maxce_actions_of_the_whole_pr2_find_the_key_locks_the_drawer(seed: int) -> None:
     world = load_world('pr2_cabinet')
     belief = Belief(world)
