@@ -30,10 +30,9 @@ python-check:
 
 setup: python-check install/.jointdep-built
 
-# --no-compile: a module is byte-compiled when first imported (most never are), 40 s off a fresh setup
 $(VENV)/.jointdep-installed: requirements.txt | python-check
 	@[ -x $(VENV)/bin/python ] || python3.11 -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet --disable-pip-version-check --no-compile -r requirements.txt
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
 	@touch $@
 
 install/.jointdep-built: $(VENV)/.jointdep-installed $(SOURCES)
@@ -42,6 +41,9 @@ install/.jointdep-built: $(VENV)/.jointdep-installed $(SOURCES)
 	  flock .colcon.lock colcon --log-base log build --symlink-install --base-paths $(PACKAGES) \
 	    --build-base build --install-base install \
 	    --cmake-args -DPython3_EXECUTABLE=$$VIRTUAL_ENV/bin/python -DBUILD_TESTING=OFF
+	@# byte-compile the workspace's modules once: under PYTHONDONTWRITEBYTECODE=1 (set on these machines) every node
+	@# start would compile them again (0.2 s of CPU per process)
+	$(VENV)/bin/python -m compileall -q $(PACKAGES) install/jointdep_msgs/lib >/dev/null
 	@touch $@
 
 test: setup
