@@ -47,7 +47,6 @@ from jointdep_ros.validation import (
 __all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
            'parse_calibration', 'parse_wrench_cdr']
 
-_KEEP = 2.0              # seconds of F/T samples kept for states that arrive late [s]
 DRAIN = 2000             # F/T samples taken per callback at most
 
 
@@ -152,13 +151,18 @@ class _Pending:
 
 
 class FeltStream:
-    """Pairs each robot joint state with the F/T samples since the previous one; ROS-free, shared by both nodes."""
+    """Pairs each robot joint state with the F/T samples since the previous one; ROS-free, shared by both nodes.
 
-    def __init__(self, sense: Proprioception, start: dict[str, float], *, keep: float = _KEEP) -> None:
+    F/T samples are held until the state whose period they fall in takes them, however far the joint
+    state stream lags behind (a starved reader drains the 1 kHz stream in bulk and the joint states one
+    by one, so the states can fall seconds of robot time behind); at most `keep` samples (default: as
+    many as the subscription's queue holds) when no states come at all.
+    """
+
+    def __init__(self, sense: Proprioception, start: dict[str, float], *, keep: int = WRENCH_DEPTH) -> None:
         self.sense = sense
         self.start = start
-        self.keep = keep
-        self._wrench: deque[tuple[float, ...]] = deque()
+        self._wrench: deque[tuple[float, ...]] = deque(maxlen=keep)
         self._pending: deque[_Pending] = deque()
         self._last_stamp: float | None = None
         self._last_position: NDArray[np.float64] | None = None
@@ -190,8 +194,6 @@ class FeltStream:
         self._wrench.append((stamp, force[0], force[1], force[2], torque[0], torque[1], torque[2]))
         if stamp > self.latest_wrench:
             self.latest_wrench = stamp
-        while self._wrench and self._wrench[0][0] < stamp - self.keep:
-            self._wrench.popleft()
 
     @property
     def waiting(self) -> bool:

@@ -17,15 +17,16 @@ from rclpy.serialization import serialize_message
 from jointdep_ros.proprioception_node import FeltStream, parse_calibration, parse_wrench_cdr
 
 
-def _record(seed: int) -> tuple[Pr2World, list[tuple[float, dict[str, float]]], list[tuple[float, np.ndarray]]]:
-    """A key turn in pybullet: robot states every 10 ms and every F/T sample, with the truth."""
+def _record(seed: int, speed: float = 1.5) -> tuple[Pr2World, list[tuple[float, dict[str, float]]],
+                                                    list[tuple[float, np.ndarray]]]:
+    """A key turn (at `speed` on average [rad/s]) in pybullet: robot states every 10 ms and every F/T sample."""
     world = load_world('pr2_cabinet')
     sim = Pr2World(world, seed=seed)
     states = [(sim.time, sim.robot_positions())]
     wrench: list[tuple[float, np.ndarray]] = []
     mover = Pr2Mover(sim)
     trajectory = mover.planner.plan(sim.robot_positions(), mover.felt(), {'key': 1.5}, linear_velocity=0.1,
-                                    angular_velocity=1.5)
+                                    angular_velocity=speed)
     sim.follow(trajectory.joints, trajectory.times[1:].tolist(), trajectory.positions[1:].tolist())
     while sim.following:
         samples = sim.step(10)
@@ -59,6 +60,27 @@ def test_states_wait_for_a_lagging_wrench_stream_and_get_the_same_efforts() -> N
     np.testing.assert_allclose([f.effort for f in first[2:]], [f.effort for f in second[2:]])
     key = [f.effort[1] for f, (stamp, _) in zip(first, states) if 0.3 < f.position[1] < 1.2]
     assert np.median(key) == pytest.approx(0.05, abs=0.01)      # the key's base friction [N m]
+    sim.close()
+
+
+def test_states_lagging_seconds_behind_the_wrench_stream_get_the_same_efforts() -> None:
+    sim, states, wrench = _record(3, speed=0.5)
+    in_order, lagging = _stream(sim), _stream(sim)
+    first: list = []
+    second: list = []
+    for k, (stamp, robot) in enumerate(states):
+        for t, w in wrench[max(0, 10 * k - 10):10 * k]:
+            in_order.add_wrench(t, w[:3], w[3:])
+        in_order.add_state(stamp, None, robot, 0.0)
+        first += in_order.ready(0.0, 10.0)
+    for t, w in wrench:                                         # a starved reader drains the F/T queue first:
+        lagging.add_wrench(t, w[:3], w[3:])                     # the states come 3 s of robot time behind
+    for stamp, robot in states:
+        lagging.add_state(stamp, None, robot, 0.0)
+        second += lagging.ready(0.0, 10.0)
+    assert states[-1][0] - states[0][0] > 3.0
+    assert len(first) == len(second) == len(states) and lagging.late == 0
+    np.testing.assert_allclose([f.effort for f in first[2:]], [f.effort for f in second[2:]])
     sim.close()
 
 
