@@ -178,15 +178,14 @@ class FeltStream:
         """
         if not self.sense.calibrated:
             self.sense.calibrate(robot, self.start)
-        positions, residual = self.sense.positions(robot)
+        positions, residual, projector = self.sense.feel(robot)
         current = np.array([positions[name] for name in self.sense.names])
         if self._last_stamp is not None and self._last_position is not None and stamp > self._last_stamp:
             velocity = (current - self._last_position) / (stamp - self._last_stamp)
         else:
             velocity = np.zeros(len(current))
         self._last_stamp, self._last_position = stamp, current
-        self._pending.append(_Pending(stamp, header, current, velocity, self.sense.projector(robot, positions),
-                                      arrived))
+        self._pending.append(_Pending(stamp, header, current, velocity, projector, arrived))
         return residual
 
     def add_wrench(self, stamp: float, force: Any, torque: Any) -> None:

@@ -97,12 +97,11 @@ class Pr2Mover:
         previous = np.array([now[name] for name in self.sense.names])
         while watch.status is ArmStatus.MOVING:
             samples = self.sim.step(_SENSE_STEPS)
-            robot = self.sim.robot_positions()
-            felt, _ = self.sense.positions(robot)
+            felt, _, projector = self.sense.feel(self.sim.robot_positions())
             if observer is not None:
                 observer(felt)
             current = np.array([felt[name] for name in self.sense.names])
-            effort = self.sense.projector(robot, felt).efforts(samples.force, samples.torque)
+            effort = projector.efforts(samples.force, samples.torque)
             share = np.arange(1, len(samples) + 1)[:, None] / len(samples)
             times.append(samples.t)
             positions.append(previous + share * (current - previous))
@@ -135,10 +134,9 @@ class Pr2Mover:
         """Let `seconds` pass with the arm holding, feeling the furniture at every update."""
         for _ in range(max(1, round(seconds / (_SENSE_STEPS * self.sim.time_step)))):
             samples = self.sim.step(_SENSE_STEPS)
-            robot = self.sim.robot_positions()
-            felt, _ = self.sense.positions(robot)
+            felt, _, projector = self.sense.feel(self.sim.robot_positions())
             if on_state is not None:
-                effort = self.sense.projector(robot, felt).efforts(samples.force, samples.torque).mean(axis=0)
+                effort = projector.efforts(samples.force, samples.torque).mean(axis=0)
                 on_state(self.sim.time, felt, dict(zip(self.sense.names, effort.tolist())))
 
     def sweep(self, joint: str) -> tuple[Felt, Felt]:

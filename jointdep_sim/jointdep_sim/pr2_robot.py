@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pybullet
+from jointdep_core.kinematics.robot import cross
 from jointdep_core.world_types import Grasp, World
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
@@ -582,11 +583,11 @@ class Pr2World:
         force = world_to_wrist.apply(-raw[:, :3])
         torque = -raw[:, 3:] @ self._frame_to_wrist.T
         # moved to the wrist origin: M_wrist = M_tool + (tool - wrist) x F
-        torque = torque + np.cross(np.array(TOOL_OFFSET), force)
+        torque = torque + cross(np.array(TOOL_OFFSET), force)
         # plus what holds the hand's weight up: m g upwards at the hand's centre of mass
         support = world_to_wrist.apply(np.tile([0.0, 0.0, self.hand_mass * GRAVITY], (count, 1)))
         force = force + support
-        torque = torque + np.cross(self._com_in_wrist, support)
+        torque = torque + cross(self._com_in_wrist, support)
         noise = self._rng.standard_normal((count, 6)) * self._noise + self._bias
         return np.hstack([force, torque]) + noise
 

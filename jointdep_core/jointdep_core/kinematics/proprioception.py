@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from jointdep_core.kinematics.errors import KinematicsError
 from jointdep_core.kinematics.furniture import FurnitureChain
-from jointdep_core.kinematics.robot import Pose, RobotModel
+from jointdep_core.kinematics.robot import Pose, RobotModel, cross
 
 __all__ = ['HandFrames', 'PR2_RIGHT_HAND', 'Proprioception', 'WrenchProjector']
 
@@ -56,7 +56,7 @@ class WrenchProjector:
         """(n, 3) force and torque the hand applies at the grasp frame, world axes, from (n, 3) sensor readings."""
         force_w = (np.atleast_2d(force) - self.weight_force) @ self.rotation.T
         torque_w = (np.atleast_2d(torque) - self.weight_torque) @ self.rotation.T
-        return force_w, torque_w + np.cross(self.lever, force_w)
+        return force_w, torque_w + cross(self.lever, force_w)
 
     def efforts(self, force: NDArray[np.float64], torque: NDArray[np.float64]) -> NDArray[np.float64]:
         """(n, joints) generalised forces on the chain joints of (n, 3) sensor forces and torques."""
@@ -111,9 +111,12 @@ class Proprioception:
 
     def tool_in_world(self, robot_positions: Mapping[str, float]) -> Pose:
         """The tool frame's pose in the furniture's world frame."""
+        return self._in_world(self.robot.pose(robot_positions, self.hand.tool))
+
+    def _in_world(self, pose: Pose) -> Pose:
+        """A pose in the robot's base frame expressed in the furniture's world frame."""
         rotation_wb, origin_wb = self._placement()
-        rotation, origin = self.robot.pose(robot_positions, self.hand.tool)
-        return rotation_wb @ rotation, rotation_wb @ origin + origin_wb
+        return rotation_wb @ pose[0], rotation_wb @ pose[1] + origin_wb
 
     def world_to_base(self, pose: Pose) -> Pose:
         """A pose in the furniture's world frame expressed in the robot's base frame."""
@@ -122,24 +125,39 @@ class Proprioception:
 
     def positions(self, robot_positions: Mapping[str, float]) -> tuple[dict[str, float], float]:
         """Chain joint positions [m | rad] felt at the robot's joint positions, and the fit residual |log6|."""
-        positions, residual = self.chain.solve(self.tool_in_world(robot_positions), self._last)
+        return self._solve(self.tool_in_world(robot_positions))
+
+    def _solve(self, tool: Pose) -> tuple[dict[str, float], float]:
+        """Chain positions whose grasp frame is at the tool's pose (world frame), from the last ones."""
+        positions, residual = self.chain.solve(tool, self._last)
         self._last = positions
         return positions, residual
 
     def projector(self, robot_positions: Mapping[str, float],
                   furniture: Mapping[str, float] | None = None) -> WrenchProjector:
         """Everything needed to project sensor wrenches at this robot (and furniture) configuration."""
+        tool, sensor = self.robot.poses(robot_positions, (self.hand.tool, self.hand.sensor))
+        return self._projector(robot_positions, self._in_world(tool), sensor, furniture)
+
+    def feel(self, robot_positions: Mapping[str, float]) -> tuple[dict[str, float], float, WrenchProjector]:
+        """`positions` and `projector` of one robot joint state, with one forward kinematics pass for both."""
+        tool, sensor = self.robot.poses(robot_positions, (self.hand.tool, self.hand.sensor))
+        tool_w = self._in_world(tool)
+        positions, residual = self._solve(tool_w)
+        return positions, residual, self._projector(robot_positions, tool_w, sensor, positions)
+
+    def _projector(self, robot_positions: Mapping[str, float], tool: Pose, sensor: Pose,
+                   furniture: Mapping[str, float] | None) -> WrenchProjector:
+        """The projector from the tool's pose (world frame) and the sensor's (base frame) at `robot_positions`."""
         rotation_wb, origin_wb = self._placement()
-        rotation_s, origin_s = self.robot.pose(robot_positions, self.hand.sensor)
-        rotation = rotation_wb @ rotation_s
-        sensor = rotation_wb @ origin_s + origin_wb
-        grasp = self.tool_in_world(robot_positions)[1]
+        rotation_s, origin_s = sensor
         mass, centre = self.robot.subtree_mass(robot_positions, self.hand.hand_joint)
         support = -mass * self.robot.gravity                      # base axes: what holds the hand up
         weight_force = rotation_s.T @ support
-        weight_torque = rotation_s.T @ np.cross(centre - origin_s, support)
+        weight_torque = rotation_s.T @ cross(centre - origin_s, support)
         jacobian = self.chain.jacobian(furniture if furniture is not None else self._last)
-        return WrenchProjector(self.chain.names, rotation, sensor - grasp, weight_force, weight_torque, jacobian)
+        return WrenchProjector(self.chain.names, rotation_wb @ rotation_s, rotation_wb @ origin_s + origin_wb - tool[1],
+                               weight_force, weight_torque, jacobian)
 
     def efforts(self, robot_positions: Mapping[str, float], force: NDArray[np.float64],
                 torque: NDArray[np.float64]) -> dict[str, float]:

@@ -17,13 +17,24 @@ from numpy.typing import NDArray
 from jointdep_core.kinematics._backend import pinocchio
 from jointdep_core.kinematics.errors import KinematicsError
 
-__all__ = ['Pose', 'RobotModel']
+__all__ = ['Pose', 'RobotModel', 'cross']
 
 Pose = tuple[NDArray[np.float64], NDArray[np.float64]]   # rotation (3, 3), translation (3,)
 
 _IK_DAMPING = 1e-4       # damped least squares: lambda^2
 _IK_TOLERANCE = 1e-10    # |log6| at which the iterations stop
 _IK_ACCEPT = 1e-5        # |log6| a solution may keep at the end (10 um / 10 urad)
+
+
+def cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Cross product of 3-vectors or of the rows of (n, 3) arrays, broadcast as numpy's.
+
+    numpy 2's np.cross costs about 150 us a call here (axis handling, error state), more than the
+    forward kinematics it serves on every joint state and every tick of the simulated F/T sensor.
+    """
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -47,6 +58,7 @@ class RobotModel:
         except (RuntimeError, ValueError) as exc:
             raise KinematicsError(f'robot_description: not a URDF Pinocchio can read: {exc}') from exc
         self._data = self._model.createData()
+        self._last: tuple[tuple[tuple[str, float], ...], NDArray[np.float64]] | None = None   # configuration memo
         self._joints: dict[str, _Joint] = {}
         for index in range(1, self._model.njoints):
             joint = self._model.joints[index]
@@ -81,7 +93,13 @@ class RobotModel:
         return joint
 
     def configuration(self, positions: Mapping[str, float]) -> NDArray[np.float64]:
-        """Pinocchio's configuration vector for joint positions by name (unknown names are ignored)."""
+        """Pinocchio's configuration vector for joint positions by name (unknown names are ignored).
+
+        The last one is remembered: one joint state is asked for several frames and the hand's mass.
+        """
+        key = tuple(positions.items())
+        if self._last is not None and self._last[0] == key:
+            return self._last[1].copy()
         q = pinocchio().neutral(self._model)
         for name, value in positions.items():
             joint = self._joints.get(name)
@@ -91,7 +109,9 @@ class RobotModel:
                 q[joint.idx_q], q[joint.idx_q + 1] = math.cos(value), math.sin(value)
             else:
                 q[joint.idx_q] = value
-        return np.asarray(q, dtype=np.float64)
+        q = np.asarray(q, dtype=np.float64)
+        self._last = key, q.copy()
+        return q
 
     def positions(self, q: NDArray[np.float64], names: Sequence[str],
                   near: Mapping[str, float] | None = None) -> dict[str, float]:
@@ -110,12 +130,18 @@ class RobotModel:
 
     def pose(self, positions: Mapping[str, float], frame: str) -> Pose:
         """Pose of `frame` in the root frame at the given joint positions."""
+        return self.poses(positions, (frame,))[0]
+
+    def poses(self, positions: Mapping[str, float], frames: Sequence[str]) -> list[Pose]:
+        """Poses of several frames in the root frame at the same joint positions (one forward kinematics pass)."""
         pin = pinocchio()
-        frame_id = self._frame(frame)
-        q = self.configuration(positions)
-        pin.framesForwardKinematics(self._model, self._data, q)
-        placement = self._data.oMf[frame_id]
-        return np.array(placement.rotation), np.array(placement.translation)
+        frame_ids = [self._frame(frame) for frame in frames]
+        pin.forwardKinematics(self._model, self._data, self.configuration(positions))
+        result = []
+        for frame_id in frame_ids:
+            placement = pin.updateFramePlacement(self._model, self._data, frame_id)
+            result.append((np.array(placement.rotation), np.array(placement.translation)))
+        return result
 
     def relative(self, positions: Mapping[str, float], frame: str, base: str) -> Pose:
         """Pose of `frame` in `base`."""
