@@ -26,4 +26,4 @@ arm_mover:
     timeout: 120.0                                  # [s, wall] a motion taking longer is given up
     feedback_period: 0.1                            # [s, wall] between feedback messages
     rest_time: 0.05                                 # [s] the arm still this long (robot time) before a motion is planned
-    rest_wait: 5.0                                  # [s, wall] at most this long; then planned from where it is
+    rest_wait: 5.0                                  # [s] at most this long (robot time); then planned from where it is

@@ -18,24 +18,29 @@ friction) keeps the push in the grasp: hand, part and lock yield elastically, an
 fights their relaxation with what its integral term has gathered. So every motion ends with a
 release: an empty trajectory holds the arm where it is, and `_RELEASE_HOLDS` more,
 `_RELEASE_PERIOD` of robot time apart, hold it where it has yielded to (each drops what the
-controller integrated; at most `rest_wait` wall seconds); only then is the result sent, with the
-positions felt there. Motion time is the robot's joint-state stamps, so a simulator running faster
-than real time is followed at its pace. A motion is planned from rest: the arm still converging on
-the previous target (within tolerance, but moving) would look like the new motion's start and run
-its clock before a late trajectory arrives, so a goal first waits until the arm has been still for
-`rest_time` (at most `rest_wait` wall seconds).
+controller integrated); only then is the result sent, with the positions felt there. Motion time is
+the robot's joint-state stamps, so a simulator running faster than real time is followed at its
+pace, and one that a busy machine slows down is waited for. A motion is planned from rest: the arm
+still converging on the previous target (within tolerance, but moving) would look like the new
+motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
+arm has been still for `rest_time` (at most `rest_wait` of robot time). These waits end on wall time
+only when the robot's joint states stop altogether (`timeout`).
+
+A goal that comes before the robot's joint states, its robot_description and the furniture joint
+states have been seen (the graph's explorer may start before this node has heard them on a busy
+machine) waits for them, at most `timeout` wall seconds.
 
 Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
-repeated or unknown joint, non-finite, no robot state yet), REJECTED_LIMITS (outside the limits or out
-of the arm's reach), REJECTED_BUSY, BLOCKED, REACHED, CANCELLED, TIMED_OUT (no outcome within
-`timeout` seconds of wall time).
+repeated or unknown joint, non-finite, no robot state within `timeout`), REJECTED_LIMITS (outside the
+limits or out of the arm's reach), REJECTED_BUSY, BLOCKED, REACHED, CANCELLED, TIMED_OUT (no outcome
+within `timeout` seconds of wall time).
 """
 
 from __future__ import annotations
 
 import math
 import threading
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration
@@ -93,7 +98,7 @@ PARAMETERS: dict[str, Spec] = {
     'timeout': Spec(120.0, 'wall seconds a motion may take before it is given up', positive),
     'feedback_period': Spec(0.1, 'wall seconds between feedback messages', positive, read_only=True),
     'rest_time': Spec(0.05, 'robot seconds the arm must be still (1e-4 rad) before a motion is planned', positive),
-    'rest_wait': Spec(5.0, 'wall seconds a goal waits for the arm to come to rest before it is planned anyway',
+    'rest_wait': Spec(5.0, 'robot seconds a goal waits for the arm to come to rest before it is planned anyway',
                       positive),
 }
 
@@ -130,7 +135,7 @@ class ArmMover(Node):
         self._robot: dict[str, float] | None = None
         self._robot_stamp = 0.0
         self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
-        self._rested = threading.Condition(self._lock)
+        self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
         self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
@@ -169,6 +174,7 @@ class ArmMover(Node):
             return
         with self._lock:
             self._sense, self._planner = sense, planner
+            self._sensed.notify_all()
 
     def _on_joint_state(self, message: JointState) -> None:
         """The robot's joints: where trajectories start from (and, the first time, the calibration)."""
@@ -192,7 +198,7 @@ class ArmMover(Node):
             arm = {name: robot[name] for name in self._arm if name in robot}
             if self._rest is None or any(abs(value - self._rest[1][name]) > _STARTED for name, value in arm.items()):
                 self._rest = (self._robot_stamp, arm)
-            self._rested.notify_all()
+            self._sensed.notify_all()
             motion = self._motion
             if motion is not None and motion.start is None and any(
                     abs(robot.get(name, value) - value) > _STARTED for name, value in motion.first.items()):
@@ -210,16 +216,20 @@ class ArmMover(Node):
             self._felt = sample.as_dict()
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
             self._note_ready()
+            self._sensed.notify_all()
             motion = self._motion
             if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
                     motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
                     is not ArmStatus.MOVING:
                 motion.done.set()
 
+    def _ready(self) -> bool:
+        """Robot joint states, robot_description and furniture joint states have been seen (call under the lock)."""
+        return self._robot is not None and self._planner is not None and set(self._felt) == set(self._chain.names)
+
     def _note_ready(self) -> None:
         """Say once that goals can be taken (a client may wait for this line); call under the lock."""
-        if self._announced or self._robot is None or self._planner is None or \
-                set(self._felt) != set(self._chain.names):
+        if self._announced or not self._ready():
             return
         self._announced = True
         self.get_logger().info('ready: robot joint states, robot_description and furniture joint states seen')
@@ -246,27 +256,37 @@ class ArmMover(Node):
                                                  f'[{lower:g}, {upper:g}]')
         if self._motion is not None:
             return _RESULT.REJECTED_BUSY, 'another motion is in progress'
-        if self._robot is None or self._planner is None or set(self._felt) != set(self._chain.names):
-            return _RESULT.REJECTED_INVALID, ('no robot joint state, robot_description and furniture joint state '
-                                              'seen yet')
         return None
+
+    def _wait_ready(self) -> tuple[int, str] | None:
+        """Wait (at most `timeout`) for the inputs a plan needs; the rejection if they did not come (under the lock)."""
+        if self._sensed.wait_for(lambda: self._stopping or self._ready(), self._param('timeout')) and self._ready():
+            return None
+        return _RESULT.REJECTED_INVALID, ('no robot joint state, robot_description and furniture joint state seen '
+                                          f"within {self._param('timeout'):g} s")
 
     def _at_rest(self) -> bool:
         """The arm has been still for rest_time of robot time (call under the lock)."""
         return self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
 
+    def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
+        """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).
+
+        False when that much robot time did not pass within `timeout` wall seconds (the robot's joint states
+        stopped), or on shutdown.
+        """
+        begin = self._robot_stamp
+        return self._sensed.wait_for(lambda: self._stopping or ready() or self._robot_stamp - begin >= seconds,
+                                     self._param('timeout')) and not self._stopping
+
     def _release(self) -> None:
         """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock)."""
         self._send(None)
-        if self._stopping:
-            return
-        deadline = time.monotonic() + self._param('rest_wait')
         for _ in range(_RELEASE_HOLDS):
-            sent = self._robot_stamp
-            if not self._rested.wait_for(lambda: self._stopping or self._robot_stamp - sent >= _RELEASE_PERIOD,
-                                         max(0.0, deadline - time.monotonic())) or self._stopping:
-                self.get_logger().warning('the arm was held but not released (no robot joint states, or shutting '
-                                          'down)', throttle_duration_sec=5.0)
+            if not self._wait_robot(_RELEASE_PERIOD):
+                if not self._stopping:
+                    self.get_logger().warning(f'the arm was held but not released (robot time did not advance '
+                                              f"{_RELEASE_PERIOD:g} s within {self._param('timeout'):g} s)")
                 return
             self._send(None)
 
@@ -292,12 +312,12 @@ class ArmMover(Node):
         names, positions = list(request.names), [float(v) for v in request.positions]
         done = threading.Event()
         with self._lock:
-            problem = self._check(names, positions)
+            problem = self._check(names, positions) or self._wait_ready()
             trajectory = None
             if problem is None:
-                if not self._rested.wait_for(self._at_rest, self._param('rest_wait')):
-                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s: "
-                                              'planning from where it is', throttle_duration_sec=5.0)
+                if not self._wait_robot(self._param('rest_wait'), self._at_rest) or not self._at_rest():
+                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
+                                              'robot time: planning from where it is', throttle_duration_sec=5.0)
                 problem = self._check(names, positions)      # the wait let other goals in
             if problem is None:
                 assert self._planner is not None and self._robot is not None
@@ -371,7 +391,7 @@ class ArmMover(Node):
         """Stop a motion in progress (Ctrl-C): hold the arm (no release) and let the goal's result be sent."""
         with self._lock:
             self._stopping = True
-            self._rested.notify_all()
+            self._sensed.notify_all()
             if self._motion is not None:
                 self._motion.watch.status = ArmStatus.TIMED_OUT
                 self._motion.watch.message = 'arm_mover is shutting down'
