@@ -170,6 +170,7 @@ class FeltStream:
         self._effort = np.zeros(len(sense.names))
         self.latest_wrench = -math.inf
         self.late = 0       # states released without the wrench samples of their period (the stream lagged)
+        self.unfelt = 0     # states whose period the wrench stream passed without a sample (lost on the way)
 
     def add_state(self, stamp: float, header: Any, robot: dict[str, float], arrived: float) -> float:
         """Take a robot joint state (positions by name) that arrived at `arrived`; the fit residual.
@@ -222,6 +223,8 @@ class FeltStream:
                 rows.append(row)
             if state.stamp > self.latest_wrench:
                 self.late += 1
+            elif not rows and self._emitted is not None:
+                self.unfelt += 1
             if rows:
                 table = np.array(rows)
                 self._effort = state.projector.efforts(table[:, 1:4], table[:, 4:7]).mean(axis=0)
@@ -333,7 +336,7 @@ class ProprioceptionNode(Node):
         """Publish the states whose wrench samples are in."""
         if self._stream is None:
             return
-        late = self._stream.late
+        late, unfelt = self._stream.late, self._stream.unfelt
         for felt in self._stream.ready(time.monotonic(), self._wait):
             state = JointState()
             state.header.stamp = felt.header.stamp
@@ -346,6 +349,9 @@ class ProprioceptionNode(Node):
         if self._stream.late > late:
             self._warn(f'{self._stream.late} furniture states so far published without the wrench samples of '
                        f'their period (the F/T stream lags more than {self._wait:g} s): their effort is repeated')
+        if self._stream.unfelt > unfelt:
+            self._warn(f'{self._stream.unfelt} furniture states so far had no wrench sample in their period although '
+                       'the F/T stream had passed it (samples lost before this node): their effort is repeated')
 
 
 def main(args: list[str] | None = None) -> int:

@@ -79,8 +79,21 @@ def test_states_lagging_seconds_behind_the_wrench_stream_get_the_same_efforts() 
         lagging.add_state(stamp, None, robot, 0.0)
         second += lagging.ready(0.0, 10.0)
     assert states[-1][0] - states[0][0] > 3.0
-    assert len(first) == len(second) == len(states) and lagging.late == 0
+    assert len(first) == len(second) == len(states) and lagging.late == lagging.unfelt == 0
     np.testing.assert_allclose([f.effort for f in first[2:]], [f.effort for f in second[2:]])
+    sim.close()
+
+
+def test_states_whose_wrench_samples_were_lost_are_counted() -> None:
+    sim, states, wrench = _record(4)
+    stream = _stream(sim)
+    for t, w in wrench[:100] + wrench[150:]:                    # 50 ms of samples never arrived
+        stream.add_wrench(t, w[:3], w[3:])
+    released = []
+    for stamp, robot in states:
+        stream.add_state(stamp, None, robot, 0.0)
+        released += stream.ready(0.0, 10.0)
+    assert len(released) == len(states) and stream.late == 0 and stream.unfelt == 5
     sim.close()
 
 
