@@ -35,9 +35,12 @@ $(VENV)/.jointdep-installed: requirements.txt | python-check
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
 	@touch $@
 
+# MAKEFLAGS with -j: colcon then leaves out its `-l <cores>`, under which make starts no second compile job while
+# the load average exceeds the core count (on a busy machine the messages built one file at a time, 2-9 min)
 install/.jointdep-built: $(VENV)/.jointdep-installed $(SOURCES)
 	source $(VENV)/bin/activate && \
 	  export AMENT_PREFIX_PATH=$$VIRTUAL_ENV CMAKE_PREFIX_PATH=$$VIRTUAL_ENV && \
+	  export MAKEFLAGS="-j$$(nproc)" && \
 	  flock .colcon.lock colcon --log-base log build --symlink-install --base-paths $(PACKAGES) \
 	    --build-base build --install-base install \
 	    --cmake-args -DPython3_EXECUTABLE=$$VIRTUAL_ENV/bin/python -DBUILD_TESTING=OFF
