@@ -28,7 +28,10 @@ only when the robot's joint states stop altogether (`timeout`).
 
 A goal that comes before the robot's joint states, its robot_description and the furniture joint
 states have been seen (the graph's explorer may start before this node has heard them on a busy
-machine) waits for them, at most `timeout` wall seconds.
+machine) waits for them, at most `timeout` wall seconds. A goal that comes while the previous one is
+ending (its outcome decided or its cancel asked for, the arm being released: an explorer that gave
+up on a motion sends its next goal at once) waits for it, at most `rest_wait` of robot time, rather
+than being refused as busy.
 
 Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
 repeated or unknown joint, non-finite, no robot state within `timeout`), REJECTED_LIMITS (outside the
@@ -114,7 +117,14 @@ class _Motion:
     watch: MotionWatch
     first: dict[str, float]
     done: threading.Event
+    handle: ServerGoalHandle
     start: float | None = None
+    ending: bool = False       # the goal's loop is over: the arm is being released
+
+    @property
+    def over(self) -> bool:
+        """Whether the motion is ending: its outcome decided, its cancel asked for, or its arm being released."""
+        return self.ending or self.done.is_set() or self.handle.is_cancel_requested
 
 
 class ArmMover(Node):
@@ -312,6 +322,8 @@ class ArmMover(Node):
         names, positions = list(request.names), [float(v) for v in request.positions]
         done = threading.Event()
         with self._lock:
+            if self._motion is not None and self._motion.over:     # the goal before is ending: wait for it
+                self._wait_robot(self._param('rest_wait'), lambda: self._motion is None)
             problem = self._check(names, positions) or self._wait_ready()
             trajectory = None
             if problem is None:
@@ -337,7 +349,7 @@ class ArmMover(Node):
                                     settle_time=self._param('settle_time'), block_time=self._param('block_time'))
                 first = dict(zip(trajectory.joints, trajectory.positions[0].tolist()))
                 still = bool(abs(trajectory.positions[-1] - trajectory.positions[0]).max() < _STARTED)
-                self._motion = _Motion(watch, first, done, self._robot_stamp if still else None)
+                self._motion = _Motion(watch, first, done, handle, self._robot_stamp if still else None)
                 self._send(trajectory)
             felt = dict(self._felt)
         if problem is not None:
@@ -363,9 +375,12 @@ class ArmMover(Node):
                 handle.publish_feedback(MoveJoints.Feedback(current=current))
         finally:
             with self._lock:
-                motion = self._motion               # still set while releasing: other goals are busy
+                motion = self._motion               # still set while releasing: other goals wait
+                if motion is not None:
+                    motion.ending = True
                 self._release()
                 self._motion = None
+                self._sensed.notify_all()
                 felt = dict(self._felt)
         watch = motion.watch if motion is not None else None
         achieved = [felt.get(n, math.nan) for n in names]
