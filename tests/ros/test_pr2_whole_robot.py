@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +28,6 @@ FELT = '/furniture/joint_states'
 GRAPH = {'fake_pr2', 'proprioception_node', 'arm_mover', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node'}
 EXPLORE_RATE = 5        # x real time asked of fake_pr2 (a pull on the locked drawer is stopped by its controller)
 PULL_FORCE = 150.0      # N: most felt on the locked drawer (the controller's path tolerance trips at about 110 N)
-OPEN_BUG = ('whole-PR2 exploration over DDS: 6 of 8 seeds reach drawer <- key >= 0.9; under load a pull of the '
-            'unlocked drawer was once reported BLOCKED and runs exceeded 360 s (set JOINTDEP_OPEN_BUGS=1 to run)')
 
 
 def _exe(package: str, name: str) -> str:
@@ -102,6 +99,12 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
             assert result.reached
             for (name, target), achieved in zip(targets.items(), result.achieved):
                 assert abs(achieved - target) <= (1e-3 if name == 'drawer' else math.radians(0.5))
+    # a goal sent as soon as the one before is cancelled waits for that one's release: carried out, not refused busy
+    cancelled = probe.wait_future(client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[2.0])), 10.0)
+    probe.wait_future(cancelled.cancel_goal_async(), 10.0)
+    after = _move(probe, client, {'key': 2.5})
+    assert after.outcome == RESULT.REACHED, after.message
+    assert probe.wait_future(cancelled.get_result_async(), 90.0).result.outcome in (RESULT.CANCELLED, RESULT.REACHED)
     assert _move(probe, client, {'lid': 0.1}).outcome == RESULT.REJECTED_INVALID
     assert _move(probe, client, {'key': 4.0}).outcome == RESULT.REJECTED_LIMITS
     # every felt state up to the last one has its truth sample (both streams are read in full, however late)
@@ -121,7 +124,6 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     del keep
 
 
-@pytest.mark.skipif(not os.environ.get('JOINTDEP_OPEN_BUGS'), reason=OPEN_BUG)
 @pytest.mark.timeout(420)
 def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_reads_the_truth(
         processes: ProcessGroup, ros_probe: RosProbe, tmp_path: Path) -> None:
