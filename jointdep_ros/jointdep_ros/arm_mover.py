@@ -108,7 +108,7 @@ PARAMETERS: dict[str, Spec] = {
 
 @dataclass
 class _Motion:
-    """The motion underway: its watch, where the arm starts, the robot stamp it was seen to start, its end event.
+    """The motion underway: its watch, where the arm starts, its end event, its goal, the robot stamp it started.
 
     Time runs from the first robot joint state in which the arm has left its start (a trajectory may
     reach the controller late on a busy machine; only then does the motion's clock start).
