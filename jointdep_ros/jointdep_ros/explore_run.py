@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from jointdep_core.observation_log import read_observation_log
-from jointdep_core.observations import FAILED_MOTION, SWEEP
+from jointdep_core.observations import FAILED_MOTION, SWEEP, Observation
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
-from jointdep_ros.conversions import belief_from_msg
+from jointdep_ros.conversions import belief_from_msg, observation_to_msg
 from jointdep_ros.errors import ExploreError
 from jointdep_ros.robots import Robot, robot_nodes, wiring
 from jointdep_sim.ticks import QUIET_IDLE_RATE
@@ -75,11 +75,16 @@ def _seconds(stamp: Any) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
+def _key(observation: LockingObservation | Observation) -> tuple[int, str, str, bool]:
+    """What tells one observation of an exploration from another (a republished one has the same key)."""
+    return observation.step, observation.joint, observation.source, observation.locked
+
+
 def _top(belief: dict[str, float]) -> tuple[str, float]:
     return max(belief.items(), key=lambda item: item[1])
 
 
-class _Monitor(PrivateNode):
+class ExploreMonitor(PrivateNode):
     """A node in this process that records actions, observations and beliefs (all latched or deep)."""
 
     def __init__(self, namespace: str) -> None:
@@ -100,7 +105,7 @@ class _Monitor(PrivateNode):
                                       lambda m: self.segments.__setitem__(m.joint, m), state_qos(64))
         self.segments: dict[str, JointSegmentation] = {}
         self._keys: set[tuple[int, str, str, bool]] = set()
-        self.arrivals: list[float] = []
+        self.arrivals: list[float | None] = []     # monotonic arrival of each observation; None: taken from the log
 
     @property
     def base(self) -> int:
@@ -123,11 +128,27 @@ class _Monitor(PrivateNode):
 
     def _on_observation(self, msg: LockingObservation) -> None:
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
-        key = (msg.step, msg.joint, msg.source, msg.locked)
+        key = _key(msg)
         if key not in self._keys:
             self._keys.add(key)
             self.observations.append(msg)
             self.arrivals.append(time.monotonic())
+
+    def complete_from(self, logged: Sequence[Observation]) -> list[Observation]:
+        """Make this run's observations belief_node's, in its log's order; return those taken from the log.
+
+        A publisher that dies (a killed maxce_node) may have delivered its last observation to belief_node but
+        not to this reader, and the restarted one does not publish again what belief_node holds.
+        """
+        received = {_key(m): (m, t) for m, t in zip(self.observations, self.arrivals)}
+        run = logged[self.base:]
+        taken = [o for o in run if _key(o) not in received]
+        if taken:
+            pairs = [received.get(_key(o), (observation_to_msg(o), None)) for o in run]
+            self.observations = [m for m, _ in pairs]
+            self.arrivals = [t for _, t in pairs]
+            self._keys = {_key(o) for o in run}
+        return taken
 
 
 class Exploration:
@@ -139,7 +160,7 @@ class Exploration:
         self.out = out
         self.truth = world.truth_labels()
         self.graph = ProcessGroup(settings.run_dir)
-        self._monitor: _Monitor | None = None
+        self._monitor: ExploreMonitor | None = None
         self._printed = 0
         self.restarts: list[dict[str, Any]] = []
         self._started = time.monotonic()
@@ -187,7 +208,7 @@ class Exploration:
         journal = motion_journal(self.settings.log)
         if journal.exists() and not (self.settings.log.exists() and self.settings.log.stat().st_size > 0):
             journal.unlink()            # the profile of an exploration whose log is gone: not this one's
-        self._monitor = _Monitor(self.settings.namespace)
+        self._monitor = ExploreMonitor(self.settings.namespace)
         self._started = time.monotonic()
         try:
             maxce = self._start_graph()
@@ -210,27 +231,34 @@ class Exploration:
             self.graph.stop_all(timeout=10.0)
 
     def _await_final_belief(self) -> None:
-        """Spin until the monitor holds every logged observation and a belief of them all (at most FINAL_WAIT).
+        """Spin until the latest belief holds every logged observation (at most FINAL_WAIT), then take the log's
+        observations this monitor never received.
 
         belief_node logs an observation before it publishes the belief that holds it, so the log says how many
         the final belief must hold; on a slow link the last ones may still be on their way when maxce_node ends.
         """
         monitor = self._monitor
         assert monitor is not None
-        logged = len(read_observation_log(self.settings.log).observations) if self.settings.log.exists() else 0
+        logged = read_observation_log(self.settings.log).observations if self.settings.log.exists() else ()
 
         def caught_up() -> bool:
-            latest = monitor.latest
-            return (latest is not None and latest.observations >= logged
-                    and (monitor.reset_seen or monitor.base + len(monitor.observations) >= logged))
+            return monitor.latest is not None and monitor.latest.observations >= len(logged)
 
         end = time.monotonic() + FINAL_WAIT
         while not caught_up() and time.monotonic() < end:
             monitor.spin(0.1)
         if not caught_up():
             held = monitor.latest.observations if monitor.latest is not None else 0
-            self.out.write(f'warning    the last belief received holds {held} of the {logged} observations in '
+            self.out.write(f'warning    the last belief received holds {held} of the {len(logged)} observations in '
                            f'{self.settings.log}: the record ends there\n')
+            self.out.flush()
+        if monitor.reset_seen:
+            return
+        taken = monitor.complete_from(logged)
+        if taken:
+            steps = ', '.join(str(o.step) for o in taken)
+            self.out.write(f'note       {len(taken)} observation(s) (step {steps}) reached belief_node but not this '
+                           f'monitor: taken from {self.settings.log}\n')
             self.out.flush()
 
     def _check_children(self, maxce: Child) -> Child:
@@ -360,7 +388,7 @@ class Exploration:
                 'locked': observation.locked, 'failed_motion': failed.get(observation.step),
                 'belief': belief, 'entropy_sum': belief_msg.entropy_sum,
                 'correct': count_correct(belief, truth)}
-            if action is not None:
+            if action is not None and monitor.arrivals[index] is not None:
                 entry['latency_s'] = _seconds(observation.header.stamp) - _seconds(action.header.stamp)
                 latencies.append(entry['latency_s'])
             steps.append(entry)
@@ -399,8 +427,11 @@ class Exploration:
     def _real_time_factor(self) -> float | None:
         """Simulated seconds per wall second from the first to the last observation (stamps vs arrivals)."""
         monitor = self._monitor
-        if monitor is None or len(monitor.observations) < 2:
+        if monitor is None:
             return None
-        simulated = _seconds(monitor.observations[-1].header.stamp) - _seconds(monitor.observations[0].header.stamp)
-        wall = monitor.arrivals[-1] - monitor.arrivals[0]
-        return simulated / wall if wall > 0 else None
+        received = [(_seconds(m.header.stamp), t)
+                    for m, t in zip(monitor.observations, monitor.arrivals) if t is not None]
+        if len(received) < 2:
+            return None
+        wall = received[-1][1] - received[0][1]
+        return (received[-1][0] - received[0][0]) / wall if wall > 0 else None
