@@ -110,15 +110,14 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
     assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.BLOCKED
     assert result.achieved[0] == pytest.approx(0.2, abs=2e-3)
 
-    first = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0])), 10.0)
+    # a slow motion (3 rad at 0.05 rad/s: 60 s of simulated time), seen moving: a second goal is refused as busy,
+    # and a cancel stops the first where it is
+    moving: list[Any] = []
+    handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0], max_velocity=0.05),
+                                                     feedback_callback=moving.append), 10.0)
+    assert handle.accepted and probe.spin_until(lambda: bool(moving), 30.0)
     status, result = _move(probe, mover, ['key'], [1.0])
     assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.REJECTED_BUSY
-    assert probe.wait_future(first.get_result_async(), 30.0).result.outcome == MoveJoints.Result.REACHED
-
-    moving: list[Any] = []
-    handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[0.0]),
-                                                     feedback_callback=moving.append), 10.0)
-    assert probe.spin_until(lambda: bool(moving), 30.0)      # the key is on its way back
     probe.wait_future(handle.cancel_goal_async(), 10.0)
     answer = probe.wait_future(handle.get_result_async(), 10.0)
     assert answer.status == GoalStatus.STATUS_CANCELED and not answer.result.reached
