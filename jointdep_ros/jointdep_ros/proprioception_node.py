@@ -9,7 +9,8 @@ kinematics, Pinocchio), their velocities (differences of consecutive positions) 
 each joint and averaged). They are published as one sensor_msgs/JointState with the robot's stamp
 on `furniture_joint_states_topic`; run cpd_node with `force_mode: effort` on it. The two input
 streams arrive independently (a 1 kHz stream may lag behind): a state waits until the wrench stream
-has passed its stamp, or `catch_up_time` of wall time, before it is published (`FeltStream`).
+has passed its stamp before it is published (`FeltStream`), or, when no F/T sample at all has come
+for `catch_up_time` of wall time (a stalled or dead sensor), is published with the last effort.
 
 Calibration: the first robot joint state after the URDF places the furniture, which is then at
 `calibration` (default: every joint at its lower limit, where the world file puts the grasp).
@@ -121,8 +122,8 @@ PARAMETERS: dict[str, Spec] = {
                        non_empty, read_only=True),
     'calibration': Spec('', 'furniture positions at the first robot joint state, "name=value, ..." ("": the '
                         'lower limits)', _calibration, read_only=True),
-    'catch_up_time': Spec(3.0, 'wall seconds a state waits for the wrench samples of its period', positive,
-                          read_only=True),
+    'catch_up_time': Spec(3.0, 'wall seconds without any F/T sample after which a state is published without '
+                          'the samples of its period', positive, read_only=True),
 }
 
 
@@ -169,6 +170,7 @@ class FeltStream:
         self._emitted: float | None = None
         self._effort = np.zeros(len(sense.names))
         self.latest_wrench = -math.inf
+        self.heard = -math.inf   # when an F/T sample was last taken [s, the clock of `ready`'s `now`]
         self.late = 0       # states released without the wrench samples of their period (the stream lagged)
         self.unfelt = 0     # states whose period the wrench stream passed without a sample (lost on the way)
 
@@ -201,7 +203,8 @@ class FeltStream:
         return bool(self._pending) and self._pending[0].stamp <= self.latest_wrench
 
     def ready(self, now: float, wait: float) -> list[FeltState]:
-        """States whose wrench samples have all come (or that waited `wait` seconds by `now`), in order.
+        """States whose wrench samples have all come, in order; and those that waited `wait` seconds by `now`
+        during which no F/T sample came at all (`heard`: a wrench stream that lags behind is waited for).
 
         A state's effort is the mean projection of the samples since the previous state; without any,
         the previous effort is repeated.
@@ -209,7 +212,7 @@ class FeltStream:
         out = []
         while self._pending:
             state = self._pending[0]
-            if state.stamp > self.latest_wrench and now - state.arrived < wait:
+            if state.stamp > self.latest_wrench and now - max(state.arrived, self.heard) < wait:
                 break
             self._pending.popleft()
             since = self._emitted if self._emitted is not None else state.stamp - 0.01
@@ -294,6 +297,8 @@ class ProprioceptionNode(Node):
             if taken is None:
                 break
             self._take_wrench(taken[0])
+        if self._stream is not None:
+            self._stream.heard = time.monotonic()
         if self._stream is not None and self._stream.waiting:
             self._flush()
 
@@ -348,7 +353,7 @@ class ProprioceptionNode(Node):
             self.published += 1
         if self._stream.late > late:
             self._warn(f'{self._stream.late} furniture states so far published without the wrench samples of '
-                       f'their period (the F/T stream lags more than {self._wait:g} s): their effort is repeated')
+                       f'their period (no F/T sample for {self._wait:g} s): their effort is repeated')
         if self._stream.unfelt > unfelt:
             self._warn(f'{self._stream.unfelt} furniture states so far had no wrench sample in their period although '
                        'the F/T stream had passed it (samples lost before this node): their effort is repeated')

@@ -107,6 +107,22 @@ def test_a_state_without_its_wrench_is_released_after_the_wait_with_the_last_eff
     sim.close()
 
 
+def test_a_state_waits_for_a_wrench_stream_that_is_behind_but_alive() -> None:
+    sim, states, wrench = _record(5)
+    stream = _stream(sim)
+    stream.add_state(states[20][0], None, states[20][1], arrived=100.0)
+    for t, w in wrench[:100]:                                   # samples keep coming, up to 0.1 s before the state
+        stream.add_wrench(t, w[:3], w[3:])
+    stream.heard = 104.5
+    assert stream.ready(105.0, 1.0) == []                       # 5 s after it came: still waited for
+    for t, w in wrench[100:210]:
+        stream.add_wrench(t, w[:3], w[3:])
+    stream.heard = 105.1
+    released = stream.ready(105.1, 1.0)
+    assert len(released) == 1 and stream.late == 0 and np.any(released[0].effort != 0.0)
+    sim.close()
+
+
 def test_calibration_text_is_checked_against_the_world() -> None:
     world = load_world('pr2_cabinet')
     assert parse_calibration('', world) == {}
