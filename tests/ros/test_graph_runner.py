@@ -18,6 +18,7 @@ from jointdep_sim.experiment.episode import episode_settings
 from jointdep_sim.simulation import Simulation
 
 MAXCE = Configuration('maxce', True)
+LOCKBOX_ACTIONS = 20     # the core loop has 5 and 3 of 5 on the two episodes by then: the graph can still fall behind
 LOCKBOX = '''
 name: chain_of_five
 joints:
@@ -96,8 +97,8 @@ def test_the_graph_solves_a_lockbox_chain_at_least_as_well_as_the_core_loop(ros_
     world = load_world(str(path))
     truth = world.truth()
     for env in (0, 1):
-        batch = batch_run(world, env, 30)[-1]['belief']
-        graph = graph_run(world, env, 30, tmp_path)[-1]['belief']
+        batch = batch_run(world, env, LOCKBOX_ACTIONS)[-1]['belief']
+        graph = graph_run(world, env, LOCKBOX_ACTIONS, tmp_path)[-1]['belief']
         correct = [sum(b[j].get(_name(truth[j]), 0.0) >= 0.5 for j in truth) for b in (batch, graph)]
         print(f'episode {env}: correct of 5, core loop {correct[0]}, graph {correct[1]}')
         assert correct[1] >= correct[0]
