@@ -39,16 +39,24 @@ def _stream(sim: Pr2World) -> FeltStream:
     return FeltStream(Proprioception(RobotModel(sim.robot_description), FurnitureChain(sim.world)), {})
 
 
-def test_states_wait_for_a_lagging_wrench_stream_and_get_the_same_efforts() -> None:
-    sim, states, wrench = _record(1)
-    in_order, lagging = _stream(sim), _stream(sim)
-    first: list = []
-    second: list = []
+def _in_order(sim: Pr2World, states: list, wrench: list) -> list:
+    """The felt states of a stream whose F/T samples of each period arrive just before its joint state."""
+    stream = _stream(sim)
+    felt: list = []
     for k, (stamp, robot) in enumerate(states):
         for t, w in wrench[max(0, 10 * k - 10):10 * k]:
-            in_order.add_wrench(t, w[:3], w[3:])
-        in_order.add_state(stamp, None, robot, 0.0)
-        first += in_order.ready(0.0, 10.0)
+            stream.add_wrench(t, w[:3], w[3:])
+        stream.add_state(stamp, None, robot, 0.0)
+        felt += stream.ready(0.0, 10.0)
+    return felt
+
+
+def test_states_wait_for_a_lagging_wrench_stream_and_get_the_same_efforts() -> None:
+    sim, states, wrench = _record(1)
+    lagging = _stream(sim)
+    first = _in_order(sim, states, wrench)
+    second: list = []
+    for k, (stamp, robot) in enumerate(states):
         lagging.add_state(stamp, None, robot, 0.0)             # the wrench stream is 0.3 s behind
         for t, w in wrench[max(0, 10 * k - 310):max(0, 10 * k - 300)]:
             lagging.add_wrench(t, w[:3], w[3:])
@@ -65,14 +73,9 @@ def test_states_wait_for_a_lagging_wrench_stream_and_get_the_same_efforts() -> N
 
 def test_states_lagging_seconds_behind_the_wrench_stream_get_the_same_efforts() -> None:
     sim, states, wrench = _record(3, speed=0.5)
-    in_order, lagging = _stream(sim), _stream(sim)
-    first: list = []
+    lagging = _stream(sim)
+    first = _in_order(sim, states, wrench)
     second: list = []
-    for k, (stamp, robot) in enumerate(states):
-        for t, w in wrench[max(0, 10 * k - 10):10 * k]:
-            in_order.add_wrench(t, w[:3], w[3:])
-        in_order.add_state(stamp, None, robot, 0.0)
-        first += in_order.ready(0.0, 10.0)
     for t, w in wrench:                                         # a starved reader drains the F/T queue first:
         lagging.add_wrench(t, w[:3], w[3:])                     # the states come 3 s of robot time behind
     for stamp, robot in states:
