@@ -48,16 +48,22 @@ def find_executable(package: str, executable: str) -> Path:
     return Path(prefix) / 'lib' / package / executable
 
 
+def _yaml_scalar(value: Any) -> str:
+    """One parameter value as rcl reads it: strings single-quoted, so that an id such as '907258334e52' or a
+    path such as 'true' stays a string instead of turning into a number or a boolean."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
 def ros_arguments(parameters: Mapping[str, Any], remaps: Mapping[str, str] | None = None) -> list[str]:
-    """`--ros-args -p name:=value ... -r from:=to ...` (booleans as true/false, lists in YAML form)."""
+    """`--ros-args -p name:=value ... -r from:=to ...`, every value in YAML form (strings quoted, lists in brackets)."""
     args = ['--ros-args']
     for name, value in parameters.items():
-        if isinstance(value, bool):
-            text = 'true' if value else 'false'
-        elif isinstance(value, (list, tuple)):
-            text = '[' + ', '.join(str(v) for v in value) + ']'
-        else:
-            text = str(value)
+        text = ('[' + ', '.join(_yaml_scalar(v) for v in value) + ']' if isinstance(value, (list, tuple))
+                else _yaml_scalar(value))
         args += ['-p', f'{name}:={text}']
     for source, target in (remaps or {}).items():
         args += ['-r', f'{source}:={target}']

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from jointdep_node.processes import ros_arguments
 from jointdep_ros.cli import run
 
 
@@ -55,6 +56,6 @@ def main(args: argparse.Namespace) -> int:
     extra = [a for a in args.ros_args if a != '--']
     if '--ros-args' not in extra:
         extra = ['--ros-args', *extra]
+    parameters = {'backend': args.backend} | ({'world': args.world} if args.world else {})
     return run.main(argparse.Namespace(package='jointdep_ros', executable='oracle_node',
-                                       argv=[*extra, '-p', f'backend:={args.backend}',
-                                             *(['-p', f'world:={args.world}'] if args.world else [])]))
+                                       argv=[*extra, *ros_arguments(parameters)]))
