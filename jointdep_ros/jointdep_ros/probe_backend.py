@@ -11,7 +11,8 @@ joint states), never by polling the executor, whose other threads keep serving j
 are the joint states' stamps (the robot's, simulated with fake_pr2); the steady clock only bounds
 the waits. The guard cancels the push the moment the force along the joint reaches the limit while
 the joint has not given. After a motion's result the probe waits until it has seen the joint states
-up to that moment (a subscriber may lag behind a fast simulation).
+up to that moment (a subscriber may lag behind a fast simulation). The goals leave from the probe thread
+while other executor threads read their responses, hence jointdep_node's ThreadSafeActionClient.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from action_msgs.msg import GoalStatus
-from rclpy.action import ActionClient
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -34,6 +34,7 @@ from jointdep_core.probe import (Felt, ProbeDecision, ProbeFailure, ProbeFailure
                                  Return, Settle, Settled, Stillness, plan_probe, probe_program)
 from jointdep_core.world_types import World
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.action_client import ThreadSafeActionClient
 from jointdep_ros.validation import JointStateSample
 
 __all__ = ['ProbeBackend', 'probe_qos']
@@ -78,7 +79,7 @@ class ProbeBackend:
         self.settings = settings
         self.timeout = timeout
         self._stopping = stopping
-        self._client = ActionClient(node, MoveJoints, move_action, callback_group=group)
+        self._client = ThreadSafeActionClient(node, MoveJoints, move_action, callback_group=group)
         self.move_name = node.resolve_topic_name(move_action)
         self._lock = threading.Lock()
         self._latest: JointStateSample | None = None
@@ -122,8 +123,9 @@ class ProbeBackend:
             return self._latest.stamp if self._latest is not None else -math.inf
 
     def _now(self) -> float:
-        """ROS time [s]: the robot's /clock with use_sim_time, the time base of the joint states' stamps."""
-        return self.node.get_clock().now().nanoseconds * 1e-9
+        """The robot's time [s]: ROS time (its /clock with use_sim_time), never behind the latest joint state's
+        stamp: before the first /clock message ROS time is 0, and a push timed from 0 would time out at once."""
+        return max(self.node.get_clock().now().nanoseconds * 1e-9, self._stamp())
 
     # --- one probe -------------------------------------------------------------------------------
     def probe(self, joint: str) -> ProbeDecision | ProbeFailure:
