@@ -10,7 +10,7 @@ from support import wait_until
 
 SEEDS = (1, 2)       # two seeds only: each run takes about half a minute on two cores
 ACTIONS = 30
-RATE = 4             # simulated seconds per wall second, as test_faults
+RATE = 10            # simulated seconds per wall second, as the graph runner (GRAPH_RATE)
 
 
 def test_maxce_with_change_points_classifies_most_joints_of_random_environments(processes, tmp_path: Path) -> None:
