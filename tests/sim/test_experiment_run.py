@@ -95,8 +95,9 @@ def test_same_seeds_give_identical_episodes_whatever_the_jobs(small_run: Path, t
     again = tmp_path / 'again'
     run_experiment(out=again, envs=[1], configurations=CONFIGURATIONS[:2], seed=0, actions=ACTIONS, jobs=1,
                    figure=False)
+    chosen = {(c.strategy, c.cpd) for c in CONFIGURATIONS[:2]}
     first = [line for line in _lines(small_run / 'episodes.jsonl')
-             if line['env'] == 1 and (line['strategy'], line['cpd']) in {(c.strategy, c.cpd) for c in CONFIGURATIONS[:2]}]
+             if line['env'] == 1 and (line['strategy'], line['cpd']) in chosen]
     assert len(first) == 2 * (ACTIONS + 1)
     assert _lines(again / 'episodes.jsonl') == first
 
