@@ -80,15 +80,16 @@ def test_batch_and_graph_runners_take_the_same_first_action_and_agree_on_the_bel
 
 
 @pytest.mark.parametrize(('world_source', 'actions'), [('pr2_cabinet', 6), ('random_1', 6)])
-def test_the_same_graph_run_twice_gives_the_same_actions_and_belief(ros_env, tmp_path: Path, world_source: str,
-                                                                  actions: int) -> None:
+def test_the_same_graph_run_three_times_gives_the_same_actions_and_belief(ros_env, tmp_path: Path,
+                                                                          world_source: str, actions: int) -> None:
     world = random_environment(1) if world_source == 'random_1' else load_world(world_source)
-    first, second = (graph_run(world, 1, actions, tmp_path) for _ in range(2))
-    assert len(first) == actions
-    assert [s['query'] for s in second] == [s['query'] for s in first]
-    for step, reference in zip(second, first):
-        assert step['positions'] == pytest.approx(reference['positions'], abs=1e-9)
-    assert gap(second[-1]['belief'], first[-1]['belief']) <= 1e-9
+    runs = [graph_run(world, 1, actions, tmp_path) for _ in range(3)]
+    assert len(runs[0]) == actions
+    for run in runs[1:]:
+        assert [s['query'] for s in run] == [s['query'] for s in runs[0]]
+        for step, first in zip(run, runs[0]):
+            assert step['positions'] == pytest.approx(first['positions'], abs=1e-9)
+        assert gap(run[-1]['belief'], runs[0][-1]['belief']) <= 1e-9
 
 
 def test_the_graph_solves_a_lockbox_chain_at_least_as_well_as_the_core_loop(ros_env, tmp_path: Path) -> None:
