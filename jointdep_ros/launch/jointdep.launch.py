@@ -19,6 +19,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 from jointdep_ros.robots import ROBOT_NODES, Robot, wiring, wiring_choices
@@ -26,9 +27,16 @@ from jointdep_ros.robots import ROBOT_NODES, Robot, wiring, wiring_choices
 RESPAWN_DELAY = 1.0   # [s] before a node that died is started again (respawn:=true)
 
 
-def _wired(executable: str, robot: LaunchConfiguration) -> dict[str, PythonExpression]:
+def _text(value: LaunchConfiguration | PythonExpression) -> ParameterValue:
+    """A string parameter from a substitution, kept as text: launch_ros reads a substitution's result as YAML, so a
+    world file named `on` would arrive as a boolean. (Digits with an `e`, such as 907258334e52, still reach rcl
+    as a double through launch's parameter file, ros2/ros2cli#862: `jointdep explore` makes ids that start `x`.)"""
+    return ParameterValue(value, value_type=str)
+
+
+def _wired(executable: str, robot: LaunchConfiguration) -> dict[str, ParameterValue]:
     """The parameters that wire `executable` to the robot chosen by `robot:=` (jointdep_ros.robots.WIRING)."""
-    return {name: PythonExpression([repr(choices), "['", robot, "']"])
+    return {name: _text(PythonExpression([repr(choices), "['", robot, "']"]))
             for name, choices in wiring_choices(executable).items()}
 
 
@@ -41,7 +49,7 @@ def _robot_needs(executable: str, robot: LaunchConfiguration) -> IfCondition:
 def generate_launch_description() -> LaunchDescription:
     """fake_pr2 or human_mover (robot pr2: proprioception_node, arm_mover), cpd/belief/oracle/maxce_node."""
     config = PathJoinSubstitution([FindPackageShare('jointdep_ros'), 'config'])
-    world = LaunchConfiguration('world')
+    world = _text(LaunchConfiguration('world'))
     sim = LaunchConfiguration('sim')
     robot = LaunchConfiguration('robot')
     use_changepoints = LaunchConfiguration('use_changepoints')
@@ -87,15 +95,16 @@ def generate_launch_description() -> LaunchDescription:
                          _wired('cpd_node', robot), {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='belief_node',
              parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
-                         {'world': world, 'log': LaunchConfiguration('log'), 'use_changepoints': use_changepoints,
-                          'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
+                         {'world': world, 'log': _text(LaunchConfiguration('log')),
+                          'use_changepoints': use_changepoints,
+                          'exploration': _text(LaunchConfiguration('exploration'))}, {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='oracle_node', prefix=terminal,
              parameters=[PathJoinSubstitution([config, 'oracle_node.yaml']), _wired('oracle_node', robot),
-                         {'backend': LaunchConfiguration('oracle'), 'world': world}, {'use_sim_time': sim}]),
+                         {'backend': _text(LaunchConfiguration('oracle')), 'world': world}, {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='maxce_node',
              parameters=[PathJoinSubstitution([config, 'maxce_node.yaml']), _wired('maxce_node', robot),
-                         {'world': world, 'strategy': LaunchConfiguration('strategy'),
+                         {'world': world, 'strategy': _text(LaunchConfiguration('strategy')),
                           'max_actions': LaunchConfiguration('actions'), 'seed': LaunchConfiguration('seed'),
-                          'move_action': move_action, 'source': LaunchConfiguration('oracle'),
-                          'exploration': LaunchConfiguration('exploration')}, {'use_sim_time': sim}]),
+                          'move_action': _text(move_action), 'source': _text(LaunchConfiguration('oracle')),
+                          'exploration': _text(LaunchConfiguration('exploration'))}, {'use_sim_time': sim}]),
     ])

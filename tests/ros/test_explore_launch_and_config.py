@@ -128,6 +128,32 @@ def test_launch_file_names_only_config_files_and_parameters_that_exist() -> None
                 assert files == [f'{executable}.yaml'] and (folder / files[0]).is_file()
 
 
+def _is_text(value: ast.expr, assigned: dict[str, ast.expr]) -> bool:
+    """`_text(...)`, or a name assigned one: a substitution that reaches the node as a string, never YAML-typed."""
+    if isinstance(value, ast.Name) and value.id in assigned:
+        value = assigned[value.id]
+    return isinstance(value, ast.Call) and getattr(value.func, 'id', None) == '_text'
+
+
+def test_launch_file_passes_every_string_parameter_from_a_substitution_as_text() -> None:
+    tree = ast.parse(LAUNCH.read_text())
+    assigned = {n.targets[0].id: n.value for n in ast.walk(tree)
+                if isinstance(n, ast.Assign) and isinstance(n.targets[0], ast.Name)}
+    checked = 0
+    for call in _launch_nodes():
+        executable = ast.literal_eval(_keyword(call, 'executable'))
+        declared = _declared(executable)
+        for entry in _keyword(call, 'parameters').elts:
+            if not isinstance(entry, ast.Dict):
+                continue
+            for key, value in zip(entry.keys, entry.values):
+                name = ast.literal_eval(key)
+                if name in declared and isinstance(declared[name].default, str) and not isinstance(value, ast.Constant):
+                    assert _is_text(value, assigned), (executable, name)
+                    checked += 1
+    assert checked >= 10
+
+
 def test_launch_file_wires_every_node_by_the_robot_table_and_starts_a_robot_s_nodes_only_for_it() -> None:
     wired, conditional = set(), set()
     for call in _launch_nodes():

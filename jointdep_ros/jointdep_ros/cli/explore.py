@@ -59,14 +59,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='continue the exploration an existing --log holds (after its last step; no new sweep)')
 
 
+def _new_exploration_id() -> str:
+    """A fresh exploration id that no YAML reader takes for a number (a bare hex id such as 907258334e52 is a
+    float to rcl, and launch files pass parameters through YAML unquoted)."""
+    return f'x{uuid.uuid4().hex[:12]}'
+
+
 def _exploration_id(log: Path | None) -> str:
     """The id of the exploration `log` holds (its last observation's), for --resume; a new one if it has none."""
     from jointdep_core.observation_log import read_observation_log
 
     if log is None or not log.exists():
-        return uuid.uuid4().hex[:12]
+        return _new_exploration_id()
     ids = [o.exploration for o in read_observation_log(log).observations if o.exploration]
-    return ids[-1] if ids else uuid.uuid4().hex[:12]
+    return ids[-1] if ids else _new_exploration_id()
 
 
 def _write_failed(path: Path | None, exploration: Any, error: str, started: float) -> None:
@@ -111,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
                                oracle=args.oracle, log=(args.log or run_dir / 'observations.jsonl').resolve(),
                                run_dir=run_dir.resolve(), timeout=args.timeout, rate=args.rate,
                                namespace=args.namespace, respawn=args.respawn, resume=args.resume, robot=args.robot,
-                               exploration=_exploration_id(args.log) if args.resume else uuid.uuid4().hex[:12])
+                               exploration=_exploration_id(args.log) if args.resume else _new_exploration_id())
     print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
           f'{" on the whole PR2" if args.robot is Robot.PR2 else ""}'
           f'{"" if settings.use_changepoints else " without change points"}, {args.actions} actions, seed '
