@@ -6,7 +6,9 @@ import math
 import subprocess
 
 import pytest
+from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.parameter import parameter_value_to_python
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
@@ -298,3 +300,15 @@ def test_jointdep_oracle_query_prints_the_answer_or_the_failure(processes, ros_p
         assert ros_probe.spin_until(lambda: query.poll() is not None, 30.0)   # the probe serves meanwhile
         assert query.returncode == code
         assert processes.output(query).strip().splitlines()[-1] == text, stream
+
+
+def test_jointdep_oracle_serve_passes_its_options_and_the_ros_arguments_to_the_node(processes, ros_probe) -> None:
+    proc = processes.start(['jointdep', 'oracle', 'serve', '--backend', 'probe', '--world', 'pr2_cabinet',
+                     '--ros-args', '-r', '__ns:=/served', '-p', 'timeout:=0.5'], name='oracle_serve')
+    client = ros_probe.node.create_client(GetParameters, '/served/oracle_node/get_parameters')
+    assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
+    names = ['backend', 'world', 'timeout']
+    answer = ros_probe.wait_future(client.call_async(GetParameters.Request(names=names)), 10.0)
+    assert [parameter_value_to_python(v) for v in answer.values] == ['probe', 'pr2_cabinet', 0.5]
+    query = ros_probe.node.create_client(QueryLockingState, '/served' + SERVICE)
+    assert query.wait_for_service(timeout_sec=30.0)

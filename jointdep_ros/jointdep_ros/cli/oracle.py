@@ -23,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help='sim: the simulator\'s ground truth; human: ask at this terminal; probe: by touch '
                             '(MoveJoints and joint states; needs --world)')
     serve.add_argument('--world', default='', help='world name or file (required by the probe backend)')
-    serve.add_argument('ros_args', nargs=argparse.REMAINDER, help='more arguments for the node (--ros-args ...)')
+    serve.add_argument('--ros-args', dest='ros_args', nargs=argparse.REMAINDER, default=[],
+                       help='the rest are ROS arguments for the node (-r __ns:=/cabinet1, -p name:=value)')
 
 
 def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
@@ -53,9 +54,7 @@ def main(args: argparse.Namespace) -> int:
         answered, line = query(args.joint, args.timeout, args.namespace)
         print(line, file=sys.stdout if answered else sys.stderr)
         return 0 if answered else 1
-    extra = [a for a in args.ros_args if a != '--']
-    if '--ros-args' not in extra:
-        extra = ['--ros-args', *extra]
+    extra = ['--ros-args', *args.ros_args]
     parameters = {'backend': args.backend} | ({'world': args.world} if args.world else {})
     return run.main(argparse.Namespace(package='jointdep_ros', executable='oracle_node',
                                        argv=[*extra, *ros_arguments(parameters)]))
