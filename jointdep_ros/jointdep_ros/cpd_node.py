@@ -141,8 +141,11 @@ class CpdNode(Node):
         if isinstance(verdict, Rejection):
             self._reject(self._state_topic, verdict)
             return
+        before: dict[str, float] | None = None
         if verdict is StampVerdict.NEW_STREAM:
-            self._new_stream(sample.stamp)
+            before = dict(zip(self._names, self._positions))
+            lost = self._new_stream(sample.stamp)
+            before.pop(lost or '', None)          # counted lost already: not twice
         index = self._index
         position = list(self._positions)
         velocity = [0.0] * len(index)
@@ -159,6 +162,10 @@ class CpdNode(Node):
         self._positions = position
         if not self._heard:
             self._hear({name: position[index[name]] for name in sample.names})
+        elif before is not None:
+            for name in self._count_unheard(before, {name: position[index[name]] for name in sample.names},
+                                            'before the new stream was heard'):
+                self._publish(name)
         self._note_start(velocity)
         self._held.append((sample.stamp, position, velocity, effort))
         self._release()
@@ -170,18 +177,27 @@ class CpdNode(Node):
         motion is counted as lost, so a planner waiting for its count is not left waiting.
         """
         self._heard = True
-        for name, q in positions.items():
-            last = self._last_known.get(name)
-            if last is not None and tracked(self._learning.learners[name].bin_width, last, q):
-                self.get_logger().warning(f'{name} moved from {last:.4g} to {q:.4g} while cpd_node was down: that '
-                                          'motion is counted as lost')
-                self._write(JournalEntry(EntryKind.LOST, name))
-                self._learning.motions[name] += 1
+        self._count_unheard(self._last_known, positions, 'while cpd_node was down')
         self._write(JournalEntry(EntryKind.HEARD, '', positions=dict(positions)))
         for name in self.world.names:
             self._publish(name)
         self.get_logger().info(f'hearing {self._state_topic}: segmentations of {", ".join(self.world.names)} '
                                'published')
+
+    def _count_unheard(self, last: dict[str, float], now: dict[str, float], when: str) -> list[str]:
+        """Count as lost each motion this node could not hear: a joint now away from where it was last heard (a
+        restart of this node, or a simulator restart whose first samples went out before discovery matched
+        us), so a planner waiting for its count is not left waiting; the joints counted."""
+        counted = []
+        for name, q in now.items():
+            p = last.get(name)
+            if p is not None and math.isfinite(p) and tracked(self._learning.learners[name].bin_width, p, q):
+                self.get_logger().warning(f'{name} moved from {p:.4g} to {q:.4g} {when}: that motion is counted as '
+                                          'lost')
+                self._write(JournalEntry(EntryKind.LOST, name))
+                self._learning.motions[name] += 1
+                counted.append(name)
+        return counted
 
     def _note_start(self, velocity: list[float]) -> None:
         """Journal the joint that starts to move (the tracker's rule), once per motion."""
@@ -202,8 +218,9 @@ class CpdNode(Node):
             self.get_logger().error(f'{exc}; journal off: a restart will not restore the profiles', once=True)
             self._journal = None
 
-    def _new_stream(self, t: float) -> None:
-        """The clock jumped (simulator restart, looping bag): forget the motion in progress and start over at `t`."""
+    def _new_stream(self, t: float) -> str | None:
+        """The clock jumped (simulator restart, looping bag): forget the motion in progress and start over at `t`;
+        the joint of that motion, counted as lost."""
         self.streams += 1
         self.get_logger().warning(f'{self._state_topic}: header.stamp jumped to {t:.3f} s: starting a new stream '
                                   '(simulator restart or looping bag?); the motion in progress is dropped')
@@ -214,6 +231,8 @@ class CpdNode(Node):
             self._learning.motions[self._moving] += 1
             lost, self._moving = self._moving, None
             self._publish(lost)
+            return lost
+        return None
 
     def _replay(self) -> None:
         """Relearn every motion of the journal (a restart): the same profiles and motion counts as before."""

@@ -118,3 +118,28 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     motion = re.search(r'motion 1 of key: (\d+) samples', output)
     assert motion is not None, output
     assert moving_states <= int(motion.group(1)) <= moving_states + 20, (moving_states, motion.group(1))
+
+
+def test_a_joint_moved_while_the_stream_was_broken_is_counted_as_a_lost_motion(processes, ros_probe) -> None:
+    """A simulator restart: the new stream's first samples went out before discovery matched cpd_node, so the
+    motion in them was never heard; its count must still go up, or a planner waiting for it waits for ever."""
+    proc = processes.start([CPD, '--ros-args', '-p', 'force_mode:=effort'], name='cpd_node')
+    counts: dict[str, list[int]] = {}
+    ros_probe.node.create_subscription(JointSegmentation, '/jointdep/segments',
+                                       lambda m: counts.setdefault(m.joint, []).append(int(m.motions)), state_qos(64))
+    states = ros_probe.node.create_publisher(JointState, '/joint_states', QoSProfile(depth=1000))
+    assert ros_probe.spin_until(lambda: states.get_subscription_count() > 0, 30.0), processes.output(proc)
+
+    def publish(t: float, key: float) -> None:
+        msg = JointState(name=['drawer', 'key'], position=[0.0, key], velocity=[0.0, 0.0], effort=[0.0, 0.0])
+        _stamp(msg, t)
+        states.publish(msg)
+
+    for k in range(50):                       # the old stream: everything still, key at 0.5
+        publish(100.0 + 0.01 * k, 0.5)
+    assert ros_probe.spin_until(lambda: 'key' in counts, 30.0), processes.output(proc)
+    for k in range(50):                       # the new stream, 60 s back: key at 1.8, its motion never heard
+        publish(40.0 + 0.01 * k, 1.8)
+    assert ros_probe.spin_until(lambda: counts['key'][-1] == 1, 30.0), processes.output(proc)
+    assert 'key moved from 0.5 to 1.8 before the new stream was heard' in processes.output(proc)
+    assert counts['drawer'][-1] == 0
