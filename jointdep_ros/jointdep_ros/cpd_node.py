@@ -145,7 +145,8 @@ class CpdNode(Node):
         if verdict is StampVerdict.NEW_STREAM:
             before = dict(zip(self._names, self._positions))
             lost = self._new_stream(sample.stamp)
-            before.pop(lost or '', None)          # counted lost already: not twice
+            if lost is not None:
+                del before[lost]                  # counted lost already: not twice
         index = self._index
         position = list(self._positions)
         velocity = [0.0] * len(index)
