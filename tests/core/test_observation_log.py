@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-import errno
+import contextlib
 import json
 import os
+import subprocess
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -179,26 +181,34 @@ def test_check_writable_refuses_a_folder_under_a_file(tmp_path: Path) -> None:
         check_writable(tmp_path / 'file' / 'log.jsonl')
 
 
-def test_check_writable_refuses_a_full_file_system(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    def full(fd: int) -> None:
-        raise OSError(errno.ENOSPC, 'No space left on device')
-
-    monkeypatch.setattr(log_module.os, 'fsync', full)
-    with pytest.raises(ObservationLogError, match=r'cannot be written \(read-only or full\?\): .*No space left'):
-        check_writable(tmp_path / 'log.jsonl')
-    assert list(tmp_path.iterdir()) == []
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason='root writes into read-only folders')
-def test_check_writable_refuses_a_read_only_folder(tmp_path: Path) -> None:
-    folder = tmp_path / 'ro'
+@contextlib.contextmanager
+def _tmpfs(folder: Path, options: str) -> Iterator[Path]:
+    """A tmpfs mounted on `folder` for the test's duration: a real read-only or full file system (needs root)."""
+    if os.geteuid() != 0:
+        pytest.fail(f'mounting a tmpfs ({options}) needs root, which this test requires')
     folder.mkdir()
-    folder.chmod(0o500)
+    subprocess.run(['mount', '-t', 'tmpfs', '-o', options, 'tmpfs', str(folder)], check=True)
     try:
-        with pytest.raises(ObservationLogError, match='read-only or full'):
-            check_writable(folder / 'log.jsonl')
+        yield folder
     finally:
-        folder.chmod(0o700)
+        subprocess.run(['umount', str(folder)], check=True)
+
+
+def test_check_writable_refuses_a_full_file_system(tmp_path: Path) -> None:
+    with _tmpfs(tmp_path / 'full', 'size=64k') as folder:
+        with pytest.raises(OSError, match='No space left'), (folder / 'filler').open('wb') as filler:
+            while True:
+                filler.write(b'x' * 4096)
+                filler.flush()
+        with pytest.raises(ObservationLogError, match=r'cannot be written \(read-only or full\?\): .*No space left'):
+            check_writable(folder / 'log.jsonl')
+        assert [entry.name for entry in folder.iterdir()] == ['filler']
+
+
+def test_check_writable_refuses_a_read_only_file_system(tmp_path: Path) -> None:
+    with _tmpfs(tmp_path / 'ro', 'ro,size=64k') as folder:
+        with pytest.raises(ObservationLogError, match=r'cannot be written \(read-only or full\?\): .*Read-only'):
+            check_writable(folder / 'log.jsonl')
 
 
 def test_check_writable_refuses_a_folder_in_place_of_the_log(tmp_path: Path) -> None:
