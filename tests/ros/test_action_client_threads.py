@@ -35,7 +35,15 @@ def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, r
     node = rclpy.create_node('action_threads_probe', context=context)
     executor = MultiThreadedExecutor(num_threads=4, context=context)
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    stop = threading.Event()
+
+    def spin() -> None:
+        """Spin until told to stop: the executor is shut down only after this thread has left it (an executor
+        shut down from another thread while it waits raises in the waiting thread)."""
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+
+    spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     try:
         client = ThreadSafeActionClient(node, MoveJoints, '/peer/move')
@@ -51,6 +59,9 @@ def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, r
         assert answered == GOALS
     finally:
         sys.setswitchinterval(interval)
+        stop.set()
+        spinner.join(timeout=30.0)
+        assert not spinner.is_alive(), 'the executor thread did not stop'
         executor.shutdown(timeout_sec=5.0)
         node.destroy_node()
         context.try_shutdown()
