@@ -262,13 +262,14 @@ class Belief:
         points = self._check_configs(configs)
         bins = self._bins(points)
         rows = np.arange(len(self._names))
-        locked = self._weights[1][rows[None, :, None], rows[None, None, :], bins[:, None, :]]
-        unlocked = self._weights[0][rows[None, :, None], rows[None, None, :], bins[:, None, :]]
         count = points.shape[0]
-        locked = np.concatenate([locked, np.broadcast_to(self._counts[None, :, 1:2], (count, rows.size, 1))], axis=2)
-        unlocked = np.concatenate([unlocked, np.broadcast_to(self._counts[None, :, 0:1], (count, rows.size, 1))],
-                                  axis=2)
-        singles = (self._alpha[1] + locked) / (self._alpha.sum() + locked + unlocked)
+        # one flat gather of both states: _weights[state, j, i, bins[k, i]] for every (k, j, i)
+        cell = (rows[:, None] * rows.size + rows[None, :])[None, :, :] * self._weights.shape[3] + bins[:, None, :]
+        unlocked, locked = self._weights.reshape(2, -1)[:, cell]
+        singles = np.empty((count, rows.size, rows.size + 1))
+        singles[:, :, :-1] = (self._alpha[1] + locked) / (self._alpha.sum() + locked + unlocked)
+        singles[:, :, -1] = ((self._alpha[1] + self._counts[:, 1])
+                             / (self._alpha.sum() + self._counts[:, 1] + self._counts[:, 0]))[None, :]
         if self._hypotheses.pairs.shape[0] == 0:
             return singles
         pair_locked = np.full((count, rows.size, self._hypotheses.pairs.shape[0]), self._alpha[1] / self._alpha.sum())

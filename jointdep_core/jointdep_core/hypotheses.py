@@ -58,6 +58,7 @@ class Hypotheses:
     names: tuple[str, ...]
     max_masters: int
     pairs: NDArray[np.intp] = field(init=False, repr=False, compare=False)
+    _containing: tuple[NDArray[np.intp], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         """Check the setting and lay out the pair columns."""
@@ -71,6 +72,13 @@ class Hypotheses:
         count = len(self.names) if self.max_masters > 1 else 0
         first, second = np.triu_indices(count, k=1)
         object.__setattr__(self, 'pairs', np.stack([first, second], axis=1).astype(np.intp).reshape(-1, 2))
+        # `containing` is asked for every joint in every decision: laid out once, read-only
+        containing = []
+        for joint in range(len(self.names)):
+            columns = np.append(joint, len(self.names) + np.flatnonzero(np.any(self.pairs == joint, axis=1)))
+            columns.flags.writeable = False
+            containing.append(columns)
+        object.__setattr__(self, '_containing', tuple(containing))
 
     @property
     def count(self) -> int:
@@ -108,7 +116,7 @@ class Hypotheses:
 
     def containing(self, joint: int) -> NDArray[np.intp]:
         """Columns whose master set contains `joint`: its single-master column, then its pairs."""
-        return np.append(joint, len(self.names) + np.flatnonzero(np.any(self.pairs == joint, axis=1)))
+        return self._containing[joint]
 
     def pairs_without(self, joint: int) -> NDArray[np.intp]:
         """Indices (into `pairs`) of the pairs that do not contain `joint`."""

@@ -46,16 +46,16 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
 
     `kl`: E_l[KL(P_t(D^j) || P_t+1(D^j | l))]; `cross_entropy`: E_l[H[P_t(D^j); P_t+1(D^j | l)]] (the
     literal eq. 1, = kl + H(P_t(D^j))); `expected_entropy`: E_l[H(P_t+1(D^j | l))]. The answer l is
-    flipped with probability `p_wrong`. With master pairs and candidates that each move one joint
-    from row 0 (as `candidate_configurations` makes them), only the columns holding the moved joint
-    are recomputed per row (`Belief.moved_locked`); the result is the same.
+    flipped with probability `p_wrong`. When the candidates each move one joint from row 0 (as
+    `candidate_configurations` makes them), only the columns holding the moved joint are recomputed
+    per row (`Belief.moved_locked`); the result is the same up to rounding (measured <= 5e-16).
     """
     if objective not in (*OBJECTIVES, 'expected_entropy'):
         raise StrategyError(f"objective: {objective!r} is not one of {', '.join(OBJECTIVES)}, expected_entropy")
     if not 0.0 <= p_wrong < 0.5:
         raise StrategyError(f'p_wrong: must lie in [0, 0.5), got {p_wrong!r}')
     configs = np.asarray(configs, dtype=np.float64)
-    if belief.max_masters > 1 and configs.ndim == 2 and configs.shape[0] > 1:
+    if configs.ndim == 2 and configs.shape[0] > 1:
         moved = configs != configs[0]
         if np.all(moved.sum(axis=1) <= 1):
             return _score_one_joint_moves(belief, configs, moved, objective=objective, p_wrong=p_wrong)
@@ -79,13 +79,22 @@ def _answered(locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64
     return locked if p_wrong == 0.0 else (1.0 - p_wrong) * locked + p_wrong * (1.0 - locked)
 
 
-def _weighted_moments(locked: NDArray[np.float64], weights: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Weighted sums over the last axis of P(locked), log P(unlocked), log P(locked) and the binary entropy,
-    stacked on a new last axis of length 4."""
+def _moments(locked: NDArray[np.float64]) -> NDArray[np.float64]:
+    """P(locked), log P(unlocked), log P(locked) and the binary entropy, stacked on a new first axis of length 4."""
     log_unlocked, log_locked = np.log(1.0 - locked), np.log(locked)
     entropy = -(locked * log_locked + (1.0 - locked) * log_unlocked)
-    return np.stack([(value * weights).sum(axis=-1) for value in (locked, log_unlocked, log_locked, entropy)],
-                    axis=-1)
+    return np.stack([locked, log_unlocked, log_locked, entropy])
+
+
+def _first_of_each(values: NDArray[np.intp], size: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """For small non-negative integers below `size`: where each distinct value first occurs, and each
+    element's index among the distinct values (np.unique's return_index / return_inverse, by counting)."""
+    present = np.zeros(size, dtype=bool)
+    present[values] = True
+    rank = np.cumsum(present) - 1
+    first = np.full(size, values.size, dtype=np.intp)
+    np.minimum.at(first, values, np.arange(values.size))
+    return first[present], rank[values]
 
 
 def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: NDArray[np.bool_], *,
@@ -94,34 +103,37 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
 
     The posterior-weighted sums over hypotheses (predictive, expected log-likelihoods, expected
     noise entropy) are split into the columns without the moved joint m, whose values are those of
-    row 0 (summed once per (j, m)), and the columns containing m, recomputed per row.
+    row 0 (summed once per m), and the columns containing m, recomputed once per bin that m reaches.
     """
     hypotheses = belief.hypotheses
     posterior = belief.posterior_matrix()                                     # (N, H)
     count = len(belief.names)
     base = _answered(belief.hypothesis_locked(configs[:1])[0], p_wrong)       # (N, H)
-    without = np.empty((count, count, 4))                                      # [j, m]: sums over h without m
-    for joint in range(count):
-        keep = posterior.copy()
-        keep[:, hypotheses.containing(joint)] = 0.0
-        without[:, joint] = _weighted_moments(base, keep)
-    totals = np.broadcast_to(_weighted_moments(base, posterior), (configs.shape[0], count, 4)).copy()
+    weighted = _moments(base) * posterior[None]                               # (4, N, H)
+    totals = np.empty((4, configs.shape[0], count))
+    totals[:] = weighted.sum(axis=-1)[:, None, :]
     joint_moved = np.where(moved.any(axis=1), moved.argmax(axis=1), -1)
-    for joint in np.unique(joint_moved[joint_moved >= 0]):
-        rows = np.flatnonzero(joint_moved == joint)
-        columns = hypotheses.containing(int(joint))
+    order = np.argsort(joint_moved, kind='stable')
+    starts = np.searchsorted(joint_moved[order], np.arange(count + 1))
+    for joint in range(count):
+        rows = order[starts[joint]:starts[joint + 1]]
+        if not rows.size:
+            continue
+        columns = hypotheses.containing(joint)
+        without = weighted.copy()
+        without[..., columns] = 0.0
         # every value depends on the target only through its bin: compute once per bin reached
-        bins = belief.segmentation(belief.names[joint]).bin_of(configs[rows, joint])
-        _, first, inverse = np.unique(bins, return_index=True, return_inverse=True)
-        fresh = _answered(belief.moved_locked(configs[0], int(joint), configs[rows[first], joint]), p_wrong)
-        totals[rows] = without[None, :, joint] + _weighted_moments(fresh, posterior[None, :, columns])[inverse]
-    p_locked = totals[..., 0]
-    outcome = np.stack([1.0 - p_locked, p_locked])
+        segmentation = belief.segmentation(belief.names[joint])
+        first, inverse = _first_of_each(segmentation.bin_of(configs[rows, joint]), segmentation.bins)
+        fresh = _answered(belief.moved_locked(configs[0], joint, configs[rows[first], joint]), p_wrong)
+        per_bin = without.sum(axis=-1)[:, None] + (_moments(fresh) * posterior[None, None, :, columns]).sum(axis=-1)
+        totals[:, rows] = per_bin[:, inverse]
+    outcome = np.stack([1.0 - totals[0], totals[0]])
     prior_entropy = entropy_rows(posterior)[None, :]
     predictive_entropy = entropy_rows(np.moveaxis(outcome, 0, -1))
     if objective == 'expected_entropy':
-        return prior_entropy + totals[..., 3] - predictive_entropy
-    kl = -predictive_entropy - (outcome * np.moveaxis(totals[..., 1:3], -1, 0)).sum(axis=0)
+        return prior_entropy + totals[3] - predictive_entropy
+    kl = -predictive_entropy - (outcome * totals[1:3]).sum(axis=0)
     return kl + prior_entropy if objective == 'cross_entropy' else kl
 
 

@@ -32,6 +32,7 @@ from rclpy.task import Future
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.observations import Observation
 from jointdep_core.explorer import (Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, MotionOutcome, Move,
@@ -516,5 +517,6 @@ _PENDING = _Pending()
 
 def main(args: list[str] | None = None) -> int:
     """Run the explorer until it has done max_actions steps (or Ctrl-C)."""
+    keep_freed_memory()
     return spin_node('maxce_node', MaxceNode, args)
 

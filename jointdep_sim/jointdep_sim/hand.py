@@ -22,6 +22,8 @@ import pybullet
 import pybullet_data
 from numpy.typing import NDArray
 
+from jointdep_core.kinematics.robot import cross
+
 __all__ = ['ARM_INERTIA', 'ARM_MASS', 'Grasp', 'Hand', 'TIP', 'rotate_back']
 
 TIP = (0.3, 0.0, 0.0)          # fingertips in the wrist frame [m]
@@ -69,7 +71,7 @@ def rotate_back(vectors: NDArray[np.float64], axis: NDArray[np.float64],
     cos = np.cos(angle)[:, None]
     sin = np.sin(angle)[:, None]
     along = (vectors @ axis)[:, None] * axis
-    return vectors * cos - np.cross(axis, vectors) * sin + along * (1.0 - cos)
+    return vectors * cos - cross(axis, vectors) * sin + along * (1.0 - cos)
 
 
 class Hand:

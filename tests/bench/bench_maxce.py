@@ -8,6 +8,7 @@ import tracemalloc
 
 import numpy as np
 
+from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.observations import Observation
 from jointdep_core.strategies import choose_action
@@ -48,6 +49,7 @@ def belief_megabytes(world: World, observations: int, max_masters: int) -> float
 
 def main() -> None:
     """Print decision time, add-observation cost and memory, for the paper's model and for master pairs."""
+    keep_freed_memory()     # as maxce_node and the experiment's workers do
     header = f'{"joints":>7} {"masters":>8} | ' + ' | '.join(f'{m:>4} obs' for m in COUNTS)
     decisions, additions, memory = [], [], []
     for objects in (3, 6):

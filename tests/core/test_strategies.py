@@ -14,12 +14,24 @@ from jointdep_core.world import load_world
 from model_brute_force import brute_scores, random_case, random_observations, random_segmentations, small_joints
 
 
-@pytest.mark.parametrize('seed', range(3))
-def test_scores_equal_brute_force_augmented_posteriors(seed: int) -> None:
+def one_joint_layout(rng: np.random.Generator, joints: int) -> np.ndarray:
+    """The candidate layout: row 0 stays, every other row moves one joint (each joint twice, into one bin)."""
+    configs = np.tile(rng.uniform(0.0, 1.0, joints), (2 * joints + 1, 1))
+    targets = rng.uniform(0.0, 0.98, joints)
+    configs[np.arange(1, 2 * joints + 1), np.repeat(np.arange(joints), 2)] = np.stack(
+        [targets, targets + 0.01], axis=1).ravel()
+    return configs
+
+
+@pytest.mark.parametrize(('seed', 'one_joint_moves'), [(0, False), (1, False), (2, False), (3, True), (4, True)])
+def test_scores_equal_brute_force_augmented_posteriors(seed: int, one_joint_moves: bool) -> None:
     rng = np.random.default_rng(100 + seed)
     case = random_case(rng, 7)
     joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
-    configs = rng.uniform(0.0, 1.0, (4, 3))
+    if one_joint_moves:
+        configs = one_joint_layout(rng, 3)
+    else:
+        configs = rng.uniform(0.0, 1.0, (4, 3))
     scores = {objective: score_candidates(belief, configs, objective=objective)
               for objective in ('kl', 'cross_entropy', 'expected_entropy')}
     for row, config in enumerate(configs):
@@ -35,10 +47,8 @@ def test_scores_over_master_pairs_equal_brute_force(seed: int, one_joint_moves: 
     rng = np.random.default_rng(200 + seed)
     case = random_case(rng, 12, max_masters=2, joints=4)
     joints, observations, borders, belief = case.joints, case.observations, case.borders, case.belief
-    if one_joint_moves:     # the candidate layout: row 0 stays, every other row moves one joint (twice into a bin)
-        configs = np.tile(rng.uniform(0.0, 1.0, 4), (9, 1))
-        targets = rng.uniform(0.0, 0.98, 4)
-        configs[np.arange(1, 9), np.repeat(np.arange(4), 2)] = np.stack([targets, targets + 0.01], axis=1).ravel()
+    if one_joint_moves:
+        configs = one_joint_layout(rng, 4)
     else:
         configs = rng.uniform(0.0, 1.0, (3, 4))
     for objective in ('kl', 'cross_entropy', 'expected_entropy'):

@@ -13,6 +13,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import DEFAULT_MAX_MASTERS
 from jointdep_core.world_types import World
 
@@ -113,8 +114,10 @@ class _InProcess(Executor):
 def _executor(jobs: int) -> Iterator[Executor]:
     """Worker processes, forked: spawning would re-run the `jointdep` script, which has no main guard.
 
-    The parent holds no physics client, so nothing pybullet owns is duplicated.
+    The parent holds no physics client, so nothing pybullet owns is duplicated. The allocator setting
+    of `keep_freed_memory` is made here, so the workers inherit it.
     """
+    keep_freed_memory()
     if jobs == 1:
         yield _InProcess()
         return
