@@ -103,15 +103,19 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
 
     The posterior-weighted sums over hypotheses (predictive, expected log-likelihoods, expected
     noise entropy) are split into the columns without the moved joint m, whose values are those of
-    row 0 (summed once per m), and the columns containing m, recomputed once per bin that m reaches.
+    row 0, and the columns containing m; each (m, bin of its target) is scored once, since every value
+    depends on the target only through its bin.
     """
     hypotheses = belief.hypotheses
     posterior = belief.posterior_matrix()                                     # (N, H)
     count = len(belief.names)
     base = _answered(belief.hypothesis_locked(configs[:1])[0], p_wrong)       # (N, H)
     weighted = _moments(base) * posterior[None]                               # (4, N, H)
-    totals = np.empty((4, configs.shape[0], count))
-    totals[:] = weighted.sum(axis=-1)[:, None, :]
+    # rows with the same moved joint and target bin score alike: score each such group once.
+    # Group 0 is every row that moves nothing (row 0's sums).
+    groups = [weighted.sum(axis=-1)[:, None, :]]                               # (4, 1, N) each
+    group_of_row = np.zeros(configs.shape[0], dtype=np.intp)
+    offset = 1
     joint_moved = np.where(moved.any(axis=1), moved.argmax(axis=1), -1)
     order = np.argsort(joint_moved, kind='stable')
     starts = np.searchsorted(joint_moved[order], np.arange(count + 1))
@@ -122,19 +126,23 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
         columns = hypotheses.containing(joint)
         without = weighted.copy()
         without[..., columns] = 0.0
-        # every value depends on the target only through its bin: compute once per bin reached
         segmentation = belief.segmentation(belief.names[joint])
         first, inverse = _first_of_each(segmentation.bin_of(configs[rows, joint]), segmentation.bins)
         fresh = _answered(belief.moved_locked(configs[0], joint, configs[rows[first], joint]), p_wrong)
-        per_bin = without.sum(axis=-1)[:, None] + (_moments(fresh) * posterior[None, None, :, columns]).sum(axis=-1)
-        totals[:, rows] = per_bin[:, inverse]
+        fresh_sums = (_moments(fresh) * posterior[None, None, :, columns]).sum(axis=-1)        # (4, bins, N)
+        groups.append(without.sum(axis=-1)[:, None] + fresh_sums)
+        group_of_row[rows] = offset + inverse
+        offset += first.size
+    totals = np.concatenate(groups, axis=1)                                    # (4, groups, N)
     outcome = np.stack([1.0 - totals[0], totals[0]])
     prior_entropy = entropy_rows(posterior)[None, :]
     predictive_entropy = entropy_rows(np.moveaxis(outcome, 0, -1))
     if objective == 'expected_entropy':
-        return prior_entropy + totals[3] - predictive_entropy
-    kl = -predictive_entropy - (outcome * totals[1:3]).sum(axis=0)
-    return kl + prior_entropy if objective == 'cross_entropy' else kl
+        scores = prior_entropy + totals[3] - predictive_entropy
+    else:
+        kl = -predictive_entropy - (outcome * totals[1:3]).sum(axis=0)
+        scores = kl + prior_entropy if objective == 'cross_entropy' else kl
+    return scores[group_of_row]
 
 
 def motion_failure_probability(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:
