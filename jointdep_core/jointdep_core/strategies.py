@@ -47,8 +47,9 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
     `kl`: E_l[KL(P_t(D^j) || P_t+1(D^j | l))]; `cross_entropy`: E_l[H[P_t(D^j); P_t+1(D^j | l)]] (the
     literal eq. 1, = kl + H(P_t(D^j))); `expected_entropy`: E_l[H(P_t+1(D^j | l))]. The answer l is
     flipped with probability `p_wrong`. When the candidates each move one joint from row 0 (as
-    `candidate_configurations` makes them), only the columns holding the moved joint are recomputed
-    per row (`Belief.moved_locked`); the result is the same up to rounding (measured <= 5e-16).
+    `candidate_configurations` makes them), only the columns holding the moved joint are recomputed,
+    once per bin its target falls in (`Belief.moved_locked`); the result is the same up to rounding
+    (measured <= 5e-16).
     """
     if objective not in (*OBJECTIVES, 'expected_entropy'):
         raise StrategyError(f"objective: {objective!r} is not one of {', '.join(OBJECTIVES)}, expected_entropy")
