@@ -32,7 +32,9 @@ setup: python-check install/.jointdep-built
 
 $(VENV)/.jointdep-installed: requirements.txt | python-check
 	@[ -x $(VENV)/bin/python ] || python3.11 -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
+	@# uv (pinned in requirements.txt) installs the pins: 17 s against pip's 2 min, the same packages
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check "$$(grep -m1 '^uv==' requirements.txt)"
+	$(VENV)/bin/uv pip install --quiet --no-cache --compile-bytecode --python $(VENV)/bin/python -r requirements.txt
 	@touch $@
 
 # MAKEFLAGS with -j: colcon then leaves out its `-l <cores>`, under which make starts no second compile job while
