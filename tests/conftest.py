@@ -16,11 +16,16 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
-    """A ROS_DOMAIN_ID on loopback that no other test on this machine holds (claim_domain), also set here."""
+    """A ROS_DOMAIN_ID on loopback that no other test on this machine holds (claim_domain), also set here.
+
+    Every process a test starts also prints the Python stack of each thread if it dies of a fatal
+    signal (PYTHONFAULTHANDLER): one cpd_node stopped by SIGINT died of SIGSEGV once in 25 suites.
+    """
     domain, lock = claim_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
+    monkeypatch.setenv('PYTHONFAULTHANDLER', '1')
     try:
         yield dict(os.environ)
     finally:
