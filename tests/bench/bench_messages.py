@@ -2,8 +2,8 @@
 
 Why the graph tests are CPU-bound: prints the CPU one publish costs (with no subscriber, and with one
 in another process) and the CPU a Python subscription costs per message taken at 1 kHz in bursts of
-ten (fake_pr2 at `--rate 10`), once with one message per executor wake-up (rclpy's way) and once
-with the callback taking the rest of the queue itself.
+ten (fake_pr2 at `--rate 10`): with one message per wake-up of rclpy's SingleThreadedExecutor, with
+the callback taking the rest of the queue itself, and with rclpy's EventsExecutor (cpd_node's).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 import rclpy  # noqa: E402  (the ROS environment above must be set first)
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.experimental.events_executor import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
@@ -56,7 +57,7 @@ def publish_cost(node: Node, subscribed: bool) -> float:
     return cost
 
 
-def take_cost(node: Node, drain: bool) -> float:
+def take_cost(node: Node, drain: bool, events: bool = False) -> float:
     """CPU per message of this process's subscription [s], messages from another process at 1 kHz."""
     count = [0]
 
@@ -68,10 +69,10 @@ def take_cost(node: Node, drain: bool) -> float:
                     return
             count[0] += 1
 
-    topic = f'{TOPIC}_{"drain" if drain else "plain"}'
+    topic = f'{TOPIC}_{"drain" if drain else "events" if events else "plain"}'
     sub = node.create_subscription(JointState, topic, on_message, sensor_qos(JOINT_STATE_DEPTH))
     writer = subprocess.Popen([sys.executable, __file__, 'write', node.resolve_topic_name(topic)])
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor() if events else SingleThreadedExecutor()
     executor.add_node(node)
     while count[0] == 0:
         executor.spin_once(timeout_sec=0.1)
@@ -113,13 +114,14 @@ def child(role: str, topic: str) -> None:
 
 
 def main() -> None:
-    """Print the four figures in microseconds."""
+    """Print the five figures in microseconds."""
     rclpy.init()
     node = Node('bench_messages')
     print(f'publish, no subscriber:          {publish_cost(node, False) * 1e6:6.0f} us CPU per message')
     print(f'publish, one subscriber:         {publish_cost(node, True) * 1e6:6.0f} us CPU per message')
     print(f'take, one per executor wake-up:  {take_cost(node, False) * 1e6:6.0f} us CPU per message')
     print(f'take, callback drains the queue: {take_cost(node, True) * 1e6:6.0f} us CPU per message')
+    print(f'take, EventsExecutor:            {take_cost(node, False, events=True) * 1e6:6.0f} us CPU per message')
     node.destroy_node()
     rclpy.shutdown()
 
