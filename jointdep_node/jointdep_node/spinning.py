@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -10,43 +9,12 @@ from contextlib import contextmanager
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
-from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
-from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['InFlight', 'Spinner', 'StopNode', 'spin_node']
-
-
-THREADS = 4   # the worker threads of Spinner.THREADS
-
-
-class Spinner(enum.Enum):
-    """How a node's callbacks are run."""
-
-    SINGLE = 'single'    # rclpy's SingleThreadedExecutor: one callback at a time, waits in Python
-    THREADS = 'threads'  # rclpy's MultiThreadedExecutor: callbacks that block (a request waiting on another) may
-    EVENTS = 'events'    # rclpy's EventsExecutor (C++, one thread): a third of the CPU per message taken
-
-
-def _executor(spinner: Spinner) -> Executor:
-    """A new executor of kind `spinner`."""
-    if spinner is Spinner.EVENTS:
-        return EventsExecutor()
-    if spinner is Spinner.THREADS:
-        return MultiThreadedExecutor(num_threads=THREADS)
-    return SingleThreadedExecutor()
-
-
-def _spin(executor: Executor, spinner: Spinner) -> None:
-    """Run callbacks until the context shuts down."""
-    if spinner is not Spinner.EVENTS:
-        executor.spin()
-        return
-    # rclpy 7.1.6's EventsExecutor.spin() keeps a core busy while idle; spin_once with a timeout sleeps
-    while executor.context.ok():
-        executor.spin_once(timeout_sec=1.0)
+__all__ = ['InFlight', 'StopNode', 'spin_node']
 
 
 class StopNode(Exception):
@@ -57,22 +25,22 @@ class StopNode(Exception):
         self.code = code
 
 
-def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *,
-              spinner: Spinner = Spinner.SINGLE, on_interrupt: Callable[[Node], None] | None = None) -> int:
+def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *, threads: int = 1,
+              on_interrupt: Callable[[Node], None] | None = None) -> int:
     """Run one node until Ctrl-C, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
 
     `on_interrupt` runs after the spin ends and before the node is destroyed (e.g. to answer a
     pending request with a failure); the executor's worker threads are joined after it.
     """
     rclpy.init(args=args)
-    executor = _executor(spinner)
+    executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
     node: Node | None = None
     code = 0
     try:
         try:
             node = make_node()
             executor.add_node(node)
-            _spin(executor, spinner)
+            executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except StopNode as stop:

@@ -64,7 +64,7 @@ from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
-from jointdep_node.spinning import InFlight, Spinner, spin_node
+from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
 from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_state
@@ -416,5 +416,5 @@ class ArmMover(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the arm mover until Ctrl-C."""
-    return spin_node('arm_mover', ArmMover, args, spinner=Spinner.THREADS,
+    return spin_node('arm_mover', ArmMover, args, threads=4,
                      on_interrupt=lambda node: node.interrupt() if isinstance(node, ArmMover) else None)

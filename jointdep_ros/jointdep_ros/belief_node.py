@@ -18,7 +18,7 @@ from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObserv
 from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
-from jointdep_node.spinning import Spinner, spin_node
+from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
 from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_observation,
@@ -225,4 +225,4 @@ class BeliefNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the belief node until Ctrl-C."""
-    return spin_node('belief_node', BeliefNode, args, spinner=Spinner.EVENTS)
+    return spin_node('belief_node', BeliefNode, args)

@@ -30,7 +30,7 @@ from jointdep_msgs.msg import JointSegmentation
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
-from jointdep_node.spinning import Spinner, spin_node
+from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import segmentation_to_msg
 from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
                                      validate_joint_state, validate_wrench)
@@ -301,4 +301,4 @@ class CpdNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the change-point node until Ctrl-C."""
-    return spin_node('cpd_node', CpdNode, args, spinner=Spinner.EVENTS)
+    return spin_node('cpd_node', CpdNode, args)

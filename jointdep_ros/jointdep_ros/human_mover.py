@@ -21,7 +21,7 @@ from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
-from jointdep_node.spinning import InFlight, Spinner, spin_node
+from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import Terminal
 from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_name, validate_joint_state
 
@@ -192,5 +192,5 @@ class HumanMover(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the human mover until Ctrl-C."""
-    return spin_node('human_mover', HumanMover, args, spinner=Spinner.THREADS,
+    return spin_node('human_mover', HumanMover, args, threads=4,
                      on_interrupt=lambda node: node.interrupt() if isinstance(node, HumanMover) else None)

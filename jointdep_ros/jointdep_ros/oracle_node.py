@@ -34,7 +34,7 @@ from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos
-from jointdep_node.spinning import InFlight, Spinner, spin_node
+from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import Terminal, parse_locking_answer
 from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
@@ -333,5 +333,5 @@ class OracleNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the oracle node until Ctrl-C; a pending human question is answered `success: false`."""
-    return spin_node('oracle_node', OracleNode, args, spinner=Spinner.THREADS,
+    return spin_node('oracle_node', OracleNode, args, threads=4,
                      on_interrupt=lambda node: node.interrupt() if isinstance(node, OracleNode) else None)

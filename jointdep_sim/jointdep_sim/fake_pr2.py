@@ -44,7 +44,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH
-from jointdep_node.spinning import Spinner, spin_node
+from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_parameters import PR2_PARAMETERS
 from jointdep_sim.simulation import Simulation, WrenchSamples
@@ -357,4 +357,4 @@ class FakePr2(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C; a bad world file or parameter value is logged and the exit status is 2."""
-    return spin_node('fake_pr2', FakePr2, args, spinner=Spinner.THREADS)
+    return spin_node('fake_pr2', FakePr2, args, threads=4)

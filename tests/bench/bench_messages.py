@@ -3,7 +3,8 @@
 Why the graph tests are CPU-bound: prints the CPU one publish costs (with no subscriber, and with one
 in another process) and the CPU a Python subscription costs per message taken at 1 kHz in bursts of
 ten (fake_pr2 at `--rate 10`): with one message per wake-up of rclpy's SingleThreadedExecutor, with
-the callback taking the rest of the queue itself, and with rclpy's EventsExecutor (cpd_node's).
+the callback taking the rest of the queue itself, and with rclpy's EventsExecutor (which the nodes
+do not use: see the README).
 """
 
 from __future__ import annotations
