@@ -16,6 +16,8 @@ from jointdep_core.errors import JointdepError
 
 __all__ = ['InFlight', 'StopNode', 'spin_node']
 
+SIGNAL_SHUTDOWN_WAIT = 2.0   # [s] the longest wait for rclpy's signal thread to shut the context down after Ctrl-C
+
 
 class StopNode(Exception):
     """Raised from a callback to end the node's spin with exit status `code` (work done, or given up)."""
@@ -23,6 +25,18 @@ class StopNode(Exception):
     def __init__(self, code: int, reason: str) -> None:
         super().__init__(reason)
         self.code = code
+
+
+def _await_signal_shutdown() -> None:
+    """After Ctrl-C, let rclpy's signal thread shut the context down before the node is torn down.
+
+    rclpy's SIGINT handler raises KeyboardInterrupt in the main thread and shuts the context down on a
+    thread of its own; destroying the node or shutting down meanwhile races it (seen once each in about
+    30 suites: RCLError 'rcl_shutdown already called', and a SIGSEGV in a thread without Python frames).
+    """
+    deadline = time.monotonic() + SIGNAL_SHUTDOWN_WAIT
+    while rclpy.ok() and time.monotonic() < deadline:
+        time.sleep(0.01)
 
 
 def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *, threads: int = 1,
@@ -36,12 +50,15 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
     node: Node | None = None
     code = 0
+    interrupted = False
     try:
         try:
             node = make_node()
             executor.add_node(node)
             executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
+        except KeyboardInterrupt:
+            interrupted = True
+        except ExternalShutdownException:
             pass
         except StopNode as stop:
             code = stop.code
@@ -53,8 +70,10 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
             if rclpy.ok():
                 raise
     except KeyboardInterrupt:
-        pass  # rclpy's handler raises it after shutting the context down, possibly inside the handler above
+        interrupted = True  # Ctrl-C (rclpy's handler raises it), possibly inside the handlers above
     finally:
+        if interrupted:
+            _await_signal_shutdown()
         if node is not None and on_interrupt is not None:
             on_interrupt(node)
         executor.shutdown(timeout_sec=5.0)
