@@ -215,6 +215,7 @@ class Exploration:
             deadline = time.monotonic() + self.settings.timeout
             while True:
                 self._monitor.spin(0.1)
+                self._catch_up()
                 self._print_progress()
                 maxce = self._check_children(maxce)
                 if maxce.process.poll() is not None:
@@ -239,7 +240,7 @@ class Exploration:
         """
         monitor = self._monitor
         assert monitor is not None
-        logged = read_observation_log(self.settings.log).observations if self.settings.log.exists() else ()
+        logged = self._logged()
 
         def caught_up() -> bool:
             return monitor.latest is not None and monitor.latest.observations >= len(logged)
@@ -252,14 +253,38 @@ class Exploration:
             self.out.write(f'warning    the last belief received holds {held} of the {len(logged)} observations in '
                            f'{self.settings.log}: the record ends there\n')
             self.out.flush()
-        if monitor.reset_seen:
-            return
+        self._take_from_log(logged)
+
+    def _logged(self) -> Sequence[Observation]:
+        """The observations in belief_node's log (up to any damage at its end)."""
+        return read_observation_log(self.settings.log).observations if self.settings.log.exists() else ()
+
+    def _catch_up(self) -> None:
+        """Take from the log what the latest belief holds but the monitor never received.
+
+        Observations are volatile: those maxce_node published before this monitor's subscription matched
+        its publisher reach belief_node only; without them every later step would print the wrong belief.
+        """
+        monitor = self._monitor
+        if (monitor is not None and monitor.latest is not None and not monitor.reset_seen
+                and monitor.latest.observations > monitor.base + len(monitor.observations)):
+            self._take_from_log(self._logged())
+
+    def _take_from_log(self, logged: Sequence[Observation]) -> None:
+        """Complete the monitor's observations from `logged`, say so, and keep printed steps printed."""
+        monitor = self._monitor
+        if monitor is None or monitor.reset_seen or not monitor.beliefs:    # no belief yet: where this run starts
+            return                                                             # in a resumed log is not known
+        printed = {_key(m) for m in monitor.observations[:self._printed]}
         taken = monitor.complete_from(logged)
-        if taken:
-            steps = ', '.join(str(o.step) for o in taken)
-            self.out.write(f'note       {len(taken)} observation(s) (step {steps}) reached belief_node but not this '
-                           f'monitor: taken from {self.settings.log}\n')
-            self.out.flush()
+        if not taken:
+            return
+        self._printed = next((i for i, m in enumerate(monitor.observations) if _key(m) not in printed),
+                             len(monitor.observations))
+        steps = ', '.join(str(o.step) for o in taken)
+        self.out.write(f'note       {len(taken)} observation(s) (step {steps}) reached belief_node but not this '
+                       f'monitor: taken from {self.settings.log}\n')
+        self.out.flush()
 
     def _check_children(self, maxce: Child) -> Child:
         """Restart (with --respawn, up to its budget) or report a node that died; the maxce_node Child to watch."""
@@ -272,6 +297,7 @@ class Exploration:
                 budget = f' (restarted {used} times already)' if self.settings.respawn else ''
                 raise ExploreError(f'{child.name} stopped (exit status {status}) during the exploration{budget}:\n'
                                    f'{child.tail()}')
+            self._take_from_log(self._logged())     # the log, not what the monitor happened to receive by now
             observations = len(self._monitor.observations) if self._monitor is not None else 0
             restarted = self.graph.restart(child)
             self.restarts.append({'node': child.name, 'exit_status': status, 'observations': observations,

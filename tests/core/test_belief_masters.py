@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
@@ -20,12 +19,28 @@ from model_brute_force import (
     random_segmentations, small_joints,
 )
 
-# posterior_matrix of random_case(default_rng(0), 12) and a digest of its KL scores, computed by the
-# single-master code before master sets existed: max_masters 1 must reproduce them bit for bit
+# posterior_matrix of random_case(default_rng(0), 12) and its KL scores for 20 configurations, computed by the
+# single-master code before master sets existed (9756548~1). max_masters 1 must reproduce the posterior bit
+# for bit; the scores go through numpy's log and exp, whose last bit depends on the CPU's vector instructions
+# (AVX-512 and AVX2 machines differ, the old and the new code agree bit for bit on each), so they get 1e-12.
 PAPER_POSTERIOR = ['0x0.0p+0', '0x1.9f725555f1b19p-3', '0x1.58d8f0837b0adp-2', '0x1.d76de4d18c1c5p-2',
                    '0x1.5a18c55944a09p-3', '0x0.0p+0', '0x1.817ef5f24fa25p-5', '0x1.9161df4a89ddcp-1',
                    '0x1.3dce9ad57ecfbp-3', '0x1.54cdefa77d2d1p-3', '0x0.0p+0', '0x1.5b58dd60c100dp-1']
-PAPER_SCORES = '8e77a51e0ed41313bf0a74a6aee347e36277cb6eb26dd5deffec3e1ce0c9c2c5'
+PAPER_SCORES = ['0x1.ded535c542b80p-7', '0x1.74df8c83462c0p-8', '0x1.7c02c5da4f780p-6', '0x1.571d01ba68000p-6',
+                '0x1.7de5d4d086880p-8', '0x1.1bbd3cf9de9c0p-7', '0x1.077cf2df1d780p-6', '0x1.7de5d4d086880p-8',
+                '0x1.17869ae58e740p-7', '0x1.c400315499600p-8', '0x1.74df8c83462c0p-8', '0x1.8d30b6ae957c0p-6',
+                '0x1.be1410626d740p-4', '0x1.c214083027f00p-10', '0x1.830bc5c7df740p-6', '0x1.59fde78a71b28p-4',
+                '0x1.ef4d8e0c084c0p-9', '0x1.4e6ffe07fd480p-7', '0x1.34a3c04da9dc8p-4', '0x1.e54e9d4c551c0p-9',
+                '0x1.98438be97f600p-9', '0x1.d89cc6e6e0d10p-4', '0x1.000f7532d6260p-8', '0x1.45f2d2af12480p-7',
+                '0x1.d2303f89c8c88p-4', '0x1.000f7532d6260p-8', '0x1.4e6ffe07fd480p-7', '0x1.4aaa250fb3f90p-4',
+                '0x1.7ef0314e1b420p-8', '0x1.801936e867000p-12', '0x1.b3d3234f49440p-7', '0x1.83f85e40aeab0p-7',
+                '0x1.5c3383366a000p-14', '0x1.bfbbb8d974c40p-4', '0x1.c97ce1c047c80p-8', '0x1.5c3383366a000p-14',
+                '0x1.770f2919ad910p-4', '0x1.ee8301fbe3820p-8', '0x1.660cbe9128a00p-10', '0x1.beaf31cc45508p-4',
+                '0x1.c97ce1c047c80p-8', '0x1.23ac86334a000p-14', '0x1.4aaa250fb3f90p-4', '0x1.dcd1fe8291d00p-10',
+                '0x1.21fc8d58db340p-7', '0x1.138a9cb649d20p-3', '0x1.8709dd6ce2480p-8', '0x1.41aa9db222800p-12',
+                '0x1.0a58ce46df5ecp-3', '0x1.f21dc811a5e80p-9', '0x1.5c0e677f58680p-7', '0x1.f41029868b640p-6',
+                '0x1.9061192c1d920p-8', '0x1.068393bc3d800p-7', '0x1.c989fb6d7bd48p-4', '0x1.000f7532d6260p-8',
+                '0x1.46ee32eb85940p-7', '0x1.b6b756c4ec300p-7', '0x1.bda0b319616a0p-8', '0x1.14c626c8d7080p-7']
 
 
 def sharp_borders(world: World) -> dict[str, Segmentation]:
@@ -133,7 +148,7 @@ def test_max_masters_one_reproduces_the_single_master_model_bit_for_bit() -> Non
     assert [float(value).hex() for value in case.belief.posterior_matrix().ravel()] == PAPER_POSTERIOR
     configs = rng.uniform(0.0, 1.0, (20, 3))
     scores = score_candidates(case.belief, configs, objective='kl')
-    assert hashlib.sha256(scores.tobytes()).hexdigest() == PAPER_SCORES
+    np.testing.assert_allclose(scores.ravel(), [float.fromhex(value) for value in PAPER_SCORES], rtol=0, atol=1e-12)
 
 
 # --- pairs ------------------------------------------------------------------------------------------

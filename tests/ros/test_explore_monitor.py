@@ -7,11 +7,17 @@ record must still list that step, in the log's order.
 
 from __future__ import annotations
 
+import io
+from pathlib import Path
+
+from jointdep_core.belief import Belief
+from jointdep_core.observation_log import append_observations
 from jointdep_core.observations import Observation
-from jointdep_msgs.msg import LockingObservation
-from jointdep_node.qos import observation_qos
-from jointdep_ros.conversions import observation_to_msg
-from jointdep_ros.explore_run import ExploreMonitor
+from jointdep_core.world import load_world
+from jointdep_msgs.msg import DependencyBelief, LockingObservation
+from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_ros.conversions import belief_to_msg, observation_to_msg
+from jointdep_ros.explore_run import Exploration, ExploreMonitor, ExploreSettings
 from support import RosProbe
 
 NAMESPACE = 'monitored'
@@ -46,5 +52,46 @@ def test_observations_the_monitor_never_received_are_taken_from_the_log_in_its_o
         assert [t is None for t in monitor.arrivals] == [False, True, False]
         assert dict(zip(monitor.observations[1].names, monitor.observations[1].positions)) == logged[1].positions
         assert monitor.complete_from(logged) == []  # complete: nothing more to take
+    finally:
+        monitor.close()
+
+
+def test_steps_published_before_the_monitor_matched_are_taken_from_the_log_and_printed_with_their_belief(
+        ros_probe: RosProbe, tmp_path: Path) -> None:
+    world = load_world('pr2_cabinet')
+    logged = [_observation(1, True), _observation(2, False), _observation(3, True)]
+    log = tmp_path / 'obs.jsonl'
+    append_observations(log, logged)
+    settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=3, seed=0,
+                               candidates=10, oracle='sim', log=log, run_dir=tmp_path, timeout=60.0,
+                               namespace='late')
+    out = io.StringIO()
+    exploration = Exploration(world, settings, out=out)
+    monitor = exploration._monitor = ExploreMonitor('late')
+    try:
+        publisher = ros_probe.node.create_publisher(DependencyBelief, '/late/jointdep/belief',
+                                                    state_qos(BELIEF_HISTORY))
+        belief = Belief(world)
+        publisher.publish(belief_to_msg(belief))
+        for observation in logged:           # the observations themselves never reach the monitor
+            belief.extend([observation])
+            publisher.publish(belief_to_msg(belief))
+
+        def holds_every_belief() -> bool:
+            monitor.spin(0.05)
+            return monitor.latest is not None and monitor.latest.observations == len(logged)
+
+        assert ros_probe.spin_until(holds_every_belief, 30.0)
+        exploration._catch_up()
+        exploration._print_progress()
+        assert [m.step for m in monitor.observations] == [1, 2, 3]
+        lines = out.getvalue().splitlines()
+        assert lines[0].startswith('note       3 observation(s) (step 1, 2, 3) reached belief_node but not')
+        steps = [line for line in lines if line.startswith('step')]
+        assert [line.split()[1] for line in steps] == ['1/3', '2/3', '3/3']
+        last = monitor.after(2)
+        assert last is not None and f'entropy {last.entropy_sum:.3f}' in steps[-1]
+        exploration._catch_up()              # complete: nothing more is taken or printed
+        assert out.getvalue().splitlines() == lines
     finally:
         monitor.close()

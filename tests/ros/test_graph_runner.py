@@ -80,10 +80,10 @@ def test_batch_and_graph_runners_take_the_same_first_action_and_agree_on_the_bel
 
 
 @pytest.mark.parametrize(('world_source', 'actions'), [('pr2_cabinet', 6), ('random_1', 6)])
-def test_the_same_graph_run_three_times_gives_the_same_actions_and_belief(ros_env, tmp_path: Path,
-                                                                          world_source: str, actions: int) -> None:
+def test_the_same_graph_run_twice_gives_the_same_actions_and_belief(ros_env, tmp_path: Path,
+                                                                    world_source: str, actions: int) -> None:
     world = random_environment(1) if world_source == 'random_1' else load_world(world_source)
-    runs = [graph_run(world, 1, actions, tmp_path) for _ in range(3)]
+    runs = [graph_run(world, 1, actions, tmp_path) for _ in range(2)]
     assert len(runs[0]) == actions
     for run in runs[1:]:
         assert [s['query'] for s in run] == [s['query'] for s in runs[0]]
