@@ -15,6 +15,7 @@ maxce_node:
     motion_timeout: 60.0               # [s of ROS time] then the goal is cancelled (timed out: no evidence)
     oracle_timeout: 10.0               # [s] per answer; raise it for a human oracle
     oracle_attempts: 3                 # then the step goes on without an answer
+    observers: 1                       # subscribers of jointdep/observations to wait for (2 with jointdep explore)
     server_wait: 60.0                  # [s] for the action server, the oracle, belief_node and joint states
     learn_timeout: 300.0               # [s] for cpd_node's borders of a motion
     exit_when_done: true

@@ -26,6 +26,7 @@ SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
 HUMAN_ORACLE_TIMEOUT = 3600.0  # a person may take a while; maxce_node waits this long per answer
 RESPAWN_ORACLE_ATTEMPTS = 6     # with --respawn, oracle calls per step: a restarting fake_pr2 is waited for
+MONITORED_OBSERVERS = 2         # maxce_node waits for belief_node and this command's monitor before its first step
 FINAL_WAIT = 30.0               # [s] at most this long for the belief of the last logged observations
 
 
@@ -189,9 +190,10 @@ class Exploration:
             self.graph.start_node(ROS_PACKAGE, 'oracle_node', {'backend': s.oracle, 'world': world}
                                   | wiring(s.robot, 'oracle_node') | sim_time, remaps=remaps,
                                   terminal=s.oracle == 'human')
-            maxce = {'world': world, 'strategy': s.strategy, 'objective': s.objective, 'max_actions': s.actions,
-                     'candidates': s.candidates, 'seed': s.seed,
-                     'source': s.oracle, 'exploration': s.exploration} | wiring(s.robot, 'maxce_node') | sim_time
+            maxce = ({'world': world, 'strategy': s.strategy, 'objective': s.objective, 'max_actions': s.actions,
+                      'candidates': s.candidates, 'seed': s.seed,
+                      'source': s.oracle, 'exploration': s.exploration, 'observers': MONITORED_OBSERVERS}
+                     | wiring(s.robot, 'maxce_node') | sim_time)
             if s.oracle == 'human':
                 maxce['oracle_timeout'] = HUMAN_ORACLE_TIMEOUT
             if s.respawn:

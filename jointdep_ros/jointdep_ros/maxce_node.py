@@ -89,6 +89,9 @@ PARAMETERS: dict[str, Spec] = {
     'oracle_timeout': Spec(10.0, 'seconds to wait for one oracle answer', positive),
     'oracle_attempts': Spec(3, 'oracle calls per step before the step goes on without an answer',
                             integer_at_least(1)),
+    'observers': Spec(1, 'subscribers of jointdep/observations to wait for before the first step (belief_node; '
+                      '2 with a monitor such as jointdep explore): observations are volatile, a late one misses them',
+                      integer_at_least(0), read_only=True),
     'server_wait': Spec(60.0, 'seconds to wait for the action server, the oracle, belief_node and joint states',
                         positive),
     'learn_timeout': Spec(300.0, 'seconds to wait for the borders of a motion before going on without them (a '
@@ -155,6 +158,7 @@ class MaxceNode(Node):
         self._belief_state = self.create_client(GetBeliefState, STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
         self._observation_pub = self.create_publisher(LockingObservation, OBSERVATIONS, observation_qos())
+        self._observers = int(params['observers'])
         # only until the program starts: from then on the configuration comes from motion results and oracle
         # answers, and 100 Hz of joint states (1 kHz at 10 x real time) would only cost CPU
         self._joint_states = self.create_subscription(JointState, params['joint_states_topic'],
@@ -265,6 +269,9 @@ class MaxceNode(Node):
             ('joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),
              all(n in self._config for n in self.world.names)),
             ('the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
+            (f'{self._observers} subscribers of {self._observation_pub.topic_name} (has '
+             f'{self._observation_pub.get_subscription_count()})',
+             self._observation_pub.get_subscription_count() >= self._observers),
         ) if not ready]
         state = self._refresh_state() if not missing else None
         if state is not None and state.use_changepoints and self.settings.learn_borders:

@@ -8,6 +8,7 @@ record must still list that step, in the log's order.
 from __future__ import annotations
 
 import io
+import re
 from pathlib import Path
 
 from jointdep_core.belief import Belief
@@ -15,6 +16,7 @@ from jointdep_core.observation_log import append_observations
 from jointdep_core.observations import Observation
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief, LockingObservation
+from jointdep_node.processes import find_executable
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg
 from jointdep_ros.explore_run import Exploration, ExploreMonitor, ExploreSettings
@@ -95,3 +97,24 @@ def test_steps_published_before_the_monitor_matched_are_taken_from_the_log_and_p
         assert out.getvalue().splitlines() == lines
     finally:
         monitor.close()
+
+
+def test_maxce_node_waits_for_as_many_observation_subscribers_as_it_is_told(processes, ros_probe: RosProbe) -> None:
+    """Observations are volatile: maxce_node starts only once belief_node and jointdep explore's monitor listen."""
+    proc = processes.start([str(find_executable('jointdep_ros', 'maxce_node')), '--ros-args',
+                            '-p', 'observers:=2', '-p', 'server_wait:=600.0'], name='maxce_node')
+
+    def says(pattern: str, after: int = 0) -> bool:
+        return re.search(pattern, processes.output(proc)[after:]) is not None
+
+    ros_probe.node.create_subscription(LockingObservation, '/jointdep/observations', lambda _: None,
+                                       observation_qos())
+    assert ros_probe.spin_until(lambda: says(r'waiting for .*2 subscribers of /jointdep/observations \(has 1\)'),
+                                60.0), processes.output(proc)
+    mark = len(processes.output(proc))
+    ros_probe.node.create_subscription(LockingObservation, '/jointdep/observations', lambda _: None,
+                                       observation_qos())
+    # a later note (every 5 s) waits only for the rest of the graph
+    assert ros_probe.spin_until(lambda: says(r'waiting for (?:(?!subscribers of)[^\n])*\n', mark), 60.0), \
+        processes.output(proc)
+    assert proc.poll() is None
