@@ -14,6 +14,7 @@ from jointdep_msgs.msg import JointSegmentation
 from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import segmentation_from_msg
 from jointdep_node.qos import state_qos
+from waits import publish_until
 
 CPD = str(find_executable('jointdep_ros', 'cpd_node'))
 BAND = (1.27, 1.62)          # the pr2_cabinet key's feedback range
@@ -78,11 +79,10 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
             msg.wrench.force.x = payload
             good += 1
         wrenches.publish(msg)
-    # a sample from the past and a joint state with mismatched lengths: dropped too
+    # a sample from the past: dropped too (and joint states with mismatched lengths, below)
     old = WrenchStamped()
     _stamp(old, 100.0)
     wrenches.publish(old)
-    states.publish(JointState(name=['key'], position=[1.0, 2.0]))
 
     assert ros_probe.spin_until(lambda: len(seen.get('key', ())) >= 2, 30.0), processes.output(proc)
     # the first joint state made it publish the initial, constant segmentations of both joints (latched)
@@ -101,15 +101,20 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     # untraversed bins keep the prior
     assert np.allclose(border[centres < START - 0.05], border[0])
 
-    # the old sample was published last: once it is counted, the node has worked through the stream
-    ros_probe.spin_until(lambda: 'out_of_order 1' in processes.output(proc), 30.0)
-    output = processes.output(proc)
+    # the old sample was published last on its topic: once it is counted, the node has worked through the
+    # wrench stream. The bad joint state went out on another topic, taken in no fixed order, and one warning
+    # line (throttled) may stand for two rejections: bad joint states go out until a line counts both.
+    def counts() -> str:
+        lines = re.findall(r'so far: (.*)', processes.output(proc))
+        return lines[-1] if lines else ''
+
+    publish_until(ros_probe, lambda: states.publish(JointState(name=['key'], position=[1.0, 2.0])),
+                  lambda: 'out_of_order 1' in counts() and re.search(r'length_mismatch [1-9]', counts()), 30.0)
+    output, last = processes.output(proc), counts()
     assert proc.poll() is None, output
-    counts = re.findall(r'so far: (.*)', output)[-1]
-    assert f'non_finite {nan}' in counts and 'out_of_order 1' in counts, counts
-    assert 'length_mismatch 1' in counts, counts
+    assert f'non_finite {nan}' in last, last
     # the arm joint next to the furniture's is left out, not a reason to drop the state
-    assert 'unknown_name' not in counts, counts
+    assert 'unknown_name' not in last, last
     assert 'ft/r_gripper_motor: dropped: wrench.force.x is nan' in output
     # nothing of the stream was lost: every joint state of the motion (while moving, then until it settled) reached
     # the tracker (the wrench samples are averaged per joint-state interval)
