@@ -109,14 +109,17 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     assert _move(probe, client, {'key': 4.0}).outcome == RESULT.REJECTED_LIMITS
     # every felt state up to the last one has its truth sample (both streams are read in full, however late)
     assert probe.spin_until(lambda: round(_seconds(felt[-1].header.stamp), 4) in truth, 60.0)
-    # the felt furniture against the simulator's truth at the same stamps, throughout
+    # the felt furniture against the simulator's truth at the same stamps, throughout: from the first truth sample
+    # on, since the two subscriptions match their publishers (two processes) up to seconds apart
+    first = min(truth)
+    compared = [state for state in felt if round(_seconds(state.header.stamp), 4) >= first]
     errors = []
-    for state in felt:
+    for state in compared:
         true = truth.get(round(_seconds(state.header.stamp), 4))
         if true is not None:
             position = dict(zip(state.name, state.position))
             errors.append((abs(position['drawer'] - true['drawer']), abs(position['key'] - true['key'])))
-    assert len(errors) > 0.9 * len(felt) > 500
+    assert len(errors) > 0.9 * len(compared) > 500, (len(errors), len(compared), len(felt))
     worst = np.array(errors).max(axis=0)
     assert worst[0] < 1e-3 and worst[1] < math.radians(0.5), worst
     pulled = max(abs(dict(zip(state.name, state.effort))['drawer']) for state in felt)
