@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import fcntl
-import os
-import random
 import subprocess
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,6 +10,7 @@ from typing import Any
 
 from jointdep_node import processes
 from jointdep_node.context import PrivateNode
+from jointdep_node.domains import claim_domain as claim_domain_of
 
 
 class ProcessGroup(processes.ProcessGroup):
@@ -48,23 +45,8 @@ DOMAINS = range(1, 233)      # the ROS domain ids whose DDS ports fit the defaul
 
 
 def claim_domain() -> tuple[int, int]:
-    """A random ROS domain id no other test on this machine holds, and the locked file descriptor that holds it.
-
-    Suites running side by side (two clones, a helper's run) would otherwise meet on a shared id and talk to
-    each other's nodes; the lock is released when the descriptor is closed (or the process dies).
-    """
-    candidates = list(DOMAINS)
-    random.SystemRandom().shuffle(candidates)
-    for domain in candidates:
-        fd = os.open(os.path.join(tempfile.gettempdir(), f'jointdep-ros-domain-{domain}.lock'),
-                     os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            continue
-        return domain, fd
-    raise RuntimeError(f'every ROS domain id in {DOMAINS.start}..{DOMAINS.stop - 1} is held by another test')
+    """A random ROS domain id no other test (or replay) on this machine holds, and the locked descriptor holding it."""
+    return claim_domain_of(DOMAINS)
 
 
 def wait_until(predicate: Any, timeout: float, interval: float = 0.05) -> bool:

@@ -6,9 +6,12 @@ player's pause before a message.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import re
 import subprocess
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +28,7 @@ from jointdep_ros.bag.qos import qos_from_profile
 from jointdep_ros.bag.types import TypeResolver
 from jointdep_ros.conversions import observation_to_msg
 from jointdep_node.qos import observation_qos
+from jointdep_ros.cli.replay import PRIVATE_DOMAINS
 from jointdep_ros.replay import WORLD_KEY
 from support import RosProbe
 
@@ -186,3 +190,26 @@ def test_player_pauses_for_the_time_taken_before_a_message(tmp_path: Path, ros_p
     gaps = [b - a for a, b in zip(sent, sent[1:])]
     assert gaps[1] == pytest.approx(0.4, abs=1e-9)  # 0.1 s of recorded spacing plus the 0.3 s pause
     assert [gaps[0], *gaps[2:]] == pytest.approx([0.1, 0.1, 0.1], abs=1e-9)  # the spacing after it is kept
+
+
+def test_replay_takes_a_private_domain_no_other_process_holds(tmp_path: Path) -> None:
+    """Its random private domain is claimed like a test's: a suite beside it once took its observations."""
+    held = []
+    for domain in PRIVATE_DOMAINS[:-1]:          # all but the last (tests beside this one may hold a few more)
+        fd = os.open(os.path.join(tempfile.gettempdir(), f'jointdep-ros-domain-{domain}.lock'), os.O_CREAT | os.O_RDWR)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            held.append((domain, fd))
+        except BlockingIOError:
+            os.close(fd)
+    try:
+        bag = _bag(tmp_path / 'obs', _observation_messages(), world=world_to_yaml(load_world('pr2_cabinet')))
+        run = _jointdep('replay', str(bag), '--no-cpd', '--rate', '10')
+        found = re.search(r'domain (\d+)', run.stdout)
+        if run.returncode == 0:
+            assert found is not None and int(found.group(1)) not in {d for d, _ in held}, run.stdout
+        else:                                    # the one left was taken by a test beside this one
+            assert 'is held by another process: choose one with --domain-id' in run.stderr, run.stderr
+    finally:
+        for _domain, fd in held:
+            os.close(fd)

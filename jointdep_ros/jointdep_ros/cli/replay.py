@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import secrets
 import sys
 import tempfile
 from pathlib import Path
@@ -58,11 +57,18 @@ def _replay(args: argparse.Namespace) -> int:
     from jointdep_ros.cli.belief import belief_table
     from jointdep_core.world import resolve_world
     from jointdep_ros.cli.posterior import posterior_json
+    from jointdep_node.domains import claim_domain
     from jointdep_ros.replay import Replay, ReplayError, describe
 
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         raise ReplayError(f'--domain-id must be in 0..232, got {args.domain_id}')
-    domain = args.domain_id if args.domain_id is not None else PRIVATE_DOMAINS[secrets.randbelow(len(PRIVATE_DOMAINS))]
+    if args.domain_id is not None:
+        domain = args.domain_id
+    else:                   # held until this process ends: no other replay or test suite takes the same id
+        try:
+            domain, _lock = claim_domain(PRIVATE_DOMAINS)
+        except RuntimeError as exc:
+            raise ReplayError(f'{exc}: choose one with --domain-id') from exc
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     world = resolve_world(args.world) if args.world is not None else None
