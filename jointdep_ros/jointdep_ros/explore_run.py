@@ -86,10 +86,16 @@ def _top(belief: dict[str, float]) -> tuple[str, float]:
 
 
 class ExploreMonitor(PrivateNode):
-    """A node in this process that records actions, observations and beliefs (all latched or deep)."""
+    """A node in this process that records actions, observations and beliefs (all latched or deep).
 
-    def __init__(self, namespace: str) -> None:
+    With an `exploration` id it keeps only that exploration's observations and beliefs, as belief_node
+    does, and counts the others in `foreign` (another graph on the same topics).
+    """
+
+    def __init__(self, namespace: str, exploration: str = '') -> None:
         super().__init__('jointdep_explore_monitor', namespace=namespace)
+        self.exploration = exploration
+        self.foreign = 0
         self.actions: dict[int, ExplorationAction] = {}
         self.observations: list[LockingObservation] = []
         self.beliefs: dict[int, DependencyBelief] = {}
@@ -119,6 +125,8 @@ class ExploreMonitor(PrivateNode):
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         """Keep the first belief after each observation count (the one the next step saw) and the latest."""
+        if self._foreign(msg.exploration):
+            return
         if self.first_epoch is None:
             self.first_epoch = msg.epoch
         self.latest = msg
@@ -129,11 +137,20 @@ class ExploreMonitor(PrivateNode):
 
     def _on_observation(self, msg: LockingObservation) -> None:
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
+        if self._foreign(msg.exploration):
+            return
         key = _key(msg)
         if key not in self._keys:
             self._keys.add(key)
             self.observations.append(msg)
             self.arrivals.append(time.monotonic())
+
+    def _foreign(self, exploration: str) -> bool:
+        """True (and counted) for a message of another exploration than the monitored one."""
+        if self.exploration and exploration != self.exploration:
+            self.foreign += 1
+            return True
+        return False
 
     def complete_from(self, logged: Sequence[Observation]) -> list[Observation]:
         """Make this run's observations belief_node's, in its log's order; return those taken from the log.
@@ -163,6 +180,7 @@ class Exploration:
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: ExploreMonitor | None = None
         self._printed = 0
+        self._foreign_warned = False
         self.restarts: list[dict[str, Any]] = []
         self._started = time.monotonic()
 
@@ -210,7 +228,7 @@ class Exploration:
         journal = motion_journal(self.settings.log)
         if journal.exists() and not (self.settings.log.exists() and self.settings.log.stat().st_size > 0):
             journal.unlink()            # the profile of an exploration whose log is gone: not this one's
-        self._monitor = ExploreMonitor(self.settings.namespace)
+        self._monitor = ExploreMonitor(self.settings.namespace, self.settings.exploration)
         self._started = time.monotonic()
         try:
             maxce = self._start_graph()
@@ -219,6 +237,7 @@ class Exploration:
                 self._monitor.spin(0.1)
                 self._catch_up()
                 self._print_progress()
+                self._warn_foreign()
                 maxce = self._check_children(maxce)
                 if maxce.process.poll() is not None:
                     break
@@ -286,6 +305,18 @@ class Exploration:
         steps = ', '.join(str(o.step) for o in taken)
         self.out.write(f'note       {len(taken)} observation(s) (step {steps}) reached belief_node but not this '
                        f'monitor: taken from {self.settings.log}\n')
+        self.out.flush()
+
+    def _warn_foreign(self) -> None:
+        """Say once that messages of another exploration arrive (a second graph on these topics): they are ignored."""
+        monitor = self._monitor
+        if monitor is None or not monitor.foreign or self._foreign_warned:
+            return
+        self._foreign_warned = True
+        topics = '/' + '/'.join(part for part in (self.settings.namespace.strip('/'), 'jointdep') if part)
+        self.out.write(f'warning    messages of another exploration than {self.settings.exploration!r} arrive on '
+                       f'{topics} (another graph on this domain?): ignored, counted in the record as '
+                       f'foreign_messages\n')
         self.out.flush()
 
     def _check_children(self, maxce: Child) -> Child:
@@ -446,6 +477,7 @@ class Exploration:
                         for joint, m in sorted(monitor.segments.items())},
             'final': {'belief': final, 'entropy_sum': last_msg.entropy_sum, 'correct': count_correct(final, truth),
                       'joints': len(truth), 'observations': len(monitor.observations), 'learned': learned,
+                      'foreign_messages': monitor.foreign,
                       'skipped_steps': sorted(set(range(1, self.settings.actions + 1)) - observed),
                       'latency_s': {'mean': sum(latencies) / len(latencies) if latencies else None,
                                     'max': max(latencies) if latencies else None},

@@ -118,3 +118,52 @@ def test_maxce_node_waits_for_as_many_observation_subscribers_as_it_is_told(proc
     assert ros_probe.spin_until(lambda: says(r'waiting for (?:(?!subscribers of)[^\n])*\n', mark), 60.0), \
         processes.output(proc)
     assert proc.poll() is None
+
+
+def test_the_monitor_ignores_and_counts_observations_and_beliefs_of_another_exploration(
+        ros_probe: RosProbe, tmp_path: Path) -> None:
+    """A second graph on the same topics (another exploration id) must not become steps of this run's record."""
+    world = load_world('pr2_cabinet')
+    settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=2, seed=0,
+                               candidates=10, oracle='sim', log=tmp_path / 'obs.jsonl', run_dir=tmp_path,
+                               timeout=60.0, namespace='shared', exploration='e1')
+    out = io.StringIO()
+    exploration = Exploration(world, settings, out=out)
+    monitor = exploration._monitor = ExploreMonitor('shared', 'e1')
+    try:
+        observations = ros_probe.node.create_publisher(LockingObservation, '/shared/jointdep/observations',
+                                                       observation_qos())
+        beliefs = ros_probe.node.create_publisher(DependencyBelief, '/shared/jointdep/belief',
+                                                  state_qos(BELIEF_HISTORY))
+        assert ros_probe.spin_until(lambda: observations.get_subscription_count() > 0, 30.0)
+        other = Observation(step=1, joint='key', locked=False, positions={'drawer': 0.0, 'key': 0.2},
+                            source='sim', exploration='e2')
+        mine = [_observation(1, True), _observation(2, False)]
+        belief = Belief(world)
+        belief.extend([other])
+        foreign_belief = belief_to_msg(belief)
+        foreign_belief.exploration = 'e2'
+        own_belief = belief_to_msg(Belief(world))
+        own_belief.exploration = 'e1'
+        # one publisher per topic keeps the order: the foreign message of each topic arrives before the own one
+        beliefs.publish(foreign_belief)
+        beliefs.publish(own_belief)
+        for observation in [other, *mine]:
+            observations.publish(observation_to_msg(observation))
+
+        def has_its_own() -> bool:
+            monitor.spin(0.05)
+            return len(monitor.observations) == len(mine) and monitor.latest is not None
+
+        assert ros_probe.spin_until(has_its_own, 30.0)
+        assert [(m.exploration, m.step, m.joint) for m in monitor.observations] == [('e1', 1, 'drawer'),
+                                                                                    ('e1', 2, 'drawer')]
+        assert monitor.latest.exploration == 'e1' and monitor.latest.observations == 0
+        assert list(monitor.beliefs) == [0]
+        assert monitor.foreign == 2
+        exploration._warn_foreign()
+        exploration._warn_foreign()           # said once
+        warnings = [line for line in out.getvalue().splitlines() if line.startswith('warning')]
+        assert len(warnings) == 1 and "another exploration than 'e1' arrive on /shared/jointdep" in warnings[0]
+    finally:
+        monitor.close()
