@@ -27,3 +27,5 @@ arm_mover:
     feedback_period: 0.1                            # [s, wall] between feedback messages
     rest_time: 0.05                                 # [s] the arm still this long (robot time) before a motion is planned
     rest_wait: 5.0                                  # [s] at most this long (robot time); then planned from where it is
+    warn_period: 5.0                                # [s] between warnings about dropped messages of one topic
+    stamp_horizon: 600.0                            # [s] a stamp this far after the last one is dropped (3 in a row: a new stream)

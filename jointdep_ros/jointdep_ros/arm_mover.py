@@ -67,7 +67,8 @@ from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
-from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_state
+from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
+                                     validate_joint_state)
 
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
 
@@ -82,7 +83,7 @@ _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOC
 PARAMETERS: dict[str, Spec] = {
     **{name: SENSE_PARAMETERS[name] for name in ('world', 'robot_joint_states_topic', 'robot_description_topic',
                                                  'furniture_joint_states_topic', 'tool_frame', 'sensor_frame',
-                                                 'hand_joint', 'calibration')},
+                                                 'hand_joint', 'calibration', 'warn_period', 'stamp_horizon')},
     'action_name': Spec('arm_mover/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
                         read_only=True),
     'trajectory_topic': Spec('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the arm',
@@ -144,6 +145,7 @@ class ArmMover(Node):
         self._planner: ArmPlanner | None = None
         self._robot: dict[str, float] | None = None
         self._robot_stamp = 0.0
+        self._robot_streams = 0            # robot clock jumps seen: robot time does not run across one
         self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
         self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
@@ -151,18 +153,22 @@ class ArmMover(Node):
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
         self._stopping = False             # shutting down: a stopped arm is held, not released
-        self._felt_rules = JointRules(known=frozenset(self._chain.names))
+        self._felt_rules = JointRules(known=frozenset(self._chain.names),
+                                      limits={name: self._chain.limits(name) for name in self._chain.names})
         self._in_flight = InFlight()
         self.rejections = RejectionCounts()
+        self._robot_clock = StreamClock(horizon=float(params['stamp_horizon']))
+        self._felt_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._feedback_period = float(params['feedback_period'])
         sensing = MutuallyExclusiveCallbackGroup()
         self._trajectories = self.create_publisher(JointTrajectory, params['trajectory_topic'], 10)
         self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos(),
                                  callback_group=sensing)
-        self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
-                                 sensor_qos(1000), callback_group=sensing)
-        self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
-                                 sensor_qos(1000), callback_group=sensing)
+        self._robot_topic = self.create_subscription(JointState, params['robot_joint_states_topic'],
+                                                     self._on_joint_state, sensor_qos(1000),
+                                                     callback_group=sensing).topic_name
+        self._felt_topic = self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
+                                                    sensor_qos(1000), callback_group=sensing).topic_name
         self._server = ActionServer(self, MoveJoints, params['action_name'], self._execute,
                                     goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                     cancel_callback=lambda _goal: CancelResponse.ACCEPT,
@@ -172,6 +178,22 @@ class ArmMover(Node):
 
     def _param(self, name: str) -> float:
         return float(self.get_parameter(name).value)
+
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        """Count a dropped message; a throttled warning naming the topic, the field and the counts so far."""
+        self.get_logger().warning(f'{topic}: dropped: {self.rejections.add(rejection)}',
+                                  throttle_duration_sec=self._param('warn_period'))
+
+    def _take(self, clock: StreamClock, topic: str, stamp: float) -> StampVerdict | None:
+        """The verdict on a sample's stamp, or None (dropped and counted) for a stray one."""
+        verdict = clock.check(stamp)
+        if isinstance(verdict, Rejection):
+            self._reject(topic, verdict)
+            return None
+        if verdict is StampVerdict.NEW_STREAM:
+            self.get_logger().warning(f'{topic}: header.stamp jumped to {stamp:.3f} s: starting a new stream '
+                                      '(robot restart or looping bag?)')
+        return verdict
 
     # ------------------------------------------------------------------ sensing
 
@@ -190,18 +212,24 @@ class ArmMover(Node):
         """The robot's joints: where trajectories start from (and, the first time, the calibration)."""
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
-            self.get_logger().warning(f'robot joint state dropped: {self.rejections.add(sample)}',
-                                      throttle_duration_sec=5.0)
+            self._reject(self._robot_topic, sample)
             return
         with self._lock:
             if self._sense is None:
                 return
             robot = sample.as_dict()
             try:
+                self._sense.require(robot)         # before its stamp counts: an unusable state is not the stream's
+                verdict = self._take(self._robot_clock, self._robot_topic, float(sample.stamp))
+                if verdict is None:
+                    return
+                if verdict is StampVerdict.NEW_STREAM:
+                    self._clock_jumped()
                 if not self._sense.calibrated:
                     self._sense.calibrate(robot, self._start)
             except KinematicsError as exc:
-                self.get_logger().warning(f'robot joint state not usable: {exc}', throttle_duration_sec=5.0)
+                self.get_logger().warning(f'{self._robot_topic}: robot joint state not usable: {exc}',
+                                          throttle_duration_sec=self._param('warn_period'))
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
             self._note_ready()
@@ -218,8 +246,9 @@ class ArmMover(Node):
         """The held furniture as proprioception_node feels it: the motion's watch sees each state."""
         sample = validate_joint_state(message, self._felt_rules)
         if isinstance(sample, Rejection):
-            self.get_logger().warning(f'furniture joint state dropped: {self.rejections.add(sample)}',
-                                      throttle_duration_sec=5.0)
+            self._reject(self._felt_topic, sample)
+            return
+        if self._take(self._felt_clock, self._felt_topic, float(sample.stamp)) is None:
             return
         efforts = sample.efforts if sample.efforts is not None else [0.0] * len(sample.names)
         with self._lock:
@@ -232,6 +261,17 @@ class ArmMover(Node):
                     motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
                     is not ArmStatus.MOVING:
                 motion.done.set()
+
+    def _clock_jumped(self) -> None:
+        """The robot's clock jumped: robot time since a motion began or the arm came to rest means nothing now,
+        so a motion underway ends TIMED_OUT and rest is measured again (call under the lock)."""
+        self._rest = None
+        self._robot_streams += 1
+        motion = self._motion
+        if motion is not None and not motion.over:
+            motion.watch.status = ArmStatus.TIMED_OUT
+            motion.watch.message = 'the robot clock jumped during the motion (robot restart?)'
+            motion.done.set()
 
     def _ready(self) -> bool:
         """Robot joint states, robot_description and furniture joint states have been seen (call under the lock)."""
@@ -283,11 +323,11 @@ class ArmMover(Node):
         """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).
 
         False when that much robot time did not pass within `timeout` wall seconds (the robot's joint states
-        stopped), or on shutdown.
+        stopped), or on shutdown. A robot clock that jumps ends the wait (the time passed is not known).
         """
-        begin = self._robot_stamp
-        return self._sensed.wait_for(lambda: self._stopping or ready() or self._robot_stamp - begin >= seconds,
-                                     self._param('timeout')) and not self._stopping
+        begin, stream = self._robot_stamp, self._robot_streams
+        return self._sensed.wait_for(lambda: self._stopping or ready() or self._robot_stamp - begin >= seconds
+                                     or self._robot_streams != stream, self._param('timeout')) and not self._stopping
 
     def _release(self) -> None:
         """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock)."""

@@ -11,6 +11,9 @@ on `furniture_joint_states_topic`; run cpd_node with `force_mode: effort` on it.
 streams arrive independently (a 1 kHz stream may lag behind): a state waits until the wrench stream
 has passed its stamp before it is published (`FeltStream`), or, when no F/T sample at all has come
 for `catch_up_time` of wall time (a stalled or dead sensor), is published with the last effort.
+Each stream's stamps are checked as cpd_node checks them (`StreamClock`): a stray stamp is dropped,
+and a clock that jumps (a robot or simulator restart, a looping bag) starts the pairing afresh, so
+one bad stamp cannot hold every later state back.
 
 Calibration: the first robot joint state after the URDF places the furniture, which is then at
 `calibration` (default: every joint at its lower limit, where the world file puts the grasp).
@@ -41,8 +44,9 @@ from jointdep_core.world import World, load_world
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from jointdep_node.spinning import spin_node
+from jointdep_ros.cpd_node import PARAMETERS as CPD_PARAMETERS
 from jointdep_ros.validation import (
-    DEFAULT_MAX_WRENCH, Rejection, RejectionCounts, validate_joint_state, validate_wrench,
+    DEFAULT_MAX_WRENCH, Rejection, RejectionCounts, StampVerdict, StreamClock, validate_joint_state, validate_wrench,
 )
 
 __all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
@@ -124,6 +128,8 @@ PARAMETERS: dict[str, Spec] = {
                         'lower limits)', _calibration, read_only=True),
     'catch_up_time': Spec(3.0, 'wall seconds without any F/T sample after which a state is published without '
                           'the samples of its period', positive, read_only=True),
+    'warn_period': CPD_PARAMETERS['warn_period'],
+    'stamp_horizon': CPD_PARAMETERS['stamp_horizon'],
 }
 
 
@@ -191,6 +197,18 @@ class FeltStream:
         self._pending.append(_Pending(stamp, header, current, velocity, projector, arrived))
         return residual
 
+    def restart(self) -> int:
+        """Forget both streams' samples (a clock jumped: old and new stamps cannot be paired); states dropped.
+
+        The calibration and the last effort stay: the robot and its grasp are the same.
+        """
+        dropped = len(self._pending)
+        self._wrench.clear()
+        self._pending.clear()
+        self._last_stamp = self._last_position = self._emitted = None
+        self.latest_wrench = -math.inf
+        return dropped
+
     def add_wrench(self, stamp: float, force: Any, torque: Any) -> None:
         """Take one F/T sample (sensor frame; force and torque as three numbers each)."""
         self._wrench.append((stamp, force[0], force[1], force[2], torque[0], torque[1], torque[2]))
@@ -249,32 +267,55 @@ class ProprioceptionNode(Node):
         self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
         self._stream: FeltStream | None = None
         self._wait = float(params['catch_up_time'])
-        self._warned = -math.inf
+        self._warn_period = float(params['warn_period'])
+        self._warned: dict[tuple[str, str], float] = {}
+        self._state_clock = StreamClock(horizon=float(params['stamp_horizon']))
+        self._wrench_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self.rejections = RejectionCounts()
         self.published = 0
         self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], JOINT_STATE_DEPTH)
-        self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos())
+        self._description_topic = self.create_subscription(
+            String, params['robot_description_topic'], self._on_description, description_qos()).topic_name
         self._wrench_subscription = self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
                                                              sensor_qos(WRENCH_DEPTH), raw=True)
-        self.create_subscription(JointState, params['robot_joint_states_topic'], self._on_joint_state,
-                                 sensor_qos(JOINT_STATE_DEPTH))
+        self._wrench_topic = self._wrench_subscription.topic_name
+        self._state_topic = self.create_subscription(JointState, params['robot_joint_states_topic'],
+                                                     self._on_joint_state, sensor_qos(JOINT_STATE_DEPTH)).topic_name
         self.create_timer(0.05, self._flush)
         self.get_logger().info(f"feeling {', '.join(self._chain.names)} of {self.world.name} through "
                                f"{self._hand.tool}; publishing {self._pub.topic_name}")
 
-    def _warn(self, text: str) -> None:
-        """A warning at most every 5 s (rclpy's own throttle inspects the caller on every call: too slow at 1 kHz)."""
+    def _warn(self, topic: str, text: str, about: str = '') -> None:
+        """`topic: text` at most every warn_period per topic and subject (rclpy's own throttle inspects the caller
+        on every call: too slow at 1 kHz), so a flood of one problem cannot hide another."""
         now = time.monotonic()
-        if now - self._warned >= 5.0:
-            self._warned = now
-            self.get_logger().warning(text)
+        if now - self._warned.get((topic, about), -math.inf) >= self._warn_period:
+            self._warned[(topic, about)] = now
+            self.get_logger().warning(f'{topic}: {text}')
+
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        """Count a dropped message and warn (throttled per kind) naming the topic, the field and the counts."""
+        self._warn(topic, f'dropped: {self.rejections.add(rejection)}', rejection.kind.value)
+
+    def _stamped(self, clock: StreamClock, topic: str, stamp: float) -> bool:
+        """Whether a sample stamped `stamp` is taken; a clock that jumped restarts the pairing of both streams."""
+        verdict = clock.check(stamp)
+        if isinstance(verdict, Rejection):
+            self._reject(topic, verdict)
+            return False
+        if verdict is StampVerdict.NEW_STREAM and self._stream is not None:
+            dropped = self._stream.restart()
+            self.get_logger().warning(f'{topic}: header.stamp jumped to {stamp:.3f} s: starting a new stream '
+                                      f'(robot restart or looping bag?); {dropped} states waiting for their F/T '
+                                      'samples dropped')
+        return True
 
     def _on_description(self, message: String) -> None:
         """Build the robot's kinematics from its URDF (a new URDF recalibrates at the next joint state)."""
         try:
             sense = Proprioception(RobotModel(message.data), self._chain, self._hand)
         except KinematicsError as exc:
-            self.get_logger().error(f'robot_description unusable: {exc}')
+            self.get_logger().error(f'{self._description_topic}: robot_description unusable: {exc}')
             return
         self._stream = FeltStream(sense, self._start)
         self.get_logger().info(f'robot description: {sense.robot}')
@@ -308,33 +349,39 @@ class ProprioceptionNode(Node):
         if parsed is None:
             sample = validate_wrench(deserialize_message(data, WrenchStamped))
             if isinstance(sample, Rejection):
-                self._warn(f'wrench dropped: {self.rejections.add(sample)}')
+                self._reject(self._wrench_topic, sample)
                 return
             parsed = sample.stamp, (*sample.force.tolist(), *sample.torque.tolist())
         stamp, values = parsed
+        if not self._stamped(self._wrench_clock, self._wrench_topic, stamp):
+            return
         if self._stream is not None:
             self._stream.add_wrench(stamp, values[:3], values[3:])
 
     def _on_joint_state(self, message: JointState) -> None:
         stream = self._stream
         if stream is None:
-            self._warn('waiting for robot_description before the first furniture state')
+            self._warn(self._description_topic, 'waiting for robot_description before the first furniture state')
             return
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
-            self._warn(f'robot joint state dropped: {self.rejections.add(sample)}')
+            self._reject(self._state_topic, sample)
             return
+        robot = sample.as_dict()
         calibrated = stream.sense.calibrated
         try:
-            residual = stream.add_state(float(sample.stamp), message.header, sample.as_dict(), time.monotonic())
+            stream.sense.require(robot)            # before its stamp counts: an unusable state is not the stream's
+            if not self._stamped(self._state_clock, self._state_topic, float(sample.stamp)):
+                return
+            residual = stream.add_state(float(sample.stamp), message.header, robot, time.monotonic())
         except KinematicsError as exc:
-            self._warn(f'robot joint state not usable: {exc}')
+            self._warn(self._state_topic, f'robot joint state not usable: {exc}', 'unusable')
             return
         if not calibrated:
             self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')
         if residual > 1e-3:
-            self._warn(f'the tool frame is {residual:.3g} away from any pose the held part can take: '
-                       'has the grasp slipped, or is the calibration wrong?')
+            self._warn(self._state_topic, f'the tool frame is {residual:.3g} away from any pose the held part can '
+                       'take: has the grasp slipped, or is the calibration wrong?', 'residual')
         self._flush()
 
     def _flush(self) -> None:
@@ -352,11 +399,13 @@ class ProprioceptionNode(Node):
             self._pub.publish(state)
             self.published += 1
         if self._stream.late > late:
-            self._warn(f'{self._stream.late} furniture states so far published without the wrench samples of '
-                       f'their period (no F/T sample for {self._wait:g} s): their effort is repeated')
+            self._warn(self._pub.topic_name, f'{self._stream.late} furniture states so far published without the '
+                       f'wrench samples of their period (no F/T sample for {self._wait:g} s): their effort is repeated',
+                       'late')
         if self._stream.unfelt > unfelt:
-            self._warn(f'{self._stream.unfelt} furniture states so far had no wrench sample in their period although '
-                       'the F/T stream had passed it (samples lost before this node): their effort is repeated')
+            self._warn(self._pub.topic_name, f'{self._stream.unfelt} furniture states so far had no wrench sample '
+                       'in their period although the F/T stream had passed it (samples lost before this node): their '
+                       'effort is repeated', 'unfelt')
 
 
 def main(args: list[str] | None = None) -> int:

@@ -93,6 +93,20 @@ def test_bad_robot_descriptions_and_names_are_errors(pr2: RobotModel) -> None:
         Proprioception(pr2, FurnitureChain(data)).positions({})
 
 
+def test_a_robot_state_without_a_joint_that_carries_the_hand_is_an_error(pr2: RobotModel) -> None:
+    """Pinocchio would put the joint left out at zero: the furniture would seem to move."""
+    assert pr2.supporting('r_gripper_tool_frame') == ('torso_lift_joint', *PR2_RIGHT_ARM)
+    sense = Proprioception(pr2, FurnitureChain(load_world('pr2_cabinet')))
+    assert sense.required == ('torso_lift_joint', *PR2_RIGHT_ARM)
+    with pytest.raises(KinematicsError, match=r'1 of the joints that carry .* have no position \(torso_lift_joint\)'):
+        sense.calibrate(SEED)
+    robot = dict(SEED, torso_lift_joint=0.2, head_pan_joint=0.1)     # other joints may come or not
+    sense.calibrate(robot)
+    del robot['r_elbow_flex_joint']
+    with pytest.raises(KinematicsError, match=r'have no position \(r_elbow_flex_joint\)'):
+        sense.feel(robot)
+
+
 def test_a_key_held_on_its_axis_is_turned_by_the_wrist_roll_alone(pr2: RobotModel) -> None:
     sense = Proprioception(pr2, FurnitureChain(load_world('pr2_cabinet')))
     robot = dict(SEED, torso_lift_joint=0.2)

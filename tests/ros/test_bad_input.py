@@ -13,9 +13,7 @@ with success false (an outcome) and a message that names the problem.
 
 from __future__ import annotations
 
-import math
 import re
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -37,6 +35,8 @@ from jointdep_node.processes import find_executable
 from jointdep_node.qos import observation_qos, state_qos
 from jointdep_ros.conversions import observation_to_msg, segmentation_to_msg
 from jointdep_ros.oracle_node import service_qos
+from bad_messages import (BAD_JOINT_STATES, BAD_WRENCHES, HUGE, INF, NAN, TIMEOUT, LogWatch, set_stamp, state_msg,
+                          wrench_msg)
 from waits import publish_until
 
 CPD = str(find_executable('jointdep_ros', 'cpd_node'))
@@ -45,89 +45,6 @@ MAXCE = str(find_executable('jointdep_ros', 'maxce_node'))
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 FAKE_PR2 = str(find_executable('jointdep_sim', 'fake_pr2'))
 WORLD = load_world('pr2_cabinet')
-HUGE = 100_000                 # entries of an oversized message: far beyond any bound, a few MB on the wire
-TIMEOUT = 30.0
-NAN, INF = math.nan, math.inf
-
-
-def _stamp(msg: Any, t: float) -> Any:
-    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
-    return msg
-
-
-class _Log:
-    """A node's output from a mark on: publish until a line appears there, so every wait is for a log line."""
-
-    def __init__(self, processes: Any, proc: Any, probe: Any) -> None:
-        self.processes, self.proc, self.probe = processes, proc, probe
-
-    def text(self, after: int = 0) -> str:
-        return self.processes.output(self.proc)[after:]
-
-    def mark(self) -> int:
-        return len(self.processes.output(self.proc))
-
-    def publish_until(self, publish: Callable[[], None], pattern: str) -> str:
-        """Publish until `pattern` (a regex) appears after this call began; the matching line."""
-        after = self.mark()
-        publish_until(self.probe, publish, lambda: re.search(pattern, self.text(after)), TIMEOUT)
-        assert self.proc.poll() is None, self.text()[-3000:]
-        match = re.search(pattern, self.text(after))
-        assert match is not None
-        return match.group(0)
-
-    def wait(self, pattern: str, after: int = 0) -> re.Match[str]:
-        assert self.probe.spin_until(lambda: re.search(pattern, self.text(after)), TIMEOUT), \
-            f'no {pattern!r} in:\n{self.text(after)[-3000:]}'
-        match = re.search(pattern, self.text(after))
-        assert match is not None
-        return match
-
-
-def _state(names: list[str], positions: list[float], velocity: list[float] | None = None,
-           effort: list[float] | None = None, t: float = 0.0) -> JointState:
-    return _stamp(JointState(name=names, position=positions, velocity=velocity or [], effort=effort or []), t)
-
-
-# Bad joint states: every one names the key with a good position, so a node that took any part of one would
-# know the key. (label, message, the warning's text after `<topic>: dropped: `).
-BAD_JOINT_STATES: list[tuple[str, JointState, str]] = [
-    ('nan position', _state(['drawer', 'key'], [NAN, 1.0]), 'position[0] (drawer) is nan, not a finite number'),
-    ('inf position', _state(['drawer', 'key'], [-INF, 1.0]), 'position[0] (drawer) is -inf, not a finite number'),
-    ('overflowing position', _state(['drawer', 'key'], [1e308, 1.0]), 'position[0] (drawer) is 1e+308, beyond +-1000'),
-    ('inf velocity', _state(['drawer', 'key'], [0.0, 1.0], [INF, 0.0]), 'velocity[0] (drawer) is inf'),
-    ('overflowing effort', _state(['drawer', 'key'], [0.0, 1.0], effort=[1e308, 0.0]),
-     'effort[0] (drawer) is 1e+308, beyond +-1e+06'),
-    ('fewer positions', _state(['drawer', 'key'], [1.0]), '2 names but 1 positions'),
-    ('more velocities', _state(['drawer', 'key'], [0.0, 1.0], [0.0, 0.0, 0.0]), '2 names but 3 velocity values'),
-    ('duplicated name', _state(['key', 'key'], [1.0, 1.0]), "name[1] 'key' appears twice"),
-    ('empty name', _state(['key', ''], [1.0, 0.0]), "name[1] '' is not a joint name"),
-    ('malformed name', _state(['key', ' drawer'], [1.0, 0.0]), "name[1] ' drawer' is not a joint name"),
-    ('only unknown names', _state(['door', 'lid'], [1.0, 0.0]),
-     "name 'door' is not a joint of this world (and no known joint is named)"),
-    ('empty message', _state([], []), 'name is empty: a joint state names no joint'),
-    ('oversized message', _state(['key'] + [f'j{k}' for k in range(HUGE - 1)], [1.0] * HUGE),
-     f'{HUGE} entries in name/position/velocity/effort, more than 1000'),
-    ('outside the limits', _state(['drawer', 'key'], [5.0, 1.0]),
-     'position[0] (drawer) is 5, outside its limits [0, 0.35] by more than 0.05'),
-    ('negative stamp', _state(['drawer', 'key'], [0.0, 1.0], t=-1.0), 'header.stamp sec=-1 nanosec=0 is not a time'),
-]
-
-
-def _wrench(t: float, force: tuple[float, float, float] = (0.0, 0.0, 0.0),
-            torque: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> WrenchStamped:
-    msg = _stamp(WrenchStamped(), t)
-    msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = force
-    msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = torque
-    return msg
-
-
-BAD_WRENCHES: list[tuple[str, WrenchStamped, str]] = [
-    ('nan force', _wrench(0.0, (NAN, 0.0, 0.0)), 'wrench.force.x is nan, not a finite number'),
-    ('inf torque', _wrench(0.0, torque=(0.0, 0.0, INF)), 'wrench.torque.z is inf, not a finite number'),
-    ('overflowing force', _wrench(0.0, (0.0, 1e308, 0.0)), 'wrench.force.y is 1e+308, beyond +-1e+06'),
-    ('overflowing torque', _wrench(0.0, torque=(-1e308, 0.0, 0.0)), 'wrench.torque.x is -1e+308, beyond +-1e+06'),
-]
 
 
 class _Stream:
@@ -154,10 +71,10 @@ class _Stream:
             q = start + sign * min(speed * k * 1e-3, abs(end - start))
             moving = abs(q - start) < abs(end - start)
             friction = 0.30 if 1.27 <= q <= 1.62 else 0.05
-            self.wrenches.publish(_wrench(t, ((friction if moving else 0.0) + 0.01 * self.rng.standard_normal(),
-                                              0.0, 0.0)))
+            self.wrenches.publish(wrench_msg(t, ((friction if moving else 0.0) + 0.01 * self.rng.standard_normal(),
+                                                 0.0, 0.0)))
             if k % 10 == 0:
-                self.states.publish(_state(['drawer', 'key'], [0.0, q], [0.0, sign * speed if moving else 0.0], t=t))
+                self.states.publish(state_msg(['drawer', 'key'], [0.0, q], [0.0, sign * speed if moving else 0.0], t=t))
                 moving_states += moving
         self.t += (duration + settle) + 1e-3
         self.key = end
@@ -168,7 +85,7 @@ def test_cpd_node_drops_every_bad_sample_and_learns_the_good_motions_also_after_
         processes, ros_probe) -> None:
     proc = processes.start([CPD, '--ros-args', '-p', 'warn_period:=0.001', '-p', 'force_mode:=sum'],
                            name='cpd_node')
-    log = _Log(processes, proc, ros_probe)
+    log = LogWatch(processes, proc, ros_probe)
     segments: dict[str, list[JointSegmentation]] = {}
     ros_probe.node.create_subscription(JointSegmentation, '/jointdep/segments',
                                        lambda m: segments.setdefault(m.joint, []).append(m), state_qos(64))
@@ -183,17 +100,17 @@ def test_cpd_node_drops_every_bad_sample_and_learns_the_good_motions_also_after_
 
     last = stream.t - 0.011           # the stamp of the last accepted joint state (and wrench)
     for label, msg, text in BAD_JOINT_STATES:
-        bad = _stamp(msg, stream.t) if label != 'negative stamp' else msg
+        bad = set_stamp(msg, stream.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: stream.states.publish(bad), 'joint_states: dropped: ' + re.escape(text))
     for stamp, pattern in ((last + 1e6, r'is \d+\.\d+ s after the last sample .* more than the horizon'),
                            (last - 1.0, r'is not after the last sample')):
         stamped = r': dropped: header\.stamp [\d.]+ ' + pattern
-        bad = _state(['drawer', 'key'], [0.0, 1.0], t=stamp)
+        bad = state_msg(['drawer', 'key'], [0.0, 1.0], t=stamp)
         log.publish_until(lambda: stream.states.publish(bad), 'joint_states' + stamped)
-        wrench = _wrench(stamp)
+        wrench = wrench_msg(stamp)
         log.publish_until(lambda: stream.wrenches.publish(wrench), 'ft/r_gripper_motor' + stamped)
     for _label, msg, text in BAD_WRENCHES:
-        bad = _stamp(msg, stream.t)
+        bad = set_stamp(msg, stream.t)
         log.publish_until(lambda: stream.wrenches.publish(bad), 'ft/r_gripper_motor: dropped: ' + re.escape(text))
     assert segments['drawer'][-1].motions == 0 and segments['key'][-1].motions == 0
 
@@ -285,7 +202,7 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
     path = tmp_path / 'obs.jsonl'
     proc = processes.start([BELIEF_NODE, '--ros-args', '-p', f'log:={path}', '-p', 'warn_period:=0.001'],
                            name='belief_node')
-    log = _Log(processes, proc, ros_probe)
+    log = LogWatch(processes, proc, ros_probe)
     beliefs: list[DependencyBelief] = []
     ros_probe.node.create_subscription(DependencyBelief, '/jointdep/belief', beliefs.append, state_qos())
     observations = ros_probe.node.create_publisher(LockingObservation, '/jointdep/observations', observation_qos())
@@ -329,7 +246,7 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
 def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -> None:
     proc = processes.start([MAXCE, '--ros-args', '-p', 'server_wait:=600.0', '-p', 'warn_period:=0.001'],
                            name='maxce_node')
-    log = _Log(processes, proc, ros_probe)
+    log = LogWatch(processes, proc, ros_probe)
     states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
     beliefs = ros_probe.node.create_publisher(DependencyBelief, '/jointdep/belief', state_qos())
     assert ros_probe.spin_until(lambda: states.get_subscription_count() and beliefs.get_subscription_count(),

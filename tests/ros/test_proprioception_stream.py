@@ -110,6 +110,32 @@ def test_a_state_without_its_wrench_is_released_after_the_wait_with_the_last_eff
     sim.close()
 
 
+def test_a_restart_forgets_both_streams_so_an_earlier_clock_pairs_again() -> None:
+    """After a clock jump back (the node's StreamClock says so), old and new stamps must not be paired."""
+    sim, states, wrench = _record(5)
+    half = len(states) // 2
+    first = _in_order(sim, states[:half], wrench[:10 * half])
+    stream = _stream(sim)
+    for k, (stamp, robot) in enumerate(states[:half]):
+        for t, w in wrench[max(0, 10 * k - 10):10 * k]:
+            stream.add_wrench(t, w[:3], w[3:])
+        stream.add_state(stamp, None, robot, 0.0)
+        stream.ready(0.0, 10.0)
+    stream.add_state(states[half][0], None, states[half][1], 0.0)     # waits for its samples: dropped below
+    assert stream.restart() == 1
+    back = states[0][0]                                               # the same motion again, from the old start
+    again: list = []
+    for k, (stamp, robot) in enumerate(states[:half]):
+        for t, w in wrench[max(0, 10 * k - 10):10 * k]:
+            stream.add_wrench(t, w[:3], w[3:])
+        stream.add_state(stamp, None, robot, 0.0)
+        again += stream.ready(0.0, 10.0)
+    assert back == again[0].stamp and len(again) == len(first)
+    np.testing.assert_allclose([f.effort for f in again[2:]], [f.effort for f in first[2:]])
+    assert stream.unfelt == 0
+    sim.close()
+
+
 def test_a_state_waits_for_a_wrench_stream_that_is_behind_but_alive() -> None:
     sim, states, wrench = _record(5)
     stream = _stream(sim)

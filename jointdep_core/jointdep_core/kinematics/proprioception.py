@@ -76,6 +76,8 @@ class Proprioception:
         self.robot = robot
         self.chain = chain
         self.hand = hand
+        # a robot joint state without one of these cannot place the tool or the sensor
+        self.required = tuple(dict.fromkeys(robot.supporting(hand.tool) + robot.supporting(hand.sensor)))
         self._world_base: Pose | None = None
         self._last: dict[str, float] = {}
 
@@ -100,8 +102,17 @@ class Proprioception:
             raise KinematicsError('proprioception: not calibrated yet (no robot joint state seen)')
         return self._world_base
 
+    def require(self, robot_positions: Mapping[str, float]) -> None:
+        """KinematicsError unless the positions name every joint that moves the tool or the sensor (the model
+        would put a joint left out at zero, and the furniture would seem to move)."""
+        missing = [name for name in self.required if name not in robot_positions]
+        if missing:
+            raise KinematicsError(f'{len(missing)} of the joints that carry {self.hand.tool} and {self.hand.sensor} '
+                                  f'have no position ({", ".join(missing)})')
+
     def calibrate(self, robot_positions: Mapping[str, float], furniture: Mapping[str, float] | None = None) -> None:
         """Register the furniture: it is at `furniture` (default: lower limits) with the robot at `robot_positions`."""
+        self.require(robot_positions)
         start = dict(furniture or {})
         rotation_g, origin_g = self.chain.pose(start)
         rotation_t, origin_t = self.robot.pose(robot_positions, self.hand.tool)
@@ -141,6 +152,7 @@ class Proprioception:
 
     def feel(self, robot_positions: Mapping[str, float]) -> tuple[dict[str, float], float, WrenchProjector]:
         """`positions` and `projector` of one robot joint state, with one forward kinematics pass for both."""
+        self.require(robot_positions)
         tool, sensor = self.robot.poses(robot_positions, (self.hand.tool, self.hand.sensor))
         tool_w = self._in_world(tool)
         positions, residual = self._solve(tool_w)

@@ -86,6 +86,12 @@ class RobotModel:
             raise KinematicsError(f'{self.name}: no link or frame {frame!r} in the robot description')
         return int(self._model.getFrameId(frame))
 
+    def supporting(self, frame: str) -> tuple[str, ...]:
+        """The movable joints between the root and `frame`, root first: those that move it."""
+        parent = self._model.frames[self._frame(frame)].parentJoint
+        return tuple(name for name in (self._model.names[j] for j in self._model.supports[parent])
+                     if name in self._joints)
+
     def _joint(self, name: str) -> _Joint:
         joint = self._joints.get(name)
         if joint is None:
