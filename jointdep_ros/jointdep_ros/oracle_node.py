@@ -126,6 +126,7 @@ class OracleNode(Node):
         self._state_lock = threading.Lock()
         self._state: dict[str, float] = {}
         self._rejections = RejectionCounts()
+        self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         self._stopping = threading.Event()
         self._terminal: Terminal | None = None
         self._in_flight = InFlight()
@@ -164,7 +165,7 @@ class OracleNode(Node):
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
             line = self._rejections.add(sample)
-            self.get_logger().warning(f'rejected a joint state: {line}',
+            self.get_logger().warning(f'{self._states_topic}: rejected: {line}',
                                       throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
         self._remember(sample)

@@ -109,7 +109,7 @@ def test_human_oracle_rejects_bad_joint_states_and_keeps_the_last_good_one(proce
     proc, states, client = _human_with_configuration(processes, ros_probe, 'world:=pr2_cabinet',
                                                       'warn_period:=0.01')
     bad = JointState(name=['drawer', 'key'], position=[0.2, math.nan])
-    publish_until(ros_probe, lambda: states.publish(bad), lambda: 'rejected a joint state' in processes.output(proc))
+    publish_until(ros_probe, lambda: states.publish(bad), lambda: '/joint_states: rejected: ' in processes.output(proc))
     far = JointState(name=['drawer', 'key'], position=[5.0, 1.0])
     publish_until(ros_probe, lambda: states.publish(far), lambda: 'outside its limits' in processes.output(proc))
     output = processes.output(proc)
