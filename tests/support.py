@@ -59,5 +59,33 @@ def wait_until(predicate: Any, timeout: float, interval: float = 0.05) -> bool:
     return bool(predicate())
 
 
+# [s] an idempotent request not answered this long is sent again: a server may drop its response to a
+# client whose reader it has not matched yet (Fast DDS: "failed to send response (timeout)", seen once
+# beside two busy loops), which the client's wait_for_service cannot see.
+RESEND_PERIOD = 2.0
+
+
 class RosProbe(PrivateNode):
     """A node in the test process on the test's domain, with a private context and executor."""
+
+    def call(self, client: Any, request: Any, timeout: float) -> Any:
+        """The answer to an idempotent request, sent again every RESEND_PERIOD; TimeoutError after `timeout` s.
+
+        Only for requests a server may serve twice without harm (a query of the simulator, a parameter
+        read, a belief state): the copies not answered are withdrawn, but may have been served.
+        """
+        deadline = time.monotonic() + timeout
+        futures: list[Any] = []
+        while True:
+            futures.append(client.call_async(request))
+            left = deadline - time.monotonic()
+            if self.spin_until(lambda: any(f.done() for f in futures), min(RESEND_PERIOD, max(0.0, left))) \
+                    or left <= RESEND_PERIOD:
+                break
+        done = next((f for f in futures if f.done()), None)
+        for future in futures:
+            if future is not done:
+                client.remove_pending_request(future)
+        if done is None:
+            raise TimeoutError(f'no answer within {timeout:g} s ({len(futures)} requests sent)')
+        return done.result()

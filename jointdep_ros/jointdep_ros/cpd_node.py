@@ -10,7 +10,8 @@ when the first joint state arrives: a planner that sees them knows no motion wil
 The applied force along the joint (`force_mode`): `effort`, the effort of the moving joint on
 joint_states (the wrist wrench projected on the joint by the robot side: fake_pr2, or the
 proprioception of a real robot); or `sum`, the six components of the wrench topic summed, as in the
-paper's PR2 experiment, averaged over each joint-state interval.
+paper's PR2 experiment, averaged over each joint-state interval: the samples stamped after the
+previous joint state up to this one, whichever stream this node happens to take first.
 """
 
 from __future__ import annotations
@@ -92,8 +93,7 @@ class CpdNode(Node):
         self._names = list(self.world.names)
         self._positions = [joint.lower for joint in self.world.joints]
         self._held: deque[tuple[float, list[float], list[float], list[float]]] = deque()
-        self._wrench_sum = 0.0
-        self._wrench_count = 0
+        self._wrenches: deque[tuple[float, float]] = deque(maxlen=WRENCH_DEPTH)  # (stamp, summed components)
         self._wrench_last = 0.0
         self._last_known: dict[str, float] = {}     # each joint's position when the journal ends
         if self._journal is not None:
@@ -127,9 +127,8 @@ class CpdNode(Node):
         if verdict is StampVerdict.NEW_STREAM:
             self.get_logger().warning(f'{self._wrench_topic}: header.stamp jumped to {sample.stamp:.3f} s: '
                                       'starting a new wrench stream (simulator restart or looping bag?)')
-            self._wrench_sum, self._wrench_count = 0.0, 0
-        self._wrench_sum += float(sample.force.sum() + sample.torque.sum())
-        self._wrench_count += 1
+            self._wrenches.clear()
+        self._wrenches.append((sample.stamp, float(sample.force.sum() + sample.torque.sum())))
         self._release()
 
     def _on_joint_state(self, msg: JointState) -> None:
@@ -274,9 +273,12 @@ class CpdNode(Node):
                 last_wrench = self._wrench_clock.last if self._wrench_clock.last is not None else -math.inf
                 if last_wrench < t and newest - t < wait:
                     return
-                if self._wrench_count:
-                    self._wrench_last = self._wrench_sum / self._wrench_count
-                self._wrench_sum, self._wrench_count = 0.0, 0
+                total, count = 0.0, 0
+                while self._wrenches and self._wrenches[0][0] <= t:     # this state's interval
+                    total += self._wrenches.popleft()[1]
+                    count += 1
+                if count:
+                    self._wrench_last = total / count
                 effort = [self._wrench_last] * len(effort)
             self._held.popleft()
             for motion in self._learning.tracker.add(t, position, velocity, effort):

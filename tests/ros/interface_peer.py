@@ -7,6 +7,7 @@ field of what crossed the process boundary with what was sent.
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
 from rclpy.action import ActionServer
@@ -20,6 +21,8 @@ from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, JointDepende
 from jointdep_msgs.srv import QueryLockingState
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+FEEDBACK = '/peer/move/_action/feedback'
+FEEDBACK_WAIT = 30.0     # [s] at most, for the client's feedback subscription to be seen
 
 
 def samples() -> dict[str, object]:
@@ -74,6 +77,10 @@ class InterfacePeer(Node):
 
     def _execute(self, handle):  # type: ignore[no-untyped-def]
         feedback, result = outcome(handle.request)
+        # feedback is a volatile topic: the client's subscription may not be matched yet when its goal is taken
+        deadline = time.monotonic() + FEEDBACK_WAIT
+        while self.count_subscribers(FEEDBACK) == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
         handle.publish_feedback(feedback)
         handle.succeed()
         return result

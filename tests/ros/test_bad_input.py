@@ -211,14 +211,14 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
     assert state.wait_for_service(timeout_sec=TIMEOUT), log.text()
     assert ros_probe.spin_until(lambda: beliefs and observations.get_subscription_count()
                                 and segments.get_subscription_count(), TIMEOUT), log.text()
-    start = ros_probe.wait_future(state.call_async(GetBeliefState.Request()), TIMEOUT)
+    start = ros_probe.call(state, GetBeliefState.Request(), TIMEOUT)
 
     for _label, msg, text in BAD_OBSERVATIONS:
         log.publish_until(lambda: observations.publish(msg), 'jointdep/observations: rejected: ' + re.escape(text))
     for _label, msg, text in BAD_SEGMENTATIONS:
         log.publish_until(lambda: segments.publish(msg), 'jointdep/segments: rejected: ' + re.escape(text))
 
-    held = ros_probe.wait_future(state.call_async(GetBeliefState.Request()), TIMEOUT)
+    held = ros_probe.call(state, GetBeliefState.Request(), TIMEOUT)
     assert held.revision == start.revision and list(held.observations) == [] and list(held.segmentations) == []
     assert [b.revision for b in beliefs] == [start.revision]
     assert read_observation_log(path).observations == ()
@@ -233,7 +233,7 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
                   lambda: any(b.observations == 1 for b in beliefs), TIMEOUT)
     publish_until(ros_probe, lambda: segments.publish(_segmentation()),
                   lambda: beliefs[-1].revision == start.revision + 2, TIMEOUT)
-    held = ros_probe.wait_future(state.call_async(GetBeliefState.Request()), TIMEOUT)
+    held = ros_probe.call(state, GetBeliefState.Request(), TIMEOUT)
     assert held.revision == start.revision + 2 and len(held.observations) == 1
     assert [s.joint for s in held.segmentations] == ['key']
     assert read_observation_log(path).observations == (good,)

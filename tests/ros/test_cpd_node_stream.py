@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
@@ -49,7 +50,8 @@ def _segments(ros_probe) -> dict[str, list[Segmentation]]:
     return seen
 
 
-def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, ros_probe) -> None:
+def _sum_mode_node(processes, ros_probe) -> tuple[Any, dict[str, list[Segmentation]], Any, Any]:
+    """A cpd_node in force_mode sum, its segmentations, and deep publishers of wrenches and joint states it matched."""
     proc = processes.start([CPD, '--ros-args', '-p', 'warn_period:=0.001', '-p', 'force_mode:=sum',
                             '-p', 'catch_up_time:=20.0'], name='cpd_node')
     seen = _segments(ros_probe)
@@ -58,6 +60,27 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     states = ros_probe.node.create_publisher(JointState, '/joint_states', deep)
     assert ros_probe.spin_until(lambda: wrenches.get_subscription_count() and states.get_subscription_count(),
                                 30.0), processes.output(proc)
+    return proc, seen, wrenches, states
+
+
+def _assert_the_band_was_learned(seen: dict[str, list[Segmentation]]) -> None:
+    """The key's last segmentation has its borders at the feedback band's edges, and only there."""
+    learned = seen['key'][-1]
+    assert learned.samples > 0 and seen['drawer'][-1].samples == 0
+    centres = learned.lower + (np.arange(learned.bins) + 0.5) * learned.bin_width
+    border = learned.border_probability
+    near_band = np.zeros(learned.bins, dtype=bool)
+    for edge in BAND:
+        near_band |= np.abs(centres - edge) < np.radians(4.0)
+    inside_motion = (centres > START + 0.15) & (centres < END - 0.15)
+    assert border[near_band].max() > 0.3, border[near_band]
+    assert np.median(border[inside_motion & ~near_band]) < 0.05
+    # untraversed bins keep the prior
+    assert np.allclose(border[centres < START - 0.05], border[0])
+
+
+def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, ros_probe) -> None:
+    proc, seen, wrenches, states = _sum_mode_node(processes, ros_probe)
     assert seen == {}, 'segmentations published before any joint state was heard'
 
     rng = np.random.default_rng(3)
@@ -88,18 +111,7 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     # the first joint state made it publish the initial, constant segmentations of both joints (latched)
     assert seen['key'][0].samples == 0 and set(seen) == {'drawer', 'key'}
     assert 'segmentations of drawer, key published' in processes.output(proc)
-    learned = seen['key'][-1]
-    assert learned.samples > 0 and seen['drawer'][-1].samples == 0
-    centres = learned.lower + (np.arange(learned.bins) + 0.5) * learned.bin_width
-    border = learned.border_probability
-    near_band = np.zeros(learned.bins, dtype=bool)
-    for edge in BAND:
-        near_band |= np.abs(centres - edge) < np.radians(4.0)
-    inside_motion = (centres > START + 0.15) & (centres < END - 0.15)
-    assert border[near_band].max() > 0.3, border[near_band]
-    assert np.median(border[inside_motion & ~near_band]) < 0.05
-    # untraversed bins keep the prior
-    assert np.allclose(border[centres < START - 0.05], border[0])
+    _assert_the_band_was_learned(seen)
 
     # the old sample was published last on its topic: once it is counted, the node has worked through the
     # wrench stream. The bad joint state went out on another topic, taken in no fixed order, and one warning
@@ -123,6 +135,35 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     motion = re.search(r'motion 1 of key: (\d+) samples', output)
     assert motion is not None, output
     assert moving_states <= int(motion.group(1)) <= moving_states + 20, (moving_states, motion.group(1))
+
+
+def test_the_wrench_of_each_interval_is_its_own_when_the_joint_states_come_after_the_whole_f_t_stream(
+        processes, ros_probe) -> None:
+    """force_mode sum: the two streams reach the node in no fixed order (a busy executor took the F/T stream
+    ahead once, and every joint state got the same mean); each state must average the samples of its own
+    interval, by stamp."""
+    proc, seen, wrenches, states = _sum_mode_node(processes, ros_probe)
+    events = _stream(np.random.default_rng(7))
+    for t, kind, force in events:
+        if kind == 'wrench':
+            msg = WrenchStamped()
+            _stamp(msg, t)
+            msg.wrench.force.x = force
+            wrenches.publish(msg)
+    # a sample from the past, published last: once it is refused, the node has taken the whole F/T stream
+    old = WrenchStamped()
+    _stamp(old, 50.0)
+    wrenches.publish(old)
+    assert ros_probe.spin_until(lambda: 'header.stamp 50.000000 is not after' in processes.output(proc), 60.0), \
+        processes.output(proc)
+    for t, kind, payload in events:
+        if kind == 'state':
+            msg = JointState(name=['drawer', 'key'], position=[0.0, payload[0]], velocity=[0.0, payload[1]])
+            _stamp(msg, t)
+            states.publish(msg)
+    assert ros_probe.spin_until(lambda: len(seen.get('key', ())) >= 2, 60.0), processes.output(proc)
+    _assert_the_band_was_learned(seen)
+    assert proc.poll() is None
 
 
 def test_a_joint_moved_while_the_stream_was_broken_is_counted_as_a_lost_motion(processes, ros_probe) -> None:

@@ -176,6 +176,6 @@ def test_a_node_started_with_its_config_file_takes_its_values(processes, ros_pro
     client = ros_probe.node.create_client(GetParameters, '/maxce_node/get_parameters')
     assert client.wait_for_service(timeout_sec=30.0)
     names = sorted(values)
-    answer = ros_probe.wait_future(client.call_async(GetParameters.Request(names=names)), 10.0)
+    answer = ros_probe.call(client, GetParameters.Request(names=names), 30.0)
     got = {name: parameter_value_to_python(value) for name, value in zip(names, answer.values)}
     assert got == {**values, 'seed': 7}

@@ -34,7 +34,7 @@ def test_service_request_and_response_cross_processes(processes, ros_probe) -> N
     processes.start([sys.executable, str(PEER)], name='peer')
     client = ros_probe.node.create_client(QueryLockingState, '/peer/query')
     assert client.wait_for_service(timeout_sec=20.0)
-    response = ros_probe.wait_future(client.call_async(QueryLockingState.Request(joint='drawer')), 10.0)
+    response = ros_probe.call(client, QueryLockingState.Request(joint='drawer'), 10.0)
     assert response == interface_peer.answer('drawer')
 
 

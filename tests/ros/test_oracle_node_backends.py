@@ -308,7 +308,7 @@ def test_jointdep_oracle_serve_passes_its_options_and_the_ros_arguments_to_the_n
     client = ros_probe.node.create_client(GetParameters, '/served/oracle_node/get_parameters')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     names = ['backend', 'world', 'timeout']
-    answer = ros_probe.wait_future(client.call_async(GetParameters.Request(names=names)), 10.0)
+    answer = ros_probe.call(client, GetParameters.Request(names=names), 30.0)
     assert [parameter_value_to_python(v) for v in answer.values] == ['probe', 'pr2_cabinet', 0.5]
     query = ros_probe.node.create_client(QueryLockingState, '/served' + SERVICE)
     assert query.wait_for_service(timeout_sec=30.0)

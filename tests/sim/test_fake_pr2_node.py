@@ -40,7 +40,7 @@ def _move(probe: RosProbe, client: ActionClient, names: list[str], positions: li
 
 
 def _locking(probe: RosProbe, client: Any, joint: str) -> Any:
-    return probe.wait_future(client.call_async(QueryLockingState.Request(joint=joint)), 10.0)
+    return probe.call(client, QueryLockingState.Request(joint=joint), 10.0)
 
 
 def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes: ProcessGroup,
