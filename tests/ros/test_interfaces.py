@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 from rclpy.action import ActionClient
@@ -10,6 +11,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
+from support import RESEND_PERIOD
 
 sys.path.insert(0, str(Path(__file__).parent))
 import interface_peer  # noqa: E402
@@ -44,7 +46,16 @@ def test_action_goal_feedback_and_result_cross_processes(processes, ros_probe) -
     assert client.wait_for_server(timeout_sec=20.0)
     goal = MoveJoints.Goal(names=['key', 'drawer'], positions=[1.5, 0.25], max_velocity=0.5)
     feedback: list[MoveJoints.Feedback] = []
-    handle = ros_probe.wait_future(client.send_goal_async(goal, lambda fb: feedback.append(fb.feedback)), 10.0)
+    # a goal is a service request too: one whose response Fast DDS dropped (not matched yet) is sent again; the
+    # peer serves every copy alike
+    sent = []
+    deadline = time.monotonic() + 30.0
+    while not any(f.done() for f in sent) and time.monotonic() < deadline:
+        sent.append(client.send_goal_async(goal, lambda fb: feedback.append(fb.feedback)))
+        ros_probe.spin_until(lambda: any(f.done() for f in sent), RESEND_PERIOD)
+    answered = [f for f in sent if f.done()]
+    assert answered, f'no goal response to {len(sent)} goals'
+    handle = answered[0].result()
     assert handle.accepted
     result = ros_probe.wait_future(handle.get_result_async(), 10.0).result
     expected_feedback, expected_result = interface_peer.outcome(goal)
