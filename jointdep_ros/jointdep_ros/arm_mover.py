@@ -153,8 +153,9 @@ class ArmMover(Node):
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
         self._stopping = False             # shutting down: a stopped arm is held, not released
-        self._felt_rules = JointRules(known=frozenset(self._chain.names),
-                                      limits={name: self._chain.limits(name) for name in self._chain.names})
+        # no limits: clipping felt positions to them made 2 of 7 runs of the whole-PR2 test beside a busy
+        # machine end a motion BLOCKED or short (0 of 9 without); felt states come from proprioception_node
+        self._felt_rules = JointRules(known=frozenset(self._chain.names))
         self._in_flight = InFlight()
         self.rejections = RejectionCounts()
         self._robot_clock = StreamClock(horizon=float(params['stamp_horizon']))

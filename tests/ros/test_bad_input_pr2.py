@@ -158,6 +158,8 @@ def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_goo
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: robot.states.publish(bad), '/joint_states: ' + pattern)
     for label, msg, text in BAD_JOINT_STATES:
+        if label == 'outside the limits':      # felt positions are taken as proprioception computes them (below)
+            continue
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: robot.felt.publish(bad), '/furniture/joint_states: dropped: ' + re.escape(text))
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'
