@@ -68,24 +68,28 @@ RESEND_PERIOD = 2.0
 class RosProbe(PrivateNode):
     """A node in the test process on the test's domain, with a private context and executor."""
 
-    def call(self, client: Any, request: Any, timeout: float) -> Any:
-        """The answer to an idempotent request, sent again every RESEND_PERIOD; TimeoutError after `timeout` s.
+    def first_answer(self, send: Any, timeout: float, what: str = 'answer') -> tuple[Any, list[Any]]:
+        """Call `send()` (it returns a future) again every RESEND_PERIOD until one future is done: that one and all.
 
-        Only for requests a server may serve twice without harm (a query of the simulator, a parameter
-        read, a belief state): the copies not answered are withdrawn, but may have been served.
+        Only for requests a server may serve twice without harm; TimeoutError naming `what` after `timeout` s.
         """
         deadline = time.monotonic() + timeout
         futures: list[Any] = []
         while True:
-            futures.append(client.call_async(request))
+            futures.append(send())
             left = deadline - time.monotonic()
             if self.spin_until(lambda: any(f.done() for f in futures), min(RESEND_PERIOD, max(0.0, left))) \
                     or left <= RESEND_PERIOD:
                 break
         done = next((f for f in futures if f.done()), None)
+        if done is None:
+            raise TimeoutError(f'no {what} within {timeout:g} s ({len(futures)} requests sent)')
+        return done, futures
+
+    def call(self, client: Any, request: Any, timeout: float) -> Any:
+        """The answer to an idempotent service request (sent again until answered); the other copies withdrawn."""
+        done, futures = self.first_answer(lambda: client.call_async(request), timeout)
         for future in futures:
             if future is not done:
                 client.remove_pending_request(future)
-        if done is None:
-            raise TimeoutError(f'no answer within {timeout:g} s ({len(futures)} requests sent)')
         return done.result()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 from rclpy.action import ActionClient
@@ -11,7 +10,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
-from support import RESEND_PERIOD
 
 sys.path.insert(0, str(Path(__file__).parent))
 import interface_peer  # noqa: E402
@@ -48,14 +46,8 @@ def test_action_goal_feedback_and_result_cross_processes(processes, ros_probe) -
     feedback: list[MoveJoints.Feedback] = []
     # a goal is a service request too: one whose response Fast DDS dropped (not matched yet) is sent again; the
     # peer serves every copy alike
-    sent = []
-    deadline = time.monotonic() + 30.0
-    while not any(f.done() for f in sent) and time.monotonic() < deadline:
-        sent.append(client.send_goal_async(goal, lambda fb: feedback.append(fb.feedback)))
-        ros_probe.spin_until(lambda: any(f.done() for f in sent), RESEND_PERIOD)
-    answered = [f for f in sent if f.done()]
-    assert answered, f'no goal response to {len(sent)} goals'
-    handle = answered[0].result()
+    handle = ros_probe.first_answer(lambda: client.send_goal_async(goal, lambda fb: feedback.append(fb.feedback)),
+                                    30.0, 'goal response')[0].result()
     assert handle.accepted
     result = ros_probe.wait_future(handle.get_result_async(), 10.0).result
     expected_feedback, expected_result = interface_peer.outcome(goal)
