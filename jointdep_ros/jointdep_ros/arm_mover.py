@@ -67,7 +67,7 @@ from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
-from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
+from jointdep_ros.validation import (JointRules, NearLimits, Rejection, RejectionCounts, StampVerdict, StreamClock,
                                      validate_joint_state)
 
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
@@ -153,9 +153,11 @@ class ArmMover(Node):
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
         self._stopping = False             # shutting down: a stopped arm is held, not released
-        # no limits: clipping felt positions to them made 2 of 7 runs of the whole-PR2 test beside a busy
-        # machine end a motion BLOCKED or short (0 of 9 without); felt states come from proprioception_node
-        self._felt_rules = JointRules(known=frozenset(self._chain.names))
+        # felt positions far outside the limits are refused, near them kept as felt: clipping them made 2 of 7
+        # runs of the whole-PR2 test beside a busy machine end a motion BLOCKED or short (0 of 9 without)
+        self._felt_rules = JointRules(known=frozenset(self._chain.names),
+                                      limits={name: self._chain.limits(name) for name in self._chain.names},
+                                      near_limits=NearLimits.KEEP)
         self._in_flight = InFlight()
         self.rejections = RejectionCounts()
         self._robot_clock = StreamClock(horizon=float(params['stamp_horizon']))

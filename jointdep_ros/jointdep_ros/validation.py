@@ -28,7 +28,7 @@ from jointdep_core.segments import Segmentation, SegmentationError, bin_count
 from jointdep_core.world_types import World
 
 __all__ = ['DEFAULT_MAX_BINS', 'DEFAULT_MAX_NAMES', 'DEFAULT_MAX_WRENCH', 'DEFAULT_POSITION_BOUND',
-           'DEFAULT_VALUE_BOUND', 'JointRules', 'JointStateSample', 'Rejection', 'RejectionCounts',
+           'DEFAULT_VALUE_BOUND', 'JointRules', 'JointStateSample', 'NearLimits', 'Rejection', 'RejectionCounts',
            'RejectionKind', 'StampVerdict', 'StreamClock', 'UnknownNames', 'WrenchSample', 'stamp_seconds',
            'validate_joint_name', 'validate_joint_state', 'validate_observation', 'validate_segmentation',
            'validate_wrench']
@@ -115,6 +115,13 @@ class UnknownNames(Enum):
     REJECT = 'reject'    # refuse the whole message
 
 
+class NearLimits(Enum):
+    """What a JointState validator does with a position outside its limits by less than the tolerance."""
+
+    CLIP = 'clip'    # clip it into the limits (a position the world model will use)
+    KEEP = 'keep'    # take it as reported (a measured position, whose neighbours are consistent with it)
+
+
 @dataclass(frozen=True)
 class JointRules:
     """What a node knows about the joints: their names (None = any) and limits, and the sanity bounds."""
@@ -126,6 +133,7 @@ class JointRules:
     position_bound: float = DEFAULT_POSITION_BOUND
     value_bound: float = DEFAULT_VALUE_BOUND
     unknown: UnknownNames = UnknownNames.IGNORE
+    near_limits: NearLimits = NearLimits.CLIP
 
     @classmethod
     def from_world(cls, world: World, **settings: Any) -> JointRules:
@@ -136,7 +144,7 @@ class JointRules:
 
 @dataclass(frozen=True)
 class JointStateSample:
-    """A checked JointState: the known joints in message order, positions clipped into their limits."""
+    """A checked JointState: the known joints in message order, positions within their limits (see NearLimits)."""
 
     stamp: float
     names: tuple[str, ...]
@@ -215,9 +223,11 @@ def _names(names: Sequence[Any], topic_field: str) -> Rejection | None:
     return None
 
 
-def _within_limits(names: Sequence[str], positions: NDArray[np.float64], limits: Mapping[str, tuple[float, float]],
-                   tolerance: float, topic_field: str) -> NDArray[np.float64] | Rejection:
-    """Positions clipped into the limits, or OUTSIDE_LIMITS if one lies beyond them by more than `tolerance`."""
+def _within_limits(names: Sequence[str], positions: NDArray[np.float64], rules: JointRules,
+                   topic_field: str) -> NDArray[np.float64] | Rejection:
+    """Positions clipped into the limits (or kept, as `rules.near_limits` says), or OUTSIDE_LIMITS if one
+    lies beyond them by more than the tolerance."""
+    limits, tolerance = rules.limits, rules.tolerance
     if not limits:
         return positions
     lower = np.array([limits.get(n, (-math.inf, math.inf))[0] for n in names], dtype=np.float64)
@@ -228,7 +238,7 @@ def _within_limits(names: Sequence[str], positions: NDArray[np.float64], limits:
         return Rejection(RejectionKind.OUTSIDE_LIMITS,
                          f'{topic_field}[{index}] ({names[index]}) is {positions[index]:.6g}, outside its limits '
                          f'[{lower[index]:g}, {upper[index]:g}] by more than {tolerance:g}')
-    return np.clip(positions, lower, upper)
+    return np.clip(positions, lower, upper) if rules.near_limits is NearLimits.CLIP else positions
 
 
 def validate_joint_state(msg: Any, rules: JointRules = JointRules()) -> JointStateSample | Rejection:
@@ -287,7 +297,7 @@ def validate_joint_state(msg: Any, rules: JointRules = JointRules()) -> JointSta
         if problem is not None:
             return problem
         arrays[key] = selected
-    clipped = _within_limits(kept_names, positions, rules.limits, rules.tolerance, 'position')
+    clipped = _within_limits(kept_names, positions, rules, 'position')
     if isinstance(clipped, Rejection):
         return clipped
     return JointStateSample(stamp, kept_names, clipped, arrays['velocity'], arrays['effort'], ignored)
@@ -354,7 +364,7 @@ def validate_observation(msg: Any, rules: JointRules = JointRules()) -> Observat
     problem = _first_bad(positions, rules.position_bound, _element('positions', names))
     if problem is not None:
         return problem
-    clipped = _within_limits(names, positions, rules.limits, rules.tolerance, 'positions')
+    clipped = _within_limits(names, positions, rules, 'positions')
     if isinstance(clipped, Rejection):
         return clipped
     p_wrong = float(msg.p_wrong)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from jointdep_core.kinematics import (
-    PR2_RIGHT_ARM, ArmPlanner, ArmStatus, ArmTrajectory, FurnitureChain, KinematicsError, MotionWatch, Proprioception,
-    RobotModel, grasp_rotation,
+    LIMIT_TOLERANCE, PR2_RIGHT_ARM, ArmPlanner, ArmStatus, ArmTrajectory, FurnitureChain, KinematicsError, MotionWatch,
+    Proprioception, RobotModel, grasp_rotation,
 )
 from jointdep_core.world import load_world
 from jointdep_sim.pr2_description import robot_description
@@ -105,6 +105,21 @@ def test_a_robot_state_without_a_joint_that_carries_the_hand_is_an_error(pr2: Ro
     del robot['r_elbow_flex_joint']
     with pytest.raises(KinematicsError, match=r'have no position \(r_elbow_flex_joint\)'):
         sense.feel(robot)
+
+
+def test_a_joint_that_carries_the_hand_far_outside_its_limits_is_an_error(pr2: RobotModel) -> None:
+    """Near its limits a joint is felt as reported (encoders overshoot); beyond the tolerance, or NaN, it is corrupt."""
+    sense = Proprioception(pr2, FurnitureChain(load_world('pr2_cabinet')))
+    lower, upper = pr2.limits('r_elbow_flex_joint')
+    robot = dict(SEED, torso_lift_joint=0.2)
+    sense.calibrate(robot)
+    for value in (upper + 0.5 * LIMIT_TOLERANCE, lower - 0.5 * LIMIT_TOLERANCE):
+        sense.require(dict(robot, r_elbow_flex_joint=value))
+    for value in (upper + 2 * LIMIT_TOLERANCE, lower - 1.0, math.nan):
+        with pytest.raises(KinematicsError, match=r'r_elbow_flex_joint is at .*, outside its limits \[-2\.\d+, 0\] '
+                                                  r'by more than 0\.05'):
+            sense.feel(dict(robot, r_elbow_flex_joint=value))
+    sense.require(dict(robot, r_wrist_roll_joint=40.0))         # continuous: no limits
 
 
 def test_a_key_held_on_its_axis_is_turned_by_the_wrist_roll_alone(pr2: RobotModel) -> None:

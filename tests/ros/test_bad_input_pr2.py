@@ -31,8 +31,8 @@ ARM_MOVER = str(find_executable('jointdep_ros', 'arm_mover'))
 URDF = robot_description()
 # an arm posture that holds pr2_cabinet's key (as in tests/core/test_kinematics.py), torso half up
 POSTURE = dict(zip(PR2_RIGHT_ARM, (0.0, 0.3, -1.57, -1.5, 1.57, -0.3, 0.0)), torso_lift_joint=0.2)
-# Bad furniture states that a robot state passes validation with (no names or limits are known for the
-# robot's joints), and that proprioception then finds unusable: they lack the joints that carry the hand.
+# Bad furniture states that a robot state passes validation with (no names are known for the robot's
+# joints), and that proprioception then finds unusable: they lack the joints that carry the hand.
 UNUSABLE = {'only unknown names', 'outside the limits'}
 CARRIERS = r'robot joint state not usable: 8 of the joints that carry r_gripper_tool_frame and r_wrist_roll_link'
 JUMPED = r'header\.stamp jumped to 5\.\d+ s: starting a new stream'
@@ -79,10 +79,14 @@ def _stamp(msg: JointState) -> float:
 
 
 def _robot_rejections() -> list[tuple[str, JointState, str]]:
-    """(label, message, warning pattern) of every bad robot joint state."""
+    """(label, message, warning pattern) of every bad robot joint state, and an elbow bent 1 rad past its limit."""
     cases = []
     for label, msg, text in BAD_JOINT_STATES:
         cases.append((label, msg, CARRIERS if label in UNUSABLE else 'dropped: ' + re.escape(text)))
+    bent = dict(_good_robot(), r_elbow_flex_joint=1.0)
+    cases.append(('carrier outside its limits', state_msg(list(bent), list(bent.values())),
+                  r'robot joint state not usable: r_elbow_flex_joint is at 1, outside its limits \[-2\.\d+, 0\] '
+                  r'by more than 0\.05'))
     return cases
 
 
@@ -158,8 +162,6 @@ def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_goo
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: robot.states.publish(bad), '/joint_states: ' + pattern)
     for label, msg, text in BAD_JOINT_STATES:
-        if label == 'outside the limits':      # felt positions are taken as proprioception computes them (below)
-            continue
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: robot.felt.publish(bad), '/furniture/joint_states: dropped: ' + re.escape(text))
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'

@@ -15,7 +15,8 @@ from jointdep_core.observations import Observation
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import JointSegmentation, LockingObservation
 from jointdep_ros.validation import (
-    JointRules, JointStateSample, Rejection, RejectionCounts, RejectionKind, StampVerdict, StreamClock, UnknownNames,
+    JointRules, JointStateSample, NearLimits, Rejection, RejectionCounts, RejectionKind, StampVerdict, StreamClock,
+    UnknownNames,
     WrenchSample, stamp_seconds, validate_joint_name, validate_joint_state, validate_observation,
     validate_segmentation, validate_wrench,
 )
@@ -72,6 +73,15 @@ def test_positions_slightly_outside_the_limits_are_clipped_far_outside_rejected(
               'position[1] (key) is 40', 'outside its limits [0, 3.1416] by more than 0.05')
     tight = JointRules.from_world(WORLD, tolerance=0.001)
     _rejected(validate_joint_state(_state(['drawer'], [-0.01]), tight), RejectionKind.OUTSIDE_LIMITS, 'position[0]')
+
+
+def test_measured_positions_near_the_limits_are_kept_as_reported() -> None:
+    keep = JointRules.from_world(WORLD, near_limits=NearLimits.KEEP)
+    sample = validate_joint_state(_state(['drawer', 'key'], [-0.01, 3.16]), keep)
+    assert isinstance(sample, JointStateSample)
+    np.testing.assert_array_equal(sample.positions, [-0.01, 3.16])
+    _rejected(validate_joint_state(_state(['drawer', 'key'], [0.1, 40.0]), keep), RejectionKind.OUTSIDE_LIMITS,
+              'position[1] (key) is 40')
 
 
 @pytest.mark.parametrize(('msg', 'kind', 'fragment'), [

@@ -25,7 +25,11 @@ from jointdep_core.kinematics.errors import KinematicsError
 from jointdep_core.kinematics.furniture import FurnitureChain
 from jointdep_core.kinematics.robot import Pose, RobotModel, cross
 
-__all__ = ['HandFrames', 'PR2_RIGHT_HAND', 'Proprioception', 'WrenchProjector']
+__all__ = ['HandFrames', 'LIMIT_TOLERANCE', 'PR2_RIGHT_HAND', 'Proprioception', 'WrenchProjector']
+
+# How far beyond its URDF limits [rad | m] a joint that carries the hand may be reported and still be
+# felt: encoders and simulators overshoot a little; further out the state is corrupt.
+LIMIT_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -78,6 +82,7 @@ class Proprioception:
         self.hand = hand
         # a robot joint state without one of these cannot place the tool or the sensor
         self.required = tuple(dict.fromkeys(robot.supporting(hand.tool) + robot.supporting(hand.sensor)))
+        self._limits = {name: robot.limits(name) for name in self.required}
         self._world_base: Pose | None = None
         self._last: dict[str, float] = {}
 
@@ -104,11 +109,17 @@ class Proprioception:
 
     def require(self, robot_positions: Mapping[str, float]) -> None:
         """KinematicsError unless the positions name every joint that moves the tool or the sensor (the model
-        would put a joint left out at zero, and the furniture would seem to move)."""
+        would put a joint left out at zero, and the furniture would seem to move), each within its limits
+        (give or take LIMIT_TOLERANCE; taken as reported, not clipped, since the hand is where they put it)."""
         missing = [name for name in self.required if name not in robot_positions]
         if missing:
             raise KinematicsError(f'{len(missing)} of the joints that carry {self.hand.tool} and {self.hand.sensor} '
                                   f'have no position ({", ".join(missing)})')
+        for name, (lower, upper) in self._limits.items():
+            value = robot_positions[name]
+            if not lower - LIMIT_TOLERANCE <= value <= upper + LIMIT_TOLERANCE:
+                raise KinematicsError(f'{name} is at {value:.6g}, outside its limits [{lower:g}, {upper:g}] '
+                                      f'by more than {LIMIT_TOLERANCE:g}')
 
     def calibrate(self, robot_positions: Mapping[str, float], furniture: Mapping[str, float] | None = None) -> None:
         """Register the furniture: it is at `furniture` (default: lower limits) with the robot at `robot_positions`."""
