@@ -86,6 +86,14 @@ class RosProbe(PrivateNode):
             raise TimeoutError(f'no {what} within {timeout:g} s ({len(futures)} requests sent)')
         return done, futures
 
+    def goal_responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
+        """Send `refused`, a goal the action server turns down without acting on it, until one is answered.
+
+        The server's goal responses then reach this client, so its first real goal (which moves something
+        and must not be sent twice) is not the one whose response a fresh client may lose (RESEND_PERIOD).
+        """
+        self.first_answer(lambda: client.send_goal_async(refused), timeout, 'goal response')
+
     def call(self, client: Any, request: Any, timeout: float) -> Any:
         """The answer to an idempotent service request (sent again until answered); the other copies withdrawn."""
         done, futures = self.first_answer(lambda: client.call_async(request), timeout)

@@ -23,7 +23,8 @@ the robot's joint-state stamps, so a simulator running faster than real time is 
 pace, and one that a busy machine slows down is waited for. A motion is planned from rest: the arm
 still converging on the previous target (within tolerance, but moving) would look like the new
 motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
-arm has been still for `rest_time` (at most `rest_wait` of robot time). These waits end on wall time
+arm has been still for `rest_time` and a felt state of the arm at rest has come (at most `rest_wait`
+of robot time). These waits end on wall time
 only when the robot's joint states stop altogether (`timeout`).
 
 A goal that comes before the robot's joint states, its robot_description and the furniture joint
@@ -149,6 +150,7 @@ class ArmMover(Node):
         self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
         self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
+        self._felt_stamp = -math.inf       # of the robot state the felt positions were computed from
         self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
@@ -255,7 +257,7 @@ class ArmMover(Node):
             return
         efforts = sample.efforts if sample.efforts is not None else [0.0] * len(sample.names)
         with self._lock:
-            self._felt = sample.as_dict()
+            self._felt, self._felt_stamp = sample.as_dict(), float(sample.stamp)
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
             self._note_ready()
             self._sensed.notify_all()
@@ -269,6 +271,7 @@ class ArmMover(Node):
         """The robot's clock jumped: robot time since a motion began or the arm came to rest means nothing now,
         so a motion underway ends TIMED_OUT and rest is measured again (call under the lock)."""
         self._rest = None
+        self._felt_stamp = -math.inf
         self._robot_streams += 1
         motion = self._motion
         if motion is not None and not motion.over:
@@ -319,8 +322,11 @@ class ArmMover(Node):
                                           f"within {self._param('timeout'):g} s")
 
     def _at_rest(self) -> bool:
-        """The arm has been still for rest_time of robot time (call under the lock)."""
-        return self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
+        """The arm has been still for rest_time of robot time, and the felt positions are of a robot state taken
+        while it was (call under the lock): felt ones from before would put the plan's start where the part
+        was, and the motion would end short or beyond its goal by the way it has moved since."""
+        return (self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
+                and self._felt_stamp >= self._rest[0])
 
     def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
         """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).

@@ -305,6 +305,7 @@ def test_oracle_and_fake_pr2_refuse_bad_requests_and_goals_and_answer_twenty_at_
     assert truth.wait_for_service(timeout_sec=TIMEOUT) and client.wait_for_service(timeout_sec=TIMEOUT), \
         processes.output(sim) + processes.output(oracle)
     assert mover.wait_for_server(timeout_sec=TIMEOUT)
+    ros_probe.goal_responses_reach(mover, MoveJoints.Goal(), TIMEOUT)   # an empty goal moves nothing
     before = ros_probe.wait_future(_query(truth, 'drawer'), TIMEOUT)
     assert before.success and before.locked
 

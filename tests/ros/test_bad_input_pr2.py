@@ -13,65 +13,23 @@ import re
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from bad_messages import BAD_JOINT_STATES, BAD_WRENCHES, TIMEOUT, LogWatch, set_stamp, state_msg, wrench_msg
-from jointdep_core.kinematics import PR2_RIGHT_ARM, RobotModel
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import JOINT_STATE_DEPTH, sensor_qos
-from jointdep_ros.proprioception_node import description_qos
-from jointdep_sim.pr2_description import robot_description
+from pr2_robot import URDF, Robot, good_robot
 from waits import publish_until
 
 PROPRIOCEPTION = str(find_executable('jointdep_ros', 'proprioception_node'))
 ARM_MOVER = str(find_executable('jointdep_ros', 'arm_mover'))
-URDF = robot_description()
-# an arm posture that holds pr2_cabinet's key (as in tests/core/test_kinematics.py), torso half up
-POSTURE = dict(zip(PR2_RIGHT_ARM, (0.0, 0.3, -1.57, -1.5, 1.57, -0.3, 0.0)), torso_lift_joint=0.2)
+
 # Bad furniture states that a robot state passes validation with (no names are known for the robot's
 # joints), and that proprioception then finds unusable: they lack the joints that carry the hand.
 UNUSABLE = {'only unknown names', 'outside the limits'}
 CARRIERS = r'robot joint state not usable: 8 of the joints that carry r_gripper_tool_frame and r_wrist_roll_link'
 JUMPED = r'header\.stamp jumped to 5\.\d+ s: starting a new stream'
-
-
-def _good_robot() -> dict[str, float]:
-    """Every movable PR2 joint: the posture's, others at 0 or the nearest limit."""
-    model = RobotModel(URDF)
-    positions = {}
-    for name in model.joint_names:
-        lower, upper = model.limits(name)
-        positions[name] = POSTURE.get(name, min(max(0.0, lower), upper))
-    return positions
-
-
-class _Robot:
-    """What a PR2 publishes (URDF, joint states, wrist wrench), stamped by a clock the test sets."""
-
-    def __init__(self, probe: Any) -> None:
-        deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-        self.description = probe.node.create_publisher(String, '/robot_description', description_qos())
-        self.states = probe.node.create_publisher(JointState, '/joint_states', deep)
-        self.wrenches = probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
-        self.felt = probe.node.create_publisher(JointState, '/furniture/joint_states', deep)
-        self.positions = _good_robot()
-        self.t = 100.0
-        self.stamps: list[float] = []       # of every good robot state published
-        self.force = (0.0, 0.0, 0.0)
-        self.torque = (0.0, 0.0, 0.0)
-
-    def state(self, t: float) -> JointState:
-        return state_msg(list(self.positions), list(self.positions.values()), t=t)
-
-    def step(self) -> None:
-        """One good robot state and the F/T sample just after it (which releases it), 10 ms on."""
-        self.states.publish(self.state(self.t))
-        self.wrenches.publish(wrench_msg(self.t + 5e-4, self.force, self.torque))
-        self.stamps.append(round(self.t, 6))
-        self.t += 0.01
 
 
 def _stamp(msg: JointState) -> float:
@@ -83,7 +41,7 @@ def _robot_rejections() -> list[tuple[str, JointState, str]]:
     cases = []
     for label, msg, text in BAD_JOINT_STATES:
         cases.append((label, msg, CARRIERS if label in UNUSABLE else 'dropped: ' + re.escape(text)))
-    bent = dict(_good_robot(), r_elbow_flex_joint=1.0)
+    bent = dict(good_robot(), r_elbow_flex_joint=1.0)
     cases.append(('carrier outside its limits', state_msg(list(bent), list(bent.values())),
                   r'robot joint state not usable: r_elbow_flex_joint is at 1, outside its limits \[-2\.\d+, 0\] '
                   r'by more than 0\.05'))
@@ -101,7 +59,7 @@ def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after
         processes, ros_probe) -> None:
     proc = processes.start([PROPRIOCEPTION, '--ros-args', '-p', 'warn_period:=0.001'], name='proprioception_node')
     log = LogWatch(processes, proc, ros_probe)
-    robot = _Robot(ros_probe)
+    robot = Robot(ros_probe)
     felt: list[JointState] = []
     ros_probe.node.create_subscription(JointState, '/furniture/joint_states', felt.append,
                                        sensor_qos(JOINT_STATE_DEPTH))
@@ -153,7 +111,7 @@ def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after
 def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_good_ones(processes, ros_probe) -> None:
     proc = processes.start([ARM_MOVER, '--ros-args', '-p', 'warn_period:=0.001'], name='arm_mover')
     log = LogWatch(processes, proc, ros_probe)
-    robot = _Robot(ros_probe)
+    robot = Robot(ros_probe)
     robot.description.publish(String(data=URDF))
     assert ros_probe.spin_until(lambda: robot.states.get_subscription_count()
                                 and robot.felt.get_subscription_count(), TIMEOUT), log.text()
