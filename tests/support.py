@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -65,26 +65,33 @@ def wait_until(predicate: Any, timeout: float, interval: float = 0.05) -> bool:
 RESEND_PERIOD = 2.0
 
 
+def first_answer(send: Any, wait: Callable[[Callable[[], bool], float], bool], timeout: float,
+                 what: str = 'answer') -> tuple[Any, list[Any]]:
+    """Call `send()` (it returns a future) again every RESEND_PERIOD until one future is done: that one and all.
+
+    `wait(predicate, seconds)` handles callbacks until the predicate holds (a probe's spin, or a poll while
+    other threads spin). Only for requests a server may serve twice without harm; TimeoutError naming
+    `what` after `timeout` s.
+    """
+    deadline = time.monotonic() + timeout
+    futures: list[Any] = []
+    while True:
+        futures.append(send())
+        left = deadline - time.monotonic()
+        if wait(lambda: any(f.done() for f in futures), min(RESEND_PERIOD, max(0.0, left))) or left <= RESEND_PERIOD:
+            break
+    done = next((f for f in futures if f.done()), None)
+    if done is None:
+        raise TimeoutError(f'no {what} within {timeout:g} s ({len(futures)} requests sent)')
+    return done, futures
+
+
 class RosProbe(PrivateNode):
     """A node in the test process on the test's domain, with a private context and executor."""
 
     def first_answer(self, send: Any, timeout: float, what: str = 'answer') -> tuple[Any, list[Any]]:
-        """Call `send()` (it returns a future) again every RESEND_PERIOD until one future is done: that one and all.
-
-        Only for requests a server may serve twice without harm; TimeoutError naming `what` after `timeout` s.
-        """
-        deadline = time.monotonic() + timeout
-        futures: list[Any] = []
-        while True:
-            futures.append(send())
-            left = deadline - time.monotonic()
-            if self.spin_until(lambda: any(f.done() for f in futures), min(RESEND_PERIOD, max(0.0, left))) \
-                    or left <= RESEND_PERIOD:
-                break
-        done = next((f for f in futures if f.done()), None)
-        if done is None:
-            raise TimeoutError(f'no {what} within {timeout:g} s ({len(futures)} requests sent)')
-        return done, futures
+        """`first_answer` with this probe's executor handling the callbacks."""
+        return first_answer(send, self.spin_until, timeout, what)
 
     def goal_responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
         """Send `refused`, a goal the action server turns down without acting on it, until one is answered.

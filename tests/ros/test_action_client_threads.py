@@ -11,6 +11,7 @@ from rclpy.executors import MultiThreadedExecutor
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
+from support import first_answer, wait_until
 
 PEER = Path(__file__).with_name('interface_peer.py')
 GOALS = 200
@@ -48,6 +49,9 @@ def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, r
     try:
         client = ThreadSafeActionClient(node, MoveJoints, '/peer/move')
         assert client.wait_for_server(timeout_sec=30.0)
+        # the first goal response a fresh client gets may be dropped (Fast DDS): one answered goal first
+        first_answer(lambda: client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[0.0])), wait_until,
+                     30.0, 'goal response')
         answered = 0
         for k in range(GOALS):
             goal = MoveJoints.Goal(names=['key'], positions=[0.001 * k], max_velocity=0.5)
