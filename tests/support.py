@@ -11,6 +11,7 @@ from typing import Any
 from jointdep_node import processes
 from jointdep_node.context import PrivateNode
 from jointdep_node.domains import claim_domain as claim_domain_of
+from jointdep_node.goal_handshake import RESEND_PERIOD, GoalHandshake
 
 
 class ProcessGroup(processes.ProcessGroup):
@@ -59,15 +60,12 @@ def wait_until(predicate: Any, timeout: float, interval: float = 0.05) -> bool:
     return bool(predicate())
 
 
-# [s] an idempotent request not answered this long is sent again: a server may drop its response to a
-# client whose reader it has not matched yet (Fast DDS: "failed to send response (timeout)", seen once
-# beside two busy loops), which the client's wait_for_service cannot see.
-RESEND_PERIOD = 2.0
-
-
 def first_answer(send: Any, wait: Callable[[Callable[[], bool], float], bool], timeout: float,
                  what: str = 'answer') -> tuple[Any, list[Any]]:
     """Call `send()` (it returns a future) again every RESEND_PERIOD until one future is done: that one and all.
+
+    A server may drop its response to a client whose reader it has not matched yet (Fast DDS: "failed to
+    send response (timeout)"), which the client's wait_for_service cannot see (jointdep_node.goal_handshake).
 
     `wait(predicate, seconds)` handles callbacks until the predicate holds (a probe's spin, or a poll while
     other threads spin). Only for requests a server may serve twice without harm; TimeoutError naming
@@ -94,12 +92,11 @@ class RosProbe(PrivateNode):
         return first_answer(send, self.spin_until, timeout, what)
 
     def goal_responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
-        """Send `refused`, a goal the action server turns down without acting on it, until one is answered.
-
-        The server's goal responses then reach this client, so its first real goal (which moves something
-        and must not be sent twice) is not the one whose response a fresh client may lose (RESEND_PERIOD).
-        """
-        self.first_answer(lambda: client.send_goal_async(refused), timeout, 'goal response')
+        """Send `refused`, a goal the action server turns down without acting on it, until one is answered
+        (GoalHandshake): the first real goal's response is then not the one a fresh client may lose."""
+        handshake = GoalHandshake(client, refused)
+        if not self.spin_until(handshake.answered, timeout):
+            raise TimeoutError(f'none of {handshake.sent} refused goals answered within {timeout:g} s')
 
     def call(self, client: Any, request: Any, timeout: float) -> Any:
         """The answer to an idempotent service request (sent again until answered); the other copies withdrawn."""

@@ -63,6 +63,7 @@ from jointdep_core.kinematics import (
 from jointdep_core.kinematics.proprioception import HandFrames
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.goal_handshake import is_handshake
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import InFlight, spin_node
@@ -339,15 +340,20 @@ class ArmMover(Node):
                                      or self._robot_streams != stream, self._param('timeout')) and not self._stopping
 
     def _release(self) -> None:
-        """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock)."""
+        """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock).
+
+        Rest is measured again from the last hold on: the arm may yield to it, and a state from before it
+        reached the controller would be planned from.
+        """
         self._send(None)
         for _ in range(_RELEASE_HOLDS):
             if not self._wait_robot(_RELEASE_PERIOD):
                 if not self._stopping:
                     self.get_logger().warning(f'the arm was held but not released (robot time did not advance '
                                               f"{_RELEASE_PERIOD:g} s within {self._param('timeout'):g} s)")
-                return
+                break
             self._send(None)
+        self._rest = None
 
     def _send(self, trajectory: ArmTrajectory | None) -> None:
         """Publish an arm trajectory (from now); None: an empty one, which holds the arm where it is."""
@@ -380,6 +386,12 @@ class ArmMover(Node):
                     self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
                                               'robot time: planning from where it is', throttle_duration_sec=5.0)
                 problem = self._check(names, positions)      # the wait let other goals in
+                if problem is None and handle.is_cancel_requested:
+                    # cancelled while it waited: the next goal, waiting too, must not find this one moving
+                    handle.canceled()
+                    return _RESULT(outcome=_RESULT.CANCELLED, reached=False,
+                                   achieved=[self._felt.get(n, math.nan) for n in names],
+                                   message='cancelled by the client before it started')
             if problem is None:
                 assert self._planner is not None and self._robot is not None
                 speed = request.max_velocity if request.max_velocity > 0.0 else None
@@ -403,7 +415,10 @@ class ArmMover(Node):
             felt = dict(self._felt)
         if problem is not None:
             outcome, reason = problem
-            self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
+            if is_handshake(request):      # rclpy: one call site, one severity
+                self.get_logger().info(f'MoveJoints goal rejected: {reason}')
+            else:
+                self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
             handle.abort()
             return _RESULT(outcome=outcome, reached=False, achieved=[felt.get(n, math.nan) for n in names],
                            message=reason)

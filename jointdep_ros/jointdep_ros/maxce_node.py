@@ -3,7 +3,8 @@
 Every rule of the loop is the core Explorer's (jointdep_core.explorer); this node only carries out
 its commands: `Decide` with a Belief rebuilt from belief_node's state (jointdep/belief_state: the
 observations and segmentations belief_node holds; this node keeps no belief of its own), `Move` as a
-MoveJoints goal whose GoalStatus and outcome say what happened (a goal not finished within
+MoveJoints goal (the first only after the server has answered an empty one, which every mover
+refuses without moving anything) whose GoalStatus and outcome say what happened (a goal not finished within
 `motion_timeout` of ROS time is cancelled: TIMED_OUT), `Learn` by waiting until belief_node holds the
 new segmentation of each moved joint, `Query` through the oracle service, `Record` by publishing the
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
@@ -42,6 +43,7 @@ from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
+from jointdep_node.goal_handshake import GoalHandshake
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
@@ -154,6 +156,7 @@ class MaxceNode(Node):
         self._before: dict[str, int] = {}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
+        self._handshake = GoalHandshake(self._move, MoveJoints.Goal())    # before the first real goal
         self._oracle = self.create_client(QueryLockingState, ORACLE)
         self._belief_state = self.create_client(GetBeliefState, STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
@@ -263,7 +266,7 @@ class MaxceNode(Node):
 
     def _start(self) -> None:
         missing = [what for what, ready in (
-            (f'action server {self._move_name}', self._move.server_is_ready()),
+            (f'action server {self._move_name} to answer a goal', self._handshake.answered()),
             (f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
             (f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
             ('joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),

@@ -35,6 +35,7 @@ from jointdep_core.probe import (Felt, ProbeDecision, ProbeFailure, ProbeFailure
 from jointdep_core.world_types import World
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
+from jointdep_node.goal_handshake import GoalHandshake
 from jointdep_ros.validation import JointStateSample
 
 __all__ = ['ProbeBackend', 'probe_qos']
@@ -80,6 +81,7 @@ class ProbeBackend:
         self.timeout = timeout
         self._stopping = stopping
         self._client = ThreadSafeActionClient(node, MoveJoints, move_action, callback_group=group)
+        self._handshake = GoalHandshake(self._client, MoveJoints.Goal())     # before the first probing push
         self.move_name = node.resolve_topic_name(move_action)
         self._lock = threading.Lock()
         self._latest: JointStateSample | None = None
@@ -137,6 +139,13 @@ class ProbeBackend:
         if not self._client.wait_for_server(timeout_sec=self.timeout):
             return ProbeFailure(joint, ProbeFailureKind.REJECTED,
                                 f'{self.move_name} not available after {self.timeout:g} s')
+        wall = time.monotonic() + self.timeout
+        while not self._handshake.answered():
+            if time.monotonic() > wall or self._stopping.is_set():
+                return ProbeFailure(joint, ProbeFailureKind.REJECTED,
+                                    f'{self.move_name} answered none of {self._handshake.sent} goals that name no '
+                                    f'joint within {self.timeout:g} s')
+            self._stopping.wait(WAIT_SLICE)
         plan = plan_probe(self.world.joint(joint), float(latest.positions[latest.names.index(joint)]), self.settings)
         program = probe_program(plan)
         answer: object = None
