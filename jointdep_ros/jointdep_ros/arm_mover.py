@@ -382,16 +382,17 @@ class ArmMover(Node):
             problem = self._check(names, positions) or self._wait_ready()
             trajectory = None
             if problem is None:
-                if not self._wait_robot(self._param('rest_wait'), self._at_rest) or not self._at_rest():
-                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
-                                              'robot time: planning from where it is', throttle_duration_sec=5.0)
-                problem = self._check(names, positions)      # the wait let other goals in
-                if problem is None and handle.is_cancel_requested:
-                    # cancelled while it waited: the next goal, waiting too, must not find this one moving
+                self._wait_robot(self._param('rest_wait'), lambda: self._at_rest() or handle.is_cancel_requested)
+                if handle.is_cancel_requested:
+                    # cancelled before it started: a goal sent after it, waiting too, must not find it moving
                     handle.canceled()
                     return _RESULT(outcome=_RESULT.CANCELLED, reached=False,
                                    achieved=[self._felt.get(n, math.nan) for n in names],
                                    message='cancelled by the client before it started')
+                if not self._at_rest():
+                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
+                                              'robot time: planning from where it is', throttle_duration_sec=5.0)
+                problem = self._check(names, positions)      # the wait let other goals in
             if problem is None:
                 assert self._planner is not None and self._robot is not None
                 speed = request.max_velocity if request.max_velocity > 0.0 else None

@@ -6,10 +6,14 @@ robot state taken while the arm still turned: the motion then ended short of or 
 much as the key had turned since (a run stopped at 1.397 rad for 1.45). Here the test plays the PR2
 and proprioception: the arm rests, the only felt states are of robot states from before it came to
 rest (the key at 0.3 rad), and a goal for the key is sent; the plan must wait for a felt state of the
-arm at rest (the key at 0) and turn the wrist roll by the whole 1 rad.
+arm at rest (the key at 0) and turn the wrist roll by the whole 1 rad. A goal cancelled while it
+waits for that ends CANCELLED without moving (it used to start once a fresh felt state came, and the
+goal after it was refused busy).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 from rclpy.action import ActionClient
 from trajectory_msgs.msg import JointTrajectory
@@ -47,20 +51,32 @@ def test_a_goal_is_planned_from_a_felt_state_of_the_arm_at_rest(processes, ros_p
     assert ros_probe.spin_until(lambda: subscription.get_publisher_count(), TIMEOUT), log.text()
     assert client.wait_for_server(timeout_sec=TIMEOUT), log.text()
     ros_probe.goal_responses_reach(client, MoveJoints.Goal(), TIMEOUT)  # an empty goal moves nothing
-    sent = client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[1.0]))
-    publish_until(ros_probe, resting_with_stale_felt, sent.done)
-    assert sent.result().accepted
-    for _ in range(STALE_STEPS):            # the goal is carried out meanwhile; no plan may come of these
-        resting_with_stale_felt()
-        if ros_probe.spin_until(lambda: trajectories, 0.02):
-            break
-    assert trajectories == [], 'planned from a felt state of the arm before it came to rest'
+
+    def accepted(goal: MoveJoints.Goal) -> Any:
+        sent = client.send_goal_async(goal)
+        publish_until(ros_probe, resting_with_stale_felt, sent.done)
+        assert sent.result().accepted
+        for _ in range(STALE_STEPS):        # the goal is carried out meanwhile; no plan may come of these
+            resting_with_stale_felt()
+            if ros_probe.spin_until(lambda: trajectories, 0.02):
+                break
+        assert trajectories == [], 'planned from a felt state of the arm before it came to rest'
+        return sent.result()
+
+    # cancelled while it waits for rest: it ends CANCELLED and never moves (it used to start once rest came)
+    waiting = accepted(MoveJoints.Goal(names=['key'], positions=[1.0]))
+    ros_probe.wait_future(waiting.cancel_goal_async(), TIMEOUT)
+    result = waiting.get_result_async()
+    publish_until(ros_probe, resting_with_stale_felt, result.done)
+    assert result.result().result.outcome == MoveJoints.Result.CANCELLED, result.result().result.message
 
     def resting_with_fresh_felt() -> None:
         robot.step()
         robot.felt.publish(state_msg(['drawer', 'key'], [0.0, 0.0], t=robot.t - 0.01))
 
+    accepted(MoveJoints.Goal(names=['key'], positions=[1.0]))
     publish_until(ros_probe, resting_with_fresh_felt, lambda: trajectories)
+    assert len(trajectories) == 1, 'the cancelled goal moved the arm too'
     trajectory = trajectories[0]
     roll = trajectory.joint_names.index(ROLL)
     turned = trajectory.points[-1].positions[roll] - POSTURE[ROLL]
