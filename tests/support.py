@@ -11,7 +11,7 @@ from typing import Any
 from jointdep_node import processes
 from jointdep_node.context import PrivateNode
 from jointdep_node.domains import claim_domain as claim_domain_of
-from jointdep_node.goal_handshake import RESEND_PERIOD, GoalHandshake
+from jointdep_node.handshake import RESEND_PERIOD, Handshake
 
 
 class ProcessGroup(processes.ProcessGroup):
@@ -65,7 +65,7 @@ def first_answer(send: Any, wait: Callable[[Callable[[], bool], float], bool], t
     """Call `send()` (it returns a future) again every RESEND_PERIOD until one future is done: that one and all.
 
     A server may drop its response to a client whose reader it has not matched yet (Fast DDS: "failed to
-    send response (timeout)"), which the client's wait_for_service cannot see (jointdep_node.goal_handshake).
+    send response (timeout)"), which the client's wait_for_service cannot see (jointdep_node.handshake).
 
     `wait(predicate, seconds)` handles callbacks until the predicate holds (a probe's spin, or a poll while
     other threads spin). Only for requests a server may serve twice without harm; TimeoutError naming
@@ -93,10 +93,16 @@ class RosProbe(PrivateNode):
 
     def goal_responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
         """Send `refused`, a goal the action server turns down without acting on it, until one is answered
-        (GoalHandshake): the first real goal's response is then not the one a fresh client may lose."""
-        handshake = GoalHandshake(client, refused)
+        (Handshake): the first real goal's response is then not the one a fresh client may lose."""
+        self._handshake(Handshake.for_goals(client, refused), timeout)
+
+    def responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
+        """As goal_responses_reach, for a service: `refused` is a request it answers without acting on."""
+        self._handshake(Handshake.for_requests(client, refused), timeout)
+
+    def _handshake(self, handshake: Handshake, timeout: float) -> None:
         if not self.spin_until(handshake.answered, timeout):
-            raise TimeoutError(f'none of {handshake.sent} refused goals answered within {timeout:g} s')
+            raise TimeoutError(f'none of {handshake.sent} refused requests answered within {timeout:g} s')
 
     def call(self, client: Any, request: Any, timeout: float) -> Any:
         """The answer to an idempotent service request (sent again until answered); the other copies withdrawn."""

@@ -63,7 +63,7 @@ from jointdep_core.kinematics import (
 from jointdep_core.kinematics.proprioception import HandFrames
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_node.goal_handshake import is_handshake
+from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
 from jointdep_node.spinning import InFlight, spin_node
@@ -416,7 +416,7 @@ class ArmMover(Node):
             felt = dict(self._felt)
         if problem is not None:
             outcome, reason = problem
-            if is_handshake(request):      # rclpy: one call site, one severity
+            if is_refused_goal(request):      # rclpy: one call site, one severity
                 self.get_logger().info(f'MoveJoints goal rejected: {reason}')
             else:
                 self.get_logger().warning(f'MoveJoints goal rejected: {reason}')

@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_node.goal_handshake import is_handshake
+from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.spinning import InFlight, spin_node
@@ -120,7 +120,7 @@ class HumanMover(Node):
     def _on_goal(self, goal: MoveJoints.Goal) -> GoalResponse:
         problem = self._goal_problem(goal)
         if problem is not None:
-            if is_handshake(goal):      # rclpy: one call site, one severity
+            if is_refused_goal(goal):      # rclpy: one call site, one severity
                 self.get_logger().info(f'goal rejected: {problem}')
             else:
                 self.get_logger().warning(f'goal rejected: {problem}')

@@ -43,7 +43,7 @@ from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
-from jointdep_node.goal_handshake import GoalHandshake
+from jointdep_node.handshake import Handshake
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
@@ -156,7 +156,7 @@ class MaxceNode(Node):
         self._before: dict[str, int] = {}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
-        self._handshake = GoalHandshake(self._move, MoveJoints.Goal())    # before the first real goal
+        self._handshake = Handshake.for_goals(self._move, MoveJoints.Goal())    # before the first real goal
         self._oracle = self.create_client(QueryLockingState, ORACLE)
         self._belief_state = self.create_client(GetBeliefState, STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))

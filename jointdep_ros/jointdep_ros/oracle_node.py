@@ -32,6 +32,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.probe import ProbeDecision, ProbeError, ProbeSettings
 from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
+from jointdep_node.handshake import is_refused_query
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.spinning import InFlight, spin_node
@@ -229,6 +230,8 @@ class OracleNode(Node):
         shown = joint if len(joint) <= 40 else joint[:40] + '...'
         if answer.success:
             self.get_logger().info(f'{shown}: {"locked" if answer.locked else "unlocked"}')
+        elif is_refused_query(joint):      # a client's handshake; rclpy: one call site, one severity
+            self.get_logger().info(f'{shown!r}: no answer ({answer.message})')
         else:
             self.get_logger().warning(f'{shown!r}: no answer ({answer.message})')
         return answer

@@ -35,7 +35,7 @@ from jointdep_core.probe import (Felt, ProbeDecision, ProbeFailure, ProbeFailure
 from jointdep_core.world_types import World
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
-from jointdep_node.goal_handshake import GoalHandshake
+from jointdep_node.handshake import Handshake
 from jointdep_ros.validation import JointStateSample
 
 __all__ = ['ProbeBackend', 'probe_qos']
@@ -81,7 +81,7 @@ class ProbeBackend:
         self.timeout = timeout
         self._stopping = stopping
         self._client = ThreadSafeActionClient(node, MoveJoints, move_action, callback_group=group)
-        self._handshake = GoalHandshake(self._client, MoveJoints.Goal())     # before the first probing push
+        self._handshake = Handshake.for_goals(self._client, MoveJoints.Goal())     # before the first probing push
         self.move_name = node.resolve_topic_name(move_action)
         self._lock = threading.Lock()
         self._latest: JointStateSample | None = None

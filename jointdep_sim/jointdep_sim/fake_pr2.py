@@ -42,7 +42,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
-from jointdep_node.goal_handshake import is_handshake
+from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH
 from jointdep_node.spinning import spin_node
@@ -290,7 +290,7 @@ class FakePr2(Node):
             config = self._sim.configuration()
         if problem is not None:
             outcome, reason = problem
-            if is_handshake(request):      # rclpy: one call site, one severity
+            if is_refused_goal(request):      # rclpy: one call site, one severity
                 self.get_logger().info(f'MoveJoints goal rejected: {reason}')
             else:
                 self.get_logger().warning(f'MoveJoints goal rejected: {reason}')

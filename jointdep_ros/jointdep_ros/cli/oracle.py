@@ -31,6 +31,7 @@ def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
     """(answered, line to print): `drawer: locked`, or the reason there is no answer."""
     from jointdep_msgs.srv import QueryLockingState
     from jointdep_node.context import PrivateNode
+    from jointdep_node.handshake import Handshake
     from jointdep_ros.oracle_node import SERVICE
 
     with PrivateNode('jointdep_oracle_query', namespace=namespace or None) as probe:
@@ -38,6 +39,9 @@ def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
         name = probe.node.resolve_service_name(SERVICE)
         if not client.wait_for_service(timeout_sec=timeout):
             return False, f'{joint}: no answer: {name} not available after {timeout:g} s'
+        # a person or a probing push answers the real question: it is asked once, after a refused one is answered
+        if not probe.spin_until(Handshake.for_requests(client, QueryLockingState.Request(joint='')).answered, timeout):
+            return False, f'{joint}: no answer: {name} answered no request within {timeout:g} s'
         future = client.call_async(QueryLockingState.Request(joint=joint))
         if not probe.spin_until(future.done, timeout) or future.result() is None:
             return False, f'{joint}: no answer within {timeout:g} s'
