@@ -8,6 +8,7 @@
   <license>MIT</license>
 
   <exec_depend>jointdep_core</exec_depend>
+  <exec_depend>jointdep_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

@@ -91,14 +91,14 @@ class RosProbe(PrivateNode):
         """`first_answer` with this probe's executor handling the callbacks."""
         return first_answer(send, self.spin_until, timeout, what)
 
-    def goal_responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
-        """Send `refused`, a goal the action server turns down without acting on it, until one is answered
+    def goal_responses_reach(self, client: Any, timeout: float) -> None:
+        """Send MoveJoints goals the server turns down without acting on them until one is answered
         (Handshake): the first real goal's response is then not the one a fresh client may lose."""
-        self._handshake(Handshake.for_goals(client, refused), timeout)
+        self._handshake(Handshake.for_goals(client), timeout)
 
-    def responses_reach(self, client: Any, refused: Any, timeout: float) -> None:
-        """As goal_responses_reach, for a service: `refused` is a request it answers without acting on."""
-        self._handshake(Handshake.for_requests(client, refused), timeout)
+    def responses_reach(self, client: Any, timeout: float) -> None:
+        """As goal_responses_reach, for a QueryLockingState service (requests naming no joint)."""
+        self._handshake(Handshake.for_requests(client), timeout)
 
     def _handshake(self, handshake: Handshake, timeout: float) -> None:
         if not self.spin_until(handshake.answered, timeout):

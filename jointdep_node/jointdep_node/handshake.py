@@ -17,7 +17,10 @@ from typing import Any
 
 from rclpy.task import Future
 
-__all__ = ['RESEND_PERIOD', 'Handshake', 'is_refused_goal', 'is_refused_query']
+from jointdep_msgs.action import MoveJoints
+from jointdep_msgs.srv import QueryLockingState
+
+__all__ = ['RESEND_PERIOD', 'Handshake', 'is_refused_goal', 'is_refused_query', 'refused_goal', 'refused_query']
 
 RESEND_PERIOD = 2.0      # [s] a refused request unanswered this long is sent again
 
@@ -33,14 +36,14 @@ class Handshake:
         self._lock = threading.Lock()
 
     @classmethod
-    def for_goals(cls, client: Any, refused: Any) -> Handshake:
-        """For an action client; `refused`: a goal the server turns down without acting (MoveJoints: no joint)."""
-        return cls(lambda: client.send_goal_async(refused), client.server_is_ready)
+    def for_goals(cls, client: Any) -> Handshake:
+        """For a MoveJoints action client: sends refused_goal()."""
+        return cls(lambda: client.send_goal_async(refused_goal()), client.server_is_ready)
 
     @classmethod
-    def for_requests(cls, client: Any, refused: Any) -> Handshake:
-        """For a service client; `refused`: a request answered without acting (QueryLockingState: joint '')."""
-        return cls(lambda: client.call_async(refused), client.service_is_ready)
+    def for_requests(cls, client: Any) -> Handshake:
+        """For a QueryLockingState service client: sends refused_query()."""
+        return cls(lambda: client.call_async(refused_query()), client.service_is_ready)
 
     def answered(self) -> bool:
         """Whether a refused request has been answered; if not, send one (again) once the server is seen."""
@@ -57,6 +60,16 @@ class Handshake:
     def sent(self) -> int:
         """How many refused requests have been sent."""
         return len(self._sent)
+
+
+def refused_goal() -> MoveJoints.Goal:
+    """A MoveJoints goal naming no joint: every server turns it down without moving anything."""
+    return MoveJoints.Goal()
+
+
+def refused_query() -> QueryLockingState.Request:
+    """A QueryLockingState request naming no joint: answered `success: false` without asking anybody."""
+    return QueryLockingState.Request(joint='')
 
 
 def is_refused_goal(goal: Any) -> bool:

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 from jointdep_core.errors import JointdepError
@@ -17,6 +20,8 @@ from jointdep_core.errors import JointdepError
 __all__ = ['InFlight', 'StopNode', 'spin_node']
 
 SIGNAL_SHUTDOWN_WAIT = 2.0   # [s] the longest wait for rclpy's signal thread to shut the context down after Ctrl-C
+SPIN_END_WAIT = 5.0          # [s] the longest wait, after the context is down, for the spin thread to end
+EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take to exit before it is ended
 
 
 class StopNode(Exception):
@@ -39,6 +44,43 @@ def _await_signal_shutdown() -> None:
         time.sleep(0.01)
 
 
+class _SpinThread:
+    """The executor spun on a daemon thread while the main thread waits for it to stop.
+
+    Ctrl-C raises KeyboardInterrupt in the main thread wherever it is; spun there, it landed inside the
+    executor's own code (once in a fresh-clone run a fake_pr2 that had seen SIGINT never exited: at
+    interpreter exit its main thread waited for a non-daemon thread). Spun here, Ctrl-C only ends the
+    wait, and the executor's workers are daemon threads (they inherit it), so none keeps the process.
+    """
+
+    def __init__(self, executor: Executor) -> None:
+        self._executor = executor
+        self._ended = threading.Event()
+        self._raised: list[BaseException] = []
+        self._started = False
+
+    def run(self) -> None:
+        """Spin until the executor stops; re-raise here what ended the spin (StopNode, shutdown, errors)."""
+        self._started = True
+        threading.Thread(target=self._spin, name='spin', daemon=True).start()
+        self._ended.wait()
+        if self._raised:
+            raise self._raised[0]
+
+    def _spin(self) -> None:
+        try:
+            self._executor.spin()
+        except BaseException as exc:  # noqa: BLE001 (handed to the main thread, which sorts it)
+            self._raised.append(exc)
+        finally:
+            self._ended.set()
+
+    def wait_ended(self, timeout: float) -> None:
+        """Wait at most `timeout` [s] for a started spin to end (the context is down: it ends by itself)."""
+        if self._started:
+            self._ended.wait(timeout)
+
+
 def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *, threads: int = 1,
               on_interrupt: Callable[[Node], None] | None = None) -> int:
     """Run one node until Ctrl-C, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
@@ -48,6 +90,7 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
     """
     rclpy.init(args=args)
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
+    spinner = _SpinThread(executor)
     node: Node | None = None
     code = 0
     interrupted = False
@@ -55,7 +98,7 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
         try:
             node = make_node()
             executor.add_node(node)
-            executor.spin()
+            spinner.run()
         except KeyboardInterrupt:
             interrupted = True
         except ExternalShutdownException:
@@ -74,13 +117,35 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
     finally:
         if interrupted:
             _await_signal_shutdown()
+        spinner.wait_ended(SPIN_END_WAIT)
         if node is not None and on_interrupt is not None:
             on_interrupt(node)
         executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        _exit_within(EXIT_WAIT, name, code)
     return code
+
+
+def _exit_within(timeout: float, name: str, code: int) -> None:
+    """End the process with `code` if it has not exited `timeout` seconds from now, naming what held it.
+
+    Python's exit joins the executor's worker threads, so one callback that never returns (a wait
+    with no end) would keep a node that was told to stop running for ever.
+    """
+    def end() -> None:
+        time.sleep(timeout)
+        frames = sys._current_frames()
+        held = [f'thread {thread.name}:\n' + ''.join(traceback.format_stack(frames[thread.ident]))
+                for thread in threading.enumerate()
+                if thread is not threading.current_thread() and thread.ident in frames]
+        sys.stderr.write(f'[{name}] still running {timeout:g} s after it stopped; ending it. Threads:\n'
+                         + '\n'.join(held))
+        sys.stderr.flush()
+        os._exit(code)
+
+    threading.Thread(target=end, name='exit-watch', daemon=True).start()
 
 
 class InFlight:

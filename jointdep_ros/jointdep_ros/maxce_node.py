@@ -156,7 +156,7 @@ class MaxceNode(Node):
         self._before: dict[str, int] = {}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
-        self._handshake = Handshake.for_goals(self._move, MoveJoints.Goal())    # before the first real goal
+        self._handshake = Handshake.for_goals(self._move)    # before the first real goal
         self._oracle = self.create_client(QueryLockingState, ORACLE)
         self._belief_state = self.create_client(GetBeliefState, STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))

@@ -81,7 +81,7 @@ class ProbeBackend:
         self.timeout = timeout
         self._stopping = stopping
         self._client = ThreadSafeActionClient(node, MoveJoints, move_action, callback_group=group)
-        self._handshake = Handshake.for_goals(self._client, MoveJoints.Goal())     # before the first probing push
+        self._handshake = Handshake.for_goals(self._client)     # before the first probing push
         self.move_name = node.resolve_topic_name(move_action)
         self._lock = threading.Lock()
         self._latest: JointStateSample | None = None

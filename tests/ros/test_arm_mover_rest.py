@@ -50,7 +50,7 @@ def test_a_goal_is_planned_from_a_felt_state_of_the_arm_at_rest(processes, ros_p
     publish_until(ros_probe, resting_with_stale_felt, lambda: 'ready: ' in log.text())
     assert ros_probe.spin_until(lambda: subscription.get_publisher_count(), TIMEOUT), log.text()
     assert client.wait_for_server(timeout_sec=TIMEOUT), log.text()
-    ros_probe.goal_responses_reach(client, MoveJoints.Goal(), TIMEOUT)  # an empty goal moves nothing
+    ros_probe.goal_responses_reach(client, TIMEOUT)  # an empty goal moves nothing
 
     def accepted(goal: MoveJoints.Goal) -> Any:
         sent = client.send_goal_async(goal)

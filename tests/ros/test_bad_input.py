@@ -304,10 +304,10 @@ def test_oracle_and_fake_pr2_refuse_bad_requests_and_goals_and_answer_twenty_at_
     mover = ActionClient(ros_probe.node, MoveJoints, '/fake_pr2/move_joints')
     assert truth.wait_for_service(timeout_sec=TIMEOUT) and client.wait_for_service(timeout_sec=TIMEOUT), \
         processes.output(sim) + processes.output(oracle)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), TIMEOUT)
-    ros_probe.responses_reach(truth, QueryLockingState.Request(joint=''), TIMEOUT)
+    ros_probe.responses_reach(client, TIMEOUT)
+    ros_probe.responses_reach(truth, TIMEOUT)
     assert mover.wait_for_server(timeout_sec=TIMEOUT)
-    ros_probe.goal_responses_reach(mover, MoveJoints.Goal(), TIMEOUT)   # an empty goal moves nothing
+    ros_probe.goal_responses_reach(mover, TIMEOUT)   # an empty goal moves nothing
     before = ros_probe.wait_future(_query(truth, 'drawer'), TIMEOUT)
     assert before.success and before.locked
 

@@ -27,7 +27,7 @@ def _setup(processes, ros_probe, *ros_args: str, namespace: str = ''):
     states = ros_probe.node.create_publisher(JointState, f'{namespace}/joint_states', 10)
     client = ActionClient(ros_probe.node, MoveJoints, f'{namespace}/human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
-    ros_probe.goal_responses_reach(client, MoveJoints.Goal(), 30.0)   # refused: no joint named
+    ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
     publish_until(ros_probe, lambda: states.publish(_state(0.0, 0.0)),
                   lambda: 'joint states received: drawer, key' in processes.output(proc))
     return proc, states, client
@@ -117,7 +117,7 @@ def test_human_mover_needs_a_joint_state_before_it_takes_a_goal(processes, ros_p
     proc = processes.start([MOVER], name='human_mover', stdin=subprocess.PIPE)
     client = ActionClient(ros_probe.node, MoveJoints, '/human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
-    ros_probe.goal_responses_reach(client, MoveJoints.Goal(), 30.0)   # refused: no joint named
+    ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
     assert not _send(ros_probe, client, ['drawer'], [0.3]).accepted
     _prompt(processes, proc, ros_probe, 'goal rejected: no joint state of drawer yet')
 

@@ -46,7 +46,7 @@ def _human_with_configuration(processes, ros_probe, *params: str, state: JointSt
     states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     publish_until(ros_probe, lambda: states.publish(state),
                   lambda: 'joint states received' in processes.output(proc))
     return proc, states, client
@@ -84,7 +84,7 @@ def test_human_oracle_without_a_configuration_says_so_instead_of_asking(processe
     proc = _start_human(processes)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     answer = ros_probe.wait_future(_query(client, 'drawer'), 10.0)
     assert not answer.success and answer.message.startswith('no joint states yet')
     assert "is joint 'drawer' locked?" not in processes.output(proc)
@@ -178,7 +178,7 @@ def test_sim_oracle_forwards_to_the_simulator_service(processes, ros_probe) -> N
     proc = processes.start([ORACLE], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     answer = ros_probe.wait_future(_query(client, 'drawer'), 15.0)
     assert answer.success and answer.locked and list(answer.positions) == pytest.approx([0.0, 0.2])
     assert answer.p_wrong == 0.0             # the simulator's ground truth is certain
@@ -207,7 +207,7 @@ def test_sim_oracle_answers_twenty_concurrent_queries(processes, ros_probe) -> N
     proc = processes.start([ORACLE, '--ros-args', '-p', 'timeout:=60.0'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE, qos_profile=service_qos())
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     joints = [f'joint{i}_{"odd" if i % 2 else "even"}' for i in range(count)]
     futures = [_query(client, joint) for joint in joints]
     assert ros_probe.spin_until(lambda: all(f.done() for f in futures), 60.0), \
@@ -224,7 +224,7 @@ def test_sim_oracle_refuses_empty_malformed_and_unknown_joints_without_asking(pr
     proc = processes.start([ORACLE, '--ros-args', '-p', 'world:=pr2_cabinet'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     for joint, text in (('', "joint '' is not a joint name"),
                         ('lid', "joint 'lid' is not a joint of this world (known: drawer, key)"),
                         ('drawer\n', "joint 'drawer\\n' is not a joint name"),
@@ -240,7 +240,7 @@ def test_sim_oracle_without_simulator_fails_after_its_timeout(processes, ros_pro
                             '-p', 'sim_service:=/nobody/here'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     answer = ros_probe.wait_future(_query(client, 'drawer'), 10.0)
     assert not answer.success
     assert answer.message == '/nobody/here not available after 0.5 s'
@@ -258,7 +258,7 @@ def test_sim_oracle_whose_simulator_never_answers_fails_after_its_timeout(proces
     proc = processes.start([ORACLE, '--ros-args', '-p', 'timeout:=1.0'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     answers = [ros_probe.wait_future(f, 30.0) for f in [_query(client, 'drawer'), _query(client, 'key')]]
     assert [a.message for a in answers] == ['/fake_pr2/locking_state did not answer within 1 s'] * 2
     never.set_result(True)
@@ -270,7 +270,7 @@ def test_oracle_names_are_relative_so_a_namespace_moves_it(processes, ros_probe)
     proc = processes.start([ORACLE, '--ros-args', '-r', '__ns:=/cabinet1'], name='oracle_ns')
     client = ros_probe.node.create_client(QueryLockingState, '/cabinet1/jointdep/oracle/query')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     assert ros_probe.wait_future(_query(client, 'drawer'), 15.0).locked
     assert calls == ['drawer']
     assert 'serving /cabinet1/jointdep/oracle/query' in processes.output(proc)
@@ -302,7 +302,7 @@ def test_jointdep_oracle_query_prints_the_answer_or_the_failure(processes, ros_p
     processes.start([ORACLE], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     for joint, code, stream, text in (('drawer', 0, 'stdout', 'drawer: locked'),
                                       ('door', 1, 'stderr', 'door: no answer: unknown joint')):
         query = processes.start(['jointdep', 'oracle', 'query', joint], name=f'query_{joint}')

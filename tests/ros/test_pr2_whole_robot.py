@@ -68,7 +68,7 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
             node.create_subscription(String, '/robot_description', lambda m: description.append(m.data), LATCHED)]
     client = ActionClient(node, MoveJoints, '/arm_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
-    probe.goal_responses_reach(client, MoveJoints.Goal(), 30.0)       # an empty goal moves nothing
+    probe.goal_responses_reach(client, 30.0)       # an empty goal moves nothing
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'
     assert probe.spin_until(lambda: len(felt) > 20 and description and len(wrenches) >= 500
                             and ready in processes.output(mover), 120.0), processes.output(mover)

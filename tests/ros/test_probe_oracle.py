@@ -43,8 +43,8 @@ def test_probe_oracle_agrees_with_the_truth_and_puts_the_furniture_back(processe
     truth = ros_probe.node.create_client(QueryLockingState, '/fake_pr2/locking_state')
     assert client.wait_for_service(timeout_sec=30.0) and truth.wait_for_service(timeout_sec=30.0), \
         processes.output(oracle)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
-    ros_probe.responses_reach(truth, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
+    ros_probe.responses_reach(truth, 30.0)
     assert wait_until(lambda: 'joint states received' in processes.output(oracle), 30.0), processes.output(oracle)
     assert ros_probe.spin_until(lambda: bool(states), 30.0)
     for joint in ('drawer', 'key'):
@@ -65,7 +65,7 @@ def test_probe_oracle_finds_the_drawer_locked_at_the_start(processes, ros_probe,
     _, oracle = _start(processes, tmp_path / 'state.json')       # no file: every joint at its lower limit
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(oracle)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     assert wait_until(lambda: 'joint states received' in processes.output(oracle), 30.0), processes.output(oracle)
     answer = _ask(ros_probe, client, 'drawer')
     assert answer.success and answer.locked, answer.message
@@ -79,7 +79,7 @@ def test_probe_oracle_without_a_motion_server_answers_failure_with_the_reason(pr
     states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(oracle)
-    ros_probe.responses_reach(client, QueryLockingState.Request(joint=''), 30.0)
+    ros_probe.responses_reach(client, 30.0)
     answer = _ask(ros_probe, client, 'drawer')
     assert not answer.success and answer.message.startswith('probe of drawer rejected: no joint state of it yet')
     publish_until(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 0.2])),

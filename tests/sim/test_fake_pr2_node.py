@@ -76,7 +76,7 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
     mover = ActionClient(probe.node, MoveJoints, '/fake_pr2/move_joints')
     truth = probe.node.create_client(QueryLockingState, '/fake_pr2/locking_state')
     assert mover.wait_for_server(timeout_sec=10.0) and truth.wait_for_service(timeout_sec=10.0)
-    probe.goal_responses_reach(mover, MoveJoints.Goal(), 30.0)        # an empty goal moves nothing
+    probe.goal_responses_reach(mover, 30.0)        # an empty goal moves nothing
 
     answer = _locking(probe, truth, 'drawer')
     assert answer.success and answer.locked

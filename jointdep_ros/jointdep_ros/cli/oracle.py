@@ -40,7 +40,7 @@ def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
         if not client.wait_for_service(timeout_sec=timeout):
             return False, f'{joint}: no answer: {name} not available after {timeout:g} s'
         # a person or a probing push answers the real question: it is asked once, after a refused one is answered
-        if not probe.spin_until(Handshake.for_requests(client, QueryLockingState.Request(joint='')).answered, timeout):
+        if not probe.spin_until(Handshake.for_requests(client).answered, timeout):
             return False, f'{joint}: no answer: {name} answered no request within {timeout:g} s'
         future = client.call_async(QueryLockingState.Request(joint=joint))
         if not probe.spin_until(future.done, timeout) or future.result() is None:
