@@ -5,7 +5,9 @@ its commands: `Decide` with a Belief rebuilt from belief_node's state (jointdep/
 observations and segmentations belief_node holds; this node keeps no belief of its own), `Move` as a
 MoveJoints goal (the first only after the server has answered an empty one, which every mover
 refuses without moving anything) whose GoalStatus and outcome say what happened (a goal not finished within
-`motion_timeout` of ROS time is cancelled: TIMED_OUT), `Learn` by waiting until belief_node holds the
+`motion_timeout` of ROS time is cancelled: TIMED_OUT; where no result gives the positions it ended at,
+the configuration is read again from the joint states, once two in a row agree, before anything is
+observed at it), `Learn` by waiting until belief_node holds the
 new segmentation of each moved joint, `Query` through the oracle service, `Record` by publishing the
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
 without them; a reset of the log, seen as a new epoch, ends the wait).
@@ -35,6 +37,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
+from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.observations import Observation
 from jointdep_core.explorer import (Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, MotionOutcome, Move,
                                     MoveResult, Query, QueryResult, Record, resume_point)
@@ -63,6 +66,7 @@ STATE_POLL = 0.5          # [s] re-read belief_node's state this often while wai
 STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up (belief_node died) and asked again
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
+CANCEL_WAIT = 10.0        # [s, wall] a goal cancelled on its timeout this long without a result: its end is unknown
 
 
 class _Phase(enum.Enum):
@@ -123,6 +127,10 @@ class _Waiting:
     published: float = 0.0
     keys: frozenset[str] = frozenset()
     epoch: int = -1
+    cancelled: float | None = None      # when the goal was cancelled on its timeout [s, monotonic]
+    rereading: float | None = None      # since when the configuration is read again from joint states [s, monotonic]
+    unknown: str = ''                   # why the motion's end is unknown
+    outcome: MotionOutcome = MotionOutcome.TIMED_OUT    # what the motion counts as once the configuration is read
 
 
 class MaxceNode(Node):
@@ -141,6 +149,11 @@ class MaxceNode(Node):
         self._rules = JointRules.from_world(self.world)
         self.rejections = RejectionCounts()
         self._config: dict[str, float] = {}
+        # two joint states this close in every joint: the furniture stands still (half a belief bin)
+        self._still = {joint.name: 0.5 * default_bin_width(joint) for joint in self.world.joints}
+        self._previous: dict[str, float] | None = None     # the joint state before the last one taken
+        self._standing = False                             # the last two joint states agreed (see _still)
+        self._joint_states_topic = str(params['joint_states_topic'])
         self._phase = _Phase.STARTING
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = time.monotonic()
@@ -164,8 +177,8 @@ class MaxceNode(Node):
         self._observers = int(params['observers'])
         # only until the program starts: from then on the configuration comes from motion results and oracle
         # answers, and 100 Hz of joint states (1 kHz at 10 x real time) would only cost CPU
-        self._joint_states = self.create_subscription(JointState, params['joint_states_topic'],
-                                                      self._on_joint_state, latest_qos())
+        self._joint_states: Any = None
+        self._listen_to_joint_states()
         self.create_subscription(DependencyBelief, BELIEF, self._on_belief, state_qos())
         self.create_timer(float(params['tick']), self._advance, clock=self._wall)
         self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
@@ -180,12 +193,30 @@ class MaxceNode(Node):
         line = self.rejections.add(rejection)
         self.get_logger().warning(f'{topic}: ignored: {line}', throttle_duration_sec=float(self._param('warn_period')))
 
+    def _listen_to_joint_states(self) -> None:
+        """Take the configuration from joint states: at the start, and after a motion whose end is unknown."""
+        self._previous, self._standing = None, False
+        self._joint_states = self.create_subscription(JointState, self._joint_states_topic,
+                                                      self._on_joint_state, latest_qos())
+
+    def _stop_listening(self) -> None:
+        """From here on the configuration comes from motion results and oracle answers."""
+        if self._joint_states is not None:
+            self.destroy_subscription(self._joint_states)
+            self._joint_states = None
+
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
             self._reject(self._joint_states.topic_name, sample)
             return
-        self._config.update(sample.as_dict())
+        positions = sample.as_dict()
+        previous = self._previous
+        self._standing = previous is not None and all(
+            name in previous and abs(position - previous[name]) <= self._still[name]
+            for name, position in positions.items())
+        self._previous = positions
+        self._config.update(positions)
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         exploration = str(msg.exploration)
@@ -290,7 +321,7 @@ class MaxceNode(Node):
                 self.get_logger().info(f'belief_node holds {len(observations)} observations: continuing at step '
                                        f'{first}')
             self._program = self.explorer.program(self._configuration(), first_step=first)
-            self.destroy_subscription(self._joint_states)
+            self._stop_listening()
             self._phase = _Phase.RUNNING
             self._next(None)
             return
@@ -383,18 +414,20 @@ class MaxceNode(Node):
 
     def _moving(self, waiting: _Waiting, command: Move) -> object:
         what = f'step {command.step}' if not command.sweep else f'sweep of {", ".join(command.targets)}'
+        if waiting.rereading is not None:
+            return self._reread(waiting, command, what)
         now = self.get_clock().now()
         if waiting.sent is not None and now < waiting.sent - Duration(seconds=CLOCK_JUMP):
             self.get_logger().warning(f'{what}: the clock jumped back from {waiting.sent.nanoseconds * 1e-9:.3f} s to '
                                       f'{now.nanoseconds * 1e-9:.3f} s: the simulator restarted and the motion goal '
                                       'is lost (timed out: no evidence)')
-            return self._moved(command, MotionOutcome.TIMED_OUT, 'the simulator restarted')
+            return self._unknown_end(waiting, what, 'the simulator restarted')
         if waiting.result is None:
             if waiting.future is None or not waiting.future.done():
                 if waiting.deadline is not None and now > waiting.deadline:
                     self.get_logger().warning(f'{what}: the goal was not even accepted within '
                                               f'{float(self._param("motion_timeout")):g} s (timed out: no evidence)')
-                    return self._moved(command, MotionOutcome.TIMED_OUT, 'not accepted')
+                    return self._unknown_end(waiting, what, 'not accepted')
                 return _PENDING
             handle = waiting.future.result()
             if handle is None or not handle.accepted:
@@ -402,17 +435,19 @@ class MaxceNode(Node):
                 return self._moved(command, MotionOutcome.REJECTED_INVALID, 'goal rejected by the server')
             waiting.result = handle.get_result_async()
         if not waiting.result.done():
-            if waiting.deadline is not None and now > waiting.deadline:
+            if waiting.cancelled is None and waiting.deadline is not None and now > waiting.deadline:
                 self.get_logger().warning(f'{what}: not finished after {float(self._param("motion_timeout")):g} s; '
                                           'cancelling it (timed out: no evidence)')
                 handle = waiting.future.result() if waiting.future is not None else None
                 if handle is not None:
                     handle.cancel_goal_async()
-                return self._moved(command, MotionOutcome.TIMED_OUT, 'timed out')
+                waiting.cancelled = time.monotonic()
+            if waiting.cancelled is not None and time.monotonic() - waiting.cancelled > CANCEL_WAIT:
+                return self._unknown_end(waiting, what, f'timed out; no result {CANCEL_WAIT:g} s after the cancel')
             return _PENDING
         wrapped = waiting.result.result()
         if wrapped is None:
-            return self._moved(command, MotionOutcome.TIMED_OUT, 'no result')
+            return self._unknown_end(waiting, what, 'no result')
         result = wrapped.result
         if wrapped.status == GoalStatus.STATUS_CANCELED:
             outcome = MotionOutcome.CANCELLED
@@ -425,14 +460,42 @@ class MaxceNode(Node):
                 outcome = MotionOutcome.REJECTED_INVALID   # status and outcome disagree: no evidence either way
         else:
             outcome = MotionOutcome.TIMED_OUT
-        if len(result.achieved) == len(command.targets):
-            for name, position in zip(command.targets, result.achieved):
-                if math.isfinite(position):
-                    self._config[name] = float(position)
+        if waiting.cancelled is not None:
+            outcome = MotionOutcome.TIMED_OUT      # cancelled by this node on its timeout
+        achieved = len(result.achieved) == len(command.targets) and all(math.isfinite(p) for p in result.achieved)
+        if outcome.moved and not achieved:
+            return self._unknown_end(waiting, what, f'{outcome.name.lower()}, and the result has no position of '
+                                                    + ', '.join(command.targets), outcome)
+        if achieved:
+            self._config.update(zip(command.targets, (float(p) for p in result.achieved)))
         if outcome is not MotionOutcome.REACHED:
             self.get_logger().info(f'{what}: {outcome.name.lower()}' + (f' ({result.message})' if result.message
                                                                       else ''))
         return self._moved(command, outcome, result.message)
+
+    def _unknown_end(self, waiting: _Waiting, what: str, reason: str,
+                     outcome: MotionOutcome = MotionOutcome.TIMED_OUT) -> object:
+        """A motion ended where no result says: read the configuration again before anything is observed at it."""
+        self.get_logger().warning(f'{what}: {reason}; the furniture may have moved: reading the configuration '
+                                  f'again from {self._joint_states_topic}')
+        waiting.rereading, waiting.unknown, waiting.outcome = time.monotonic(), reason, outcome
+        self._listen_to_joint_states()
+        return _PENDING
+
+    def _reread(self, waiting: _Waiting, command: Move, what: str) -> object:
+        """The motion's outcome once two joint states in a row agree (the furniture stands); StopNode if none come."""
+        assert waiting.rereading is not None
+        if self._standing and all(name in self._config for name in self.world.names):
+            self._stop_listening()
+            self.get_logger().info(f'{what}: the configuration is now ' + ', '.join(
+                f'{name} {self._config[name]:.4f}' for name in self.world.names))
+            return self._moved(command, waiting.outcome, waiting.unknown)
+        limit = float(self._param('server_wait'))
+        if time.monotonic() - waiting.rereading > limit:
+            raise StopNode(1, f'{what}: {waiting.unknown}, and no two agreeing joint states on '
+                              f'{self._joint_states_topic} within {limit:g} s: the configuration is unknown, '
+                              'nothing more can be observed')
+        return _PENDING
 
     def _moved(self, command: Move, outcome: MotionOutcome, message: str) -> MoveResult:
         if not outcome.is_evidence and outcome is not MotionOutcome.REACHED:
