@@ -485,7 +485,7 @@ class MaxceNode(Node):
     def _reread(self, waiting: _Waiting, command: Move, what: str) -> object:
         """The motion's outcome once two joint states in a row agree (the furniture stands); StopNode if none come."""
         assert waiting.rereading is not None
-        if self._standing and all(name in self._config for name in self.world.names):
+        if self._standing:
             self._stop_listening()
             self.get_logger().info(f'{what}: the configuration is now ' + ', '.join(
                 f'{name} {self._config[name]:.4f}' for name in self.world.names))

@@ -15,20 +15,21 @@ NODE = Path(__file__).with_name('callback_node.py')
 EXIT_WAIT = 30.0     # [s] at most, for the node to exit after SIGINT (the endless callback never returns)
 
 
-@pytest.mark.parametrize('threads', [1, 4])
-def test_ctrl_c_lets_a_running_callback_finish(threads: int, processes) -> None:
-    proc = processes.start([sys.executable, str(NODE), str(threads), 'finish'], name='callback_node')
+def _interrupted(processes, threads: int, mode: str) -> str:
+    """Start callback_node, SIGINT it once its callback runs, and return its output once it exited 0."""
+    proc = processes.start([sys.executable, str(NODE), str(threads), mode], name='callback_node')
     wait_for_log(lambda: processes.output(proc), 'callback started')
     proc.send_signal(signal.SIGINT)
     assert wait_until(lambda: proc.poll() is not None, EXIT_WAIT), processes.output(proc)
     assert proc.returncode == 0, processes.output(proc)
-    assert 'callback finished' in processes.output(proc)
+    return processes.output(proc)
+
+
+@pytest.mark.parametrize('threads', [1, 4])
+def test_ctrl_c_lets_a_running_callback_finish(threads: int, processes) -> None:
+    assert 'callback finished' in _interrupted(processes, threads, 'finish')
 
 
 @pytest.mark.parametrize('threads', [1, 4])
 def test_ctrl_c_stops_a_node_whose_callback_never_returns(threads: int, processes) -> None:
-    proc = processes.start([sys.executable, str(NODE), str(threads), 'hang'], name='callback_node')
-    wait_for_log(lambda: processes.output(proc), 'callback started')
-    proc.send_signal(signal.SIGINT)
-    assert wait_until(lambda: proc.poll() is not None, EXIT_WAIT), processes.output(proc)
-    assert proc.returncode == 0, processes.output(proc)
+    _interrupted(processes, threads, 'hang')
