@@ -24,8 +24,12 @@ pace, and one that a busy machine slows down is waited for. A motion is planned 
 still converging on the previous target (within tolerance, but moving) would look like the new
 motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
 arm has been still for `rest_time` and a felt state of the arm at rest has come (at most `rest_wait`
-of robot time). These waits end on wall time
-only when the robot's joint states stop altogether (`timeout`).
+of robot time). Rest, and the robot time between the release's holds, count only robot joint states
+this host received after the last trajectory or hold was sent (ArmRest): a node behind its robot's
+stream judged an arm that a cancelled turn had moved 0.11 rad at rest where the turn began, planned
+the next turn from there, and the controller aborted it at once (BLOCKED, as if locked). Robot joint
+states are queued only `_ROBOT_STATE_DEPTH` deep for the same reason: the newest is planned from.
+These waits end on wall time only when the robot's joint states stop altogether (`timeout`).
 
 A goal that comes before the robot's joint states, its robot_description and the furniture joint
 states have been seen (the graph's explorer may start before this node has heard them on a busy
@@ -44,7 +48,8 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration
@@ -60,6 +65,7 @@ from jointdep_core.kinematics import (
     PR2_RIGHT_ARM, ArmPlanner, ArmStatus, ArmTrajectory, FurnitureChain, KinematicsError, MotionWatch, Proprioception,
     RobotModel,
 )
+from jointdep_core.kinematics.arm_rest import ArmRest
 from jointdep_core.kinematics.proprioception import HandFrames
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
@@ -79,6 +85,9 @@ _STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: t
                     # (an arm at rest in the simulation moves less than 1e-7 rad per joint state)
 _RELEASE_HOLDS = 3      # holds after the one that ends a motion
 _RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simulation: < 2 N left, 60 N after one hold)
+# robot joint states queued for this node: it plans from the newest one, and a deep queue only lets it fall seconds
+# behind the robot (a busy machine: 10 s of 100 Hz states queued, every release waiting that long for a fresh one)
+_ROBOT_STATE_DEPTH = 10
 _OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
              ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
 
@@ -148,7 +157,7 @@ class ArmMover(Node):
         self._robot: dict[str, float] | None = None
         self._robot_stamp = 0.0
         self._robot_streams = 0            # robot clock jumps seen: robot time does not run across one
-        self._rest: tuple[float, dict[str, float]] | None = None   # since when, and where, the arm has been still
+        self._rest = ArmRest(_STARTED)     # on robot states received after the last trajectory or hold sent
         self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
         self._felt_stamp = -math.inf       # of the robot state the felt positions were computed from
@@ -171,7 +180,7 @@ class ArmMover(Node):
         self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos(),
                                  callback_group=sensing)
         self._robot_topic = self.create_subscription(JointState, params['robot_joint_states_topic'],
-                                                     self._on_joint_state, sensor_qos(1000),
+                                                     self._on_joint_state, sensor_qos(_ROBOT_STATE_DEPTH),
                                                      callback_group=sensing).topic_name
         self._felt_topic = self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
                                                     sensor_qos(1000), callback_group=sensing).topic_name
@@ -214,8 +223,9 @@ class ArmMover(Node):
             self._sense, self._planner = sense, planner
             self._sensed.notify_all()
 
-    def _on_joint_state(self, message: JointState) -> None:
+    def _on_joint_state(self, message: JointState, info: Mapping[str, int | None]) -> None:
         """The robot's joints: where trajectories start from (and, the first time, the calibration)."""
+        received = info['received_timestamp'] or time.time_ns()    # an rmw that gives none: when it is taken
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
             self._reject(self._robot_topic, sample)
@@ -239,9 +249,7 @@ class ArmMover(Node):
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
             self._note_ready()
-            arm = {name: robot[name] for name in self._arm if name in robot}
-            if self._rest is None or any(abs(value - self._rest[1][name]) > _STARTED for name, value in arm.items()):
-                self._rest = (self._robot_stamp, arm)
+            self._rest.observe(self._robot_stamp, received, {name: robot[name] for name in self._arm if name in robot})
             self._sensed.notify_all()
             motion = self._motion
             if motion is not None and motion.start is None and any(
@@ -271,7 +279,7 @@ class ArmMover(Node):
     def _clock_jumped(self) -> None:
         """The robot's clock jumped: robot time since a motion began or the arm came to rest means nothing now,
         so a motion underway ends TIMED_OUT and rest is measured again (call under the lock)."""
-        self._rest = None
+        self._rest.restart()
         self._felt_stamp = -math.inf
         self._robot_streams += 1
         motion = self._motion
@@ -323,11 +331,12 @@ class ArmMover(Node):
                                           f"within {self._param('timeout'):g} s")
 
     def _at_rest(self) -> bool:
-        """The arm has been still for rest_time of robot time, and the felt positions are of a robot state taken
-        while it was (call under the lock): felt ones from before would put the plan's start where the part
-        was, and the motion would end short or beyond its goal by the way it has moved since."""
-        return (self._rest is not None and self._robot_stamp - self._rest[0] >= self._param('rest_time')
-                and self._felt_stamp >= self._rest[0])
+        """The arm has been still for rest_time of robot time in states received after the last command, and the
+        felt positions are of a robot state taken while it was (call under the lock): felt ones from before
+        would put the plan's start where the part was, and the motion would end short or beyond its goal by
+        the way it has moved since."""
+        began = self._rest.rest_began
+        return began is not None and self._rest.resting(self._param('rest_time')) and self._felt_stamp >= began
 
     def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
         """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).
@@ -342,18 +351,17 @@ class ArmMover(Node):
     def _release(self) -> None:
         """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock).
 
-        Rest is measured again from the last hold on: the arm may yield to it, and a state from before it
-        reached the controller would be planned from.
+        The period is robot time in states received after the hold before (ArmRest), and rest is measured
+        again from the last hold on: the arm may yield to it, and a state from before it would be planned from.
         """
         self._send(None)
         for _ in range(_RELEASE_HOLDS):
-            if not self._wait_robot(_RELEASE_PERIOD):
+            if not self._wait_robot(math.inf, lambda: self._rest.since_command >= _RELEASE_PERIOD):
                 if not self._stopping:
                     self.get_logger().warning(f'the arm was held but not released (robot time did not advance '
                                               f"{_RELEASE_PERIOD:g} s within {self._param('timeout'):g} s)")
                 break
             self._send(None)
-        self._rest = None
 
     def _send(self, trajectory: ArmTrajectory | None) -> None:
         """Publish an arm trajectory (from now); None: an empty one, which holds the arm where it is."""
@@ -367,6 +375,7 @@ class ArmMover(Node):
                 point.time_from_start = Duration(sec=seconds, nanosec=int(round((t - seconds) * 1e9)))
                 message.points.append(point)
         self._trajectories.publish(message)
+        self._rest.commanded(time.time_ns())
 
     def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
         with self._in_flight.track():

@@ -152,5 +152,6 @@ class Pr2Fake:
 
 def _log_abort(node: Node, abort: PathAbort) -> None:
     """Say which joint left its path, as the joint trajectory controller does when it aborts."""
-    node.get_logger().warning(f'r_arm_controller: trajectory aborted at t={abort.t:.3f} s, holding: {abort.joint} '
+    node.get_logger().warning(f'r_arm_controller: trajectory aborted at t={abort.t:.3f} s ({abort.into:.3f} s into '
+                              f'it), holding: {abort.joint} '
                               f'{abort.error * 1e3:.2f} mrad off its path (tolerance {abort.tolerance * 1e3:.2f} mrad)')

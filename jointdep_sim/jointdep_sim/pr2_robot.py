@@ -87,12 +87,14 @@ _RIGID = 1e5                       # maximum force of the grasp constraint [N]
 
 @dataclass(frozen=True)
 class PathAbort:
-    """A trajectory the arm's controller aborted: when [s], which joint, its tracking error and tolerance [rad]."""
+    """A trajectory the arm's controller aborted: when and how long after it began [s], which joint, its tracking
+    error and tolerance [rad] (an abort right at the start is a trajectory planned from elsewhere than the arm)."""
 
     t: float
     joint: str
     error: float
     tolerance: float
+    into: float
 
 
 @dataclass(frozen=True)
@@ -474,9 +476,11 @@ class Pr2World:
 
     def _abort(self, t: float, joint: int, error: float, q: NDArray[np.float64]) -> None:
         """A joint is off its path beyond its tolerance: drop the trajectory, hold the arm where it is."""
+        assert self._trajectory is not None
+        into = t - float(self._trajectory[0][0])
         self._trajectory = None
         self._reference = q.copy()
-        abort = PathAbort(t, ARM_JOINTS[joint], float(error), self.path_tolerance[ARM_JOINTS[joint]])
+        abort = PathAbort(t, ARM_JOINTS[joint], float(error), self.path_tolerance[ARM_JOINTS[joint]], into)
         self.aborts.append(abort)
         if self._on_abort is not None:
             self._on_abort(abort)
