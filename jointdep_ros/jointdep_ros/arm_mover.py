@@ -23,13 +23,17 @@ the robot's joint-state stamps, so a simulator running faster than real time is 
 pace, and one that a busy machine slows down is waited for. A motion is planned from rest: the arm
 still converging on the previous target (within tolerance, but moving) would look like the new
 motion's start and run its clock before a late trajectory arrives, so a goal first waits until the
-arm has been still for `rest_time` and a felt state of the arm at rest has come (at most `rest_wait`
-of robot time). Rest, and the robot time between the release's holds, count only robot joint states
-this host received after the last trajectory or hold was sent (ArmRest): a node behind its robot's
-stream judged an arm that a cancelled turn had moved 0.11 rad at rest where the turn began, planned
-the next turn from there, and the controller aborted it at once (BLOCKED, as if locked). Robot joint
-states are queued only `_ROBOT_STATE_DEPTH` deep for the same reason: the newest is planned from.
-These waits end on wall time only when the robot's joint states stop altogether (`timeout`).
+arm has been still for `rest_time` (at most `rest_wait` of robot time). The plan starts from the
+newest robot joint state and the held part where that state puts it (Proprioception.positions, as
+proprioception_node computes it), not from the last felt state: those come later than the robot
+states they are of, and one of an older state put a plan's start where the part had been (a turn
+after a cancelled one ended 53 mrad beyond its goal). Rest, and the robot time between the release's
+holds, count only robot joint states this host received after the last trajectory or hold was sent
+(ArmRest): a node behind its robot's stream judged an arm that a cancelled turn had moved 0.11 rad
+at rest where the turn began, planned the next turn from there, and the controller aborted it at
+once (BLOCKED, as if locked). Robot joint states are queued only `_ROBOT_STATE_DEPTH` deep for the
+same reason: the newest is planned from. These waits end on wall time only when the robot's joint
+states stop altogether (`timeout`).
 
 A goal that comes before the robot's joint states, its robot_description and the furniture joint
 states have been seen (the graph's explorer may start before this node has heard them on a busy
@@ -160,7 +164,6 @@ class ArmMover(Node):
         self._rest = ArmRest(_STARTED)     # on robot states received after the last trajectory or hold sent
         self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
-        self._felt_stamp = -math.inf       # of the robot state the felt positions were computed from
         self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
@@ -266,7 +269,7 @@ class ArmMover(Node):
             return
         efforts = sample.efforts if sample.efforts is not None else [0.0] * len(sample.names)
         with self._lock:
-            self._felt, self._felt_stamp = sample.as_dict(), float(sample.stamp)
+            self._felt = sample.as_dict()
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
             self._note_ready()
             self._sensed.notify_all()
@@ -280,7 +283,6 @@ class ArmMover(Node):
         """The robot's clock jumped: robot time since a motion began or the arm came to rest means nothing now,
         so a motion underway ends TIMED_OUT and rest is measured again (call under the lock)."""
         self._rest.restart()
-        self._felt_stamp = -math.inf
         self._robot_streams += 1
         motion = self._motion
         if motion is not None and not motion.over:
@@ -331,12 +333,9 @@ class ArmMover(Node):
                                           f"within {self._param('timeout'):g} s")
 
     def _at_rest(self) -> bool:
-        """The arm has been still for rest_time of robot time in states received after the last command, and the
-        felt positions are of a robot state taken while it was (call under the lock): felt ones from before
-        would put the plan's start where the part was, and the motion would end short or beyond its goal by
-        the way it has moved since."""
-        began = self._rest.rest_began
-        return began is not None and self._rest.resting(self._param('rest_time')) and self._felt_stamp >= began
+        """The arm has been still for rest_time of robot time in states received after the last command (call
+        under the lock)."""
+        return self._rest.resting(self._param('rest_time'))
 
     def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
         """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).
@@ -406,8 +405,11 @@ class ArmMover(Node):
                 assert self._planner is not None and self._robot is not None
                 speed = request.max_velocity if request.max_velocity > 0.0 else None
                 try:
+                    # the held part where this robot state puts it (proprioception_node's felt states come later
+                    # than the robot states they are of: one of an older state put a plan's start where the part was)
+                    furniture, _ = self._planner.sense.positions(self._robot, near=self._felt)
                     trajectory = self._planner.plan(
-                        self._robot, self._felt, dict(zip(names, positions)),
+                        self._robot, furniture, dict(zip(names, positions)),
                         linear_velocity=speed or self._param('linear_velocity'),
                         angular_velocity=speed or self._param('angular_velocity'))
                 except KinematicsError as exc:

@@ -29,10 +29,10 @@ def test_states_received_before_the_command_never_show_rest_after_it() -> None:
     rest.commanded(SENT_NS)
     # a backlog of 100 states (1 s) of the arm still where the cancelled turn started, taken after the command
     assert not _feed(rest, 10.2, 100, SENT_NS - 500_000_000, roll=-4.47)
-    assert not rest.resting(0.05) and rest.rest_began is None and rest.since_command == 0.0
+    assert not rest.resting(0.0) and rest.since_command == 0.0
     # then the states after it: the arm where the turn left it, still
     assert _feed(rest, 11.2, 3, SENT_NS + 1, roll=-4.36)
-    assert rest.rest_began == 11.2 and not rest.resting(0.05)
+    assert rest.resting(0.015) and not rest.resting(0.05)
     assert abs(rest.since_command - 0.02) < 1e-9
     _feed(rest, 11.23, 4, SENT_NS + 10, roll=-4.36)
     assert rest.resting(0.05)

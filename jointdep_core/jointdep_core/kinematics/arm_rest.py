@@ -61,11 +61,6 @@ class ArmRest:
         """Robot time [s] the states received after the last command span (0 before the first of them)."""
         return 0.0 if self._first is None else self._latest - self._first
 
-    @property
-    def rest_began(self) -> float | None:
-        """Stamp from which the arm has been still in states after the last command; None if not yet."""
-        return None if self._rest is None else self._rest[0]
-
     def resting(self, rest_time: float) -> bool:
         """Whether the arm has been still for `rest_time` [s] of robot time, all after the last command."""
         return self._rest is not None and self._latest - self._rest[0] >= rest_time

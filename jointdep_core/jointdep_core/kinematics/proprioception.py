@@ -145,13 +145,17 @@ class Proprioception:
         rotation_wb, origin_wb = self._placement()
         return rotation_wb.T @ pose[0], rotation_wb.T @ (pose[1] - origin_wb)
 
-    def positions(self, robot_positions: Mapping[str, float]) -> tuple[dict[str, float], float]:
-        """Chain joint positions [m | rad] felt at the robot's joint positions, and the fit residual |log6|."""
-        return self._solve(self.tool_in_world(robot_positions))
+    def positions(self, robot_positions: Mapping[str, float],
+                  near: Mapping[str, float] | None = None) -> tuple[dict[str, float], float]:
+        """Chain joint positions [m | rad] felt at the robot's joint positions, and the fit residual |log6|.
 
-    def _solve(self, tool: Pose) -> tuple[dict[str, float], float]:
-        """Chain positions whose grasp frame is at the tool's pose (world frame), from the last ones."""
-        positions, residual = self.chain.solve(tool, self._last)
+        The solve starts from `near` when given (positions known to be close), else from the last ones solved.
+        """
+        return self._solve(self.tool_in_world(robot_positions), near)
+
+    def _solve(self, tool: Pose, near: Mapping[str, float] | None = None) -> tuple[dict[str, float], float]:
+        """Chain positions whose grasp frame is at the tool's pose (world frame), from `near` or the last ones."""
+        positions, residual = self.chain.solve(tool, self._last if near is None else near)
         self._last = positions
         return positions, residual
 
