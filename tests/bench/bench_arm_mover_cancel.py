@@ -5,7 +5,8 @@ does): key to 2.5 rad, key to 2.0 rad cancelled as soon as it is accepted, key t
 turn after the cancelled one must reach 1.45 rad: planned from a robot state taken before the
 cancelled turn moved the arm, fake_pr2's controller aborts it at once. Printed: how many next turns
 failed, how many cancelled turns were under way when stopped, the age of the robot and felt joint
-states this process received (how far behind the graph runs) and arm_mover's CPU. Load-dependent
+states when they reached this host (felt ones: how far proprioception_node runs behind the robot)
+and arm_mover's CPU. Load-dependent
 figures, so printed here, never asserted. Run:
 
     python tests/bench/bench_arm_mover_cancel.py [--cycles 20]
@@ -53,11 +54,13 @@ class _Client:
         self.client = ActionClient(self.node, MoveJoints, '/arm_mover/move_joints')
         self.ages: dict[str, list[float]] = {'/joint_states': [], '/furniture/joint_states': []}
         for topic in self.ages:
-            self.node.create_subscription(JointState, topic, lambda m, t=topic: self._age(t, m), sensor_qos(1000))
+            self.node.create_subscription(JointState, topic, lambda m, i, t=topic: self._age(t, m, i),
+                                          sensor_qos(1000))
 
-    def _age(self, topic: str, message: JointState) -> None:
+    def _age(self, topic: str, message: JointState, info: dict[str, int]) -> None:
+        """How old the state was when it reached this host (its stamp against the DDS reception time)."""
         stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
-        self.ages[topic].append(time.time() - stamp)
+        self.ages[topic].append(1e-9 * info['received_timestamp'] - stamp)
 
     def wait(self, future: Any, timeout: float = WAIT) -> Any:
         self.executor.spin_until_future_complete(future, timeout_sec=timeout)
