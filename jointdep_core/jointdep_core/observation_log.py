@@ -4,6 +4,10 @@ Files next to a log `obs.jsonl`:
 
 - `obs.jsonl`: one observation per line, the current epoch's evidence.
 - `obs.<n>.jsonl`: the log as it was when reset number n archived it.
+- `obs.jsonl.world`: the world the log was written for, `{"world": name, "digest": "sha256:...",
+  "joints": [...]}` (the digest is that of the world's canonical YAML), written when the log is
+  made. A log without it (written before it existed) is still read; only its joint names can then
+  be checked against a world.
 - `obs.jsonl.resets`: one JSON line per reset, `{"epoch": n, "archive": "obs.<n>.jsonl", "keys": [...]}`,
   written (fsynced) before the archive is made. The keys are the cleared observations, so a
   restarted belief node can refuse them when a publisher's history offers them again, and the epoch
@@ -16,17 +20,21 @@ the next append.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from jointdep_core.observations import Observation, ObservationError
+from jointdep_core.world_io import world_to_yaml
+from jointdep_core.world_types import World
 
-__all__ = ['LoadedLog', 'LogDamage', 'ObservationLog', 'ObservationLogError', 'Reset', 'ResetLedger',
-           'append_observations', 'archive_name', 'check_writable', 'observation_key', 'open_log',
-           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'resets_path']
+__all__ = ['LoadedLog', 'LogDamage', 'LogWorld', 'LogWorldError', 'ObservationLog', 'ObservationLogError', 'Reset',
+           'ResetLedger', 'append_observations', 'archive_name', 'check_log_world', 'check_writable',
+           'holds_observations', 'observation_key', 'open_log', 'read_log_world', 'read_observation_log',
+           'read_resets', 'repair_log', 'reset_log', 'resets_path', 'world_path', 'write_log_world']
 
 # How much of a damaged line a report shows.
 PREVIEW = 60
@@ -34,6 +42,29 @@ PREVIEW = 60
 
 class ObservationLogError(ObservationError):
     """The observation log cannot be read, written, repaired or reset; the message names the file."""
+
+
+class LogWorldError(ObservationLogError):
+    """The log was written for another world than the one it is opened with; the message says which."""
+
+
+@dataclass(frozen=True)
+class LogWorld:
+    """The world a log was written for: its name, the digest of its canonical YAML, its joint names."""
+
+    name: str
+    digest: str
+    joints: tuple[str, ...]
+
+    @classmethod
+    def of(cls, world: World) -> LogWorld:
+        """The stamp of `world` (the same world loaded from its name or from its YAML gives the same digest)."""
+        digest = hashlib.sha256(world_to_yaml(world).encode('utf-8')).hexdigest()
+        return cls(world.name, f'sha256:{digest}', world.names)
+
+    def __str__(self) -> str:
+        """`world 'pr2_cabinet' (sha256:1a2b3c4d...)`."""
+        return f'world {self.name!r} ({self.digest[:15]}...)'
 
 
 @dataclass(frozen=True)
@@ -103,6 +134,75 @@ def resets_path(path: str | Path) -> Path:
     """The reset ledger next to a log: `<log>.resets`."""
     log = Path(path)
     return log.with_name(log.name + '.resets')
+
+
+def world_path(path: str | Path) -> Path:
+    """The world record next to a log: `<log>.world`."""
+    log = Path(path)
+    return log.with_name(log.name + '.world')
+
+
+def read_log_world(path: str | Path) -> LogWorld | None:
+    """The world the log at `path` was written for; None for a log without a world record (an old one)."""
+    record = world_path(path)
+    if not record.exists():
+        return None
+    try:
+        data = json.loads(record.read_text(encoding='utf-8'))
+        name, digest, joints = data['world'], data['digest'], data['joints']
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ObservationLogError(f'{record}: not a world record of an observation log: {exc}') from exc
+    if (not isinstance(name, str) or not isinstance(digest, str) or not isinstance(joints, list)
+            or not all(isinstance(joint, str) for joint in joints)):
+        raise ObservationLogError(f'{record}: expected "world" and "digest" strings and a list of "joints"')
+    return LogWorld(name, digest, tuple(joints))
+
+
+def write_log_world(path: str | Path, world: LogWorld) -> None:
+    """Write the world record of the log at `path` durably (a temporary file, fsynced, then renamed)."""
+    record = world_path(path)
+    temporary = record.with_name(f'.{record.name}.tmp-{os.getpid()}')
+    payload = json.dumps({'world': world.name, 'digest': world.digest, 'joints': list(world.joints)}) + '\n'
+    try:
+        with open(temporary, 'wb') as stream:
+            stream.write(payload.encode('utf-8'))
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, record)
+        _fsync_dir(record.parent)
+    except OSError as exc:
+        raise ObservationLogError(f'{record}: cannot write the world record: {exc}') from exc
+
+
+def check_log_world(path: str | Path, world: LogWorld, observations: Sequence[Observation] | None = None) -> None:
+    """Raise LogWorldError unless the log at `path` was written for `world`.
+
+    A log with a world record must name the same world with the same digest; one without (an old
+    log) must hold only observations of `world`'s joints (`observations`: already read; else read).
+    """
+    log = Path(path)
+    found = read_log_world(log)
+    if found is not None:
+        if found.name != world.name:
+            raise LogWorldError(f'{log} holds an exploration of {found}, not of {world}')
+        if found.digest != world.digest:
+            raise LogWorldError(f'{log} holds an exploration of another version of world {world.name!r} '
+                                f'({found.digest[:15]}..., the given one is {world.digest[:15]}...)')
+        return
+    if observations is None:
+        observations = read_observation_log(log).observations if log.exists() else ()
+    joints = set(world.joints)
+    other = next((o for o in observations if o.joint not in joints or set(o.positions) != joints), None)
+    if other is not None:
+        named = sorted({other.joint, *other.positions})
+        raise LogWorldError(f'{log} holds observations of other joints than those of {world}: step {other.step} '
+                            f'names {", ".join(named)}; the world has {", ".join(world.joints)}')
+
+
+def holds_observations(path: str | Path) -> bool:
+    """True when the log at `path` exists and has at least one observation."""
+    log = Path(path)
+    return log.is_file() and bool(read_observation_log(log).observations)
 
 
 def archive_name(path: str | Path) -> Path:
@@ -354,11 +454,13 @@ def reset_log(path: str | Path) -> Reset:
     return Reset(ledger.epoch + 1, archive, len(keys))
 
 
-def open_log(path: str | Path) -> LoadedLog:
+def open_log(path: str | Path, world: LogWorld | None = None) -> LoadedLog:
     """Everything a belief node does with its log at start-up, in order.
 
     Check the folder can be written, finish an interrupted reset, cut a damaged last line, create
-    the log if there is none, read it, and drop any observation a reset cleared.
+    the log if there is none, read it, and drop any observation a reset cleared. With `world`, a
+    log written for another world raises LogWorldError, and a log without a world record gets
+    `world`'s.
     """
     log = Path(path).expanduser()
     check_writable(log)
@@ -376,6 +478,10 @@ def open_log(path: str | Path) -> LoadedLog:
         except OSError as exc:
             raise ObservationLogError(f'{log}: cannot create: {exc}') from exc
     content = read_observation_log(log)
+    if world is not None:
+        check_log_world(log, world, content.observations)
+        if not world_path(log).exists():
+            write_log_world(log, world)
     kept = tuple(o for o in content.observations if observation_key(o) not in ledger.cleared)
     problems = list(content.problems)
     if len(kept) != len(content.observations):

@@ -9,8 +9,8 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import Belief, BeliefError
-from jointdep_core.observation_log import (ObservationLogError, append_observations, observation_key, open_log,
-                                           read_resets, reset_log)
+from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
+                                           observation_key, open_log, read_resets, reset_log)
 from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
@@ -86,8 +86,12 @@ class BeliefNode(Node):
         self._publish()
 
     def _load(self) -> None:
-        """Open the log durably (ObservationLogError: a folder that cannot be written stops the start)."""
-        loaded = open_log(self.log_path)
+        """Open the log durably; a folder that cannot be written, or a log of another world, stops the start."""
+        try:
+            loaded = open_log(self.log_path, LogWorld.of(self.world))
+        except LogWorldError as exc:
+            raise LogWorldError(f'{exc}; give the world it was written for (parameter world), or another log '
+                                '(parameter log) for a new exploration') from exc
         self.epoch = loaded.epoch
         self._cleared = set(loaded.cleared)
         if loaded.damage is not None:
