@@ -10,13 +10,26 @@ from typing import Any
 
 import yaml
 
-from jointdep_core.world_types import JOINT_TYPES, FeedbackRange, Grasp, Joint, Lock, World, WorldError
+from jointdep_core.world_types import (
+    FeedbackRange, Grasp, Joint, Lock, World, WorldError, check_grasp, check_joint_type, check_known_joint,
+    check_world,
+)
 
-__all__ = ['builtin_names', 'load_world', 'parse_world', 'world_to_dict', 'world_to_yaml']
+__all__ = ['MAX_DEPTH', 'MAX_FILE_BYTES', 'WORLD_KEYS', 'builtin_names', 'load_world', 'parse_world', 'world_to_dict',
+           'world_to_yaml']
 
-JOINT_KEYS = ('type', 'lower', 'upper', 'position', 'axis', 'object', 'parent', 'friction', 'feedback')
+# Every mapping of a world file (named as its key path reads in error messages) -> the keys the loader accepts.
+WORLD_KEYS: Mapping[str, tuple[str, ...]] = {
+    '<top>': ('name', 'joints', 'locks', 'grasp'),
+    'joints.NAME': ('type', 'lower', 'upper', 'position', 'axis', 'object', 'parent', 'friction', 'feedback'),
+    'joints.NAME.feedback[i]': ('from', 'to', 'friction'),
+    'locks[i]': ('slave', 'master', 'free_when'),
+    'grasp': ('joint', 'position', 'approach', 'up'),
+}
 DEFAULT_AXIS = {'revolute': (0.0, 0.0, 1.0), 'prismatic': (1.0, 0.0, 0.0)}
-GRASP_KEYS = ('joint', 'position', 'approach', 'up')
+MAX_FILE_BYTES = 256 * 1024  # 64 joints, each with a few feedback ranges, take about 20 kB
+MAX_DEPTH = 16               # nesting levels of YAML nodes, scalars included (a world file needs 6)
+SHOWN = 60                   # characters of a bad value quoted in a message
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -32,57 +45,104 @@ def load_world(source: str | Path) -> World:
         return parse_world(_parse_yaml(text, source), source)
     path = Path(source)
     try:
-        text = path.read_text(encoding='utf-8')
+        with path.open('rb') as stream:
+            content = stream.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise WorldError(
             f'{source}: no such file and not a built-in world (built-ins: {", ".join(builtin_names())})'
         ) from None
     except OSError as exc:
         raise WorldError(f'{source}: cannot read: {exc}') from exc
+    if len(content) > MAX_FILE_BYTES:
+        raise WorldError(f'{source}: larger than {MAX_FILE_BYTES} bytes; a world file is a short YAML text')
+    try:
+        text = content.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise WorldError(f'{source}: not a UTF-8 text file (byte 0x{content[exc.start]:02x} at offset '
+                         f'{exc.start}); a world file is YAML text') from None
     return parse_world(_parse_yaml(text, str(path)), str(path))
+
+
+class _TooDeep(Exception):
+    """Raised by the loader when collections nest deeper than MAX_DEPTH."""
+
+
+class _WorldLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses duplicate keys and deep nesting (before Python's recursion limit)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+        """Compose as PyYAML does, counting the nesting."""
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _TooDeep(self.peek_event().start_mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        """Construct as PyYAML does, after refusing a key written twice (PyYAML would keep the last)."""
+        seen: set[tuple[str, str]] = set()
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode) and key_node.tag != 'tag:yaml.org,2002:merge':
+                if (key_node.tag, key_node.value) in seen:
+                    raise yaml.constructor.ConstructorError(
+                        'while constructing a mapping', node.start_mark,
+                        f'found the key {key_node.value!r} twice', key_node.start_mark)
+                seen.add((key_node.tag, key_node.value))
+        return super().construct_mapping(node, deep)
 
 
 def _parse_yaml(text: str, source: str) -> Any:
     try:
-        return yaml.safe_load(text)
+        loader = _WorldLoader(text)
+    except yaml.YAMLError as exc:   # the reader checks the characters first
+        raise WorldError(f'{source}: not valid YAML: {exc}') from exc
+    try:
+        return loader.get_single_data()
+    except _TooDeep as exc:
+        raise WorldError(f'{source}: line {exc.args[0]}: nested deeper than {MAX_DEPTH} levels; '
+                         'a world file needs 6') from None
     except yaml.YAMLError as exc:
         raise WorldError(f'{source}: not valid YAML: {exc}') from exc
+    finally:
+        loader.dispose()
 
 
 def parse_world(data: Any, source: str = '<dict>') -> World:
     """Validate the world-file structure `data` (a mapping) and build the World."""
+    if data is None:
+        raise WorldError(f'{source}: empty; a world file is a YAML mapping with at least name and joints')
     top = _mapping(data, source, '<top>')
-    _known_keys(top, ('name', 'joints', 'locks', 'grasp'), source, '')
+    _known_keys(top, '<top>', source, '')
     name = _string(_required(top, 'name', source, ''), source, 'name')
     joints_data = _mapping(_required(top, 'joints', source, ''), source, 'joints')
-    if not joints_data:
-        raise WorldError(f'{source}: joints: a world needs at least one joint')
-    joints = tuple(_joint(str(key), value, source) for key, value in joints_data.items())
-    _check_joint_relations(joints, source)
+    joints = tuple(_joint(key, value, source) for key, value in joints_data.items())
     locks_data = top.get('locks', [])
     if locks_data is None:
         locks_data = []
     if not isinstance(locks_data, list):
         raise WorldError(f'{source}: locks: expected a list, got {type(locks_data).__name__}')
-    by_name = {joint.name: joint for joint in joints}
-    locks = tuple(_lock(index, value, by_name, source) for index, value in enumerate(locks_data))
-    seen: set[tuple[str, str]] = set()
-    for index, lock in enumerate(locks):
-        if (lock.slave, lock.master) in seen:
-            raise WorldError(f'{source}: locks[{index}]: a second lock of {lock.slave!r} by {lock.master!r}')
-        seen.add((lock.slave, lock.master))
+    locks = tuple(_lock(index, value, source) for index, value in enumerate(locks_data))
+    check_world(name, joints, locks, source)
+    _check_joint_relations(joints, source)
     grasp_data = top.get('grasp')
-    grasp = None if grasp_data is None else _grasp(grasp_data, by_name, source)
+    grasp = None if grasp_data is None else _grasp(grasp_data, {joint.name: joint for joint in joints}, source)
+    if grasp is not None:
+        check_grasp(grasp, joints, source)
     return World(name, joints, locks, grasp)
 
 
 def _grasp(data: Any, joints: Mapping[str, Joint], source: str) -> Grasp:
     """The optional grasp entry: a known joint, a place (default: the joint's) and an orthonormal gripper frame."""
     entry = _mapping(data, source, 'grasp')
-    _known_keys(entry, GRASP_KEYS, source, 'grasp')
+    _known_keys(entry, 'grasp', source, 'grasp')
     name = _string(_required(entry, 'joint', source, 'grasp'), source, 'grasp.joint')
-    if name not in joints:
-        raise WorldError(f'{source}: grasp.joint: unknown joint {name!r}; known joints: {", ".join(joints)}')
+    check_known_joint(name, joints, source, 'grasp.joint')
     joint = joints[name]
     position = _vector(entry.get('position', list(joint.position)), source, 'grasp.position')
     approach = _unit(_vector(entry.get('approach', [-c for c in joint.axis]), source, 'grasp.approach'),
@@ -96,55 +156,46 @@ def _grasp(data: Any, joints: Mapping[str, Joint], source: str) -> Grasp:
 
 def _unit(vector: tuple[float, ...], source: str, path: str, problem: str = '') -> tuple[float, float, float]:
     """`vector` scaled to length 1; WorldError naming `path` when it has (almost) no length."""
-    norm = math.sqrt(sum(c * c for c in vector))
+    norm = math.hypot(*vector)
     if norm < 1e-6:
         raise WorldError(f'{source}: {path}: {problem or f"the direction {list(vector)} has zero length"}')
     return (vector[0] / norm, vector[1] / norm, vector[2] / norm)
 
 
-def _joint(name: str, data: Any, source: str) -> Joint:
-    path = f'joints.{name}'
+def _joint(key: Any, data: Any, source: str) -> Joint:
+    if not isinstance(key, str):
+        raise WorldError(f'{source}: joints: the joint name {_shown(key)} is not a string (YAML read it as a '
+                         f'{type(key).__name__}); write it in quotes')
+    path = f'joints.{key}'
     entry = _mapping(data, source, path)
-    _known_keys(entry, JOINT_KEYS, source, path)
+    _known_keys(entry, 'joints.NAME', source, path)
     kind = _string(_required(entry, 'type', source, path), source, f'{path}.type')
-    if kind not in JOINT_TYPES:
-        raise WorldError(f'{source}: {path}.type: {kind!r} is not one of {", ".join(JOINT_TYPES)}')
+    check_joint_type(kind, source, f'{path}.type')
     lower = _number(_required(entry, 'lower', source, path), source, f'{path}.lower')
     upper = _number(_required(entry, 'upper', source, path), source, f'{path}.upper')
-    if lower >= upper:
-        raise WorldError(f'{source}: {path}.lower: lower {lower} must be below upper {upper}')
     position = _vector(_required(entry, 'position', source, path), source, f'{path}.position')
     axis = _vector(entry.get('axis', DEFAULT_AXIS[kind]), source, f'{path}.axis')
-    norm = math.sqrt(sum(c * c for c in axis))
+    norm = math.hypot(*axis)
     if norm < 1e-9:
         raise WorldError(f'{source}: {path}.axis: the axis {list(axis)} has zero length')
     unit = (axis[0] / norm, axis[1] / norm, axis[2] / norm)
-    obj = _string(entry.get('object', name), source, f'{path}.object')
+    obj = _string(entry.get('object', key), source, f'{path}.object')
     parent_value = entry.get('parent')
     parent = None if parent_value is None else _string(parent_value, source, f'{path}.parent')
     friction = _number(entry.get('friction', 0.0), source, f'{path}.friction')
-    if friction < 0.0:
-        raise WorldError(f'{source}: {path}.friction: must be >= 0, got {friction}')
     feedback_data = entry.get('feedback', [])
     if not isinstance(feedback_data, list):
         raise WorldError(f'{source}: {path}.feedback: expected a list, got {type(feedback_data).__name__}')
-    feedback = tuple(_feedback(f'{path}.feedback[{index}]', value, lower, upper, source)
-                     for index, value in enumerate(feedback_data))
-    return Joint(name, kind, lower, upper, position, unit, obj, parent, friction, feedback)
+    feedback = tuple(_feedback(f'{path}.feedback[{index}]', value, source) for index, value in enumerate(feedback_data))
+    return Joint(key, kind, lower, upper, position, unit, obj, parent, friction, feedback)
 
 
-def _feedback(path: str, data: Any, lower: float, upper: float, source: str) -> FeedbackRange:
+def _feedback(path: str, data: Any, source: str) -> FeedbackRange:
     entry = _mapping(data, source, path)
-    _known_keys(entry, ('from', 'to', 'friction'), source, path)
+    _known_keys(entry, 'joints.NAME.feedback[i]', source, path)
     start = _number(_required(entry, 'from', source, path), source, f'{path}.from')
     end = _number(_required(entry, 'to', source, path), source, f'{path}.to')
     friction = _number(_required(entry, 'friction', source, path), source, f'{path}.friction')
-    if start >= end:
-        raise WorldError(f'{source}: {path}: from {start} must be below to {end}')
-    if start < lower or end > upper:
-        raise WorldError(f'{source}: {path}: [{start}, {end}] lies outside the joint range [{lower}, {upper}]')
-    if friction < 0.0:
-        raise WorldError(f'{source}: {path}.friction: must be >= 0, got {friction}')
     return FeedbackRange(start, end, friction)
 
 
@@ -171,39 +222,21 @@ def _check_joint_relations(joints: tuple[Joint, ...], source: str) -> None:
             current = parents[current]
 
 
-def _lock(index: int, data: Any, joints: Mapping[str, Joint], source: str) -> Lock:
+def _lock(index: int, data: Any, source: str) -> Lock:
     path = f'locks[{index}]'
     entry = _mapping(data, source, path)
-    _known_keys(entry, ('slave', 'master', 'free_when'), source, path)
+    _known_keys(entry, 'locks[i]', source, path)
     slave = _string(_required(entry, 'slave', source, path), source, f'{path}.slave')
     master = _string(_required(entry, 'master', source, path), source, f'{path}.master')
-    for role, name in (('slave', slave), ('master', master)):
-        if name not in joints:
-            raise WorldError(f'{source}: {path}.{role}: unknown joint {name!r}; '
-                             f'known joints: {", ".join(joints)}')
-    if slave == master:
-        raise WorldError(f'{source}: {path}: joint {slave!r} cannot lock itself')
     ranges_data = _required(entry, 'free_when', source, path)
-    if not isinstance(ranges_data, list) or not ranges_data:
+    if not isinstance(ranges_data, list):
         raise WorldError(f'{source}: {path}.free_when: expected a non-empty list of [lower, upper] ranges')
-    master_joint = joints[master]
     ranges: list[tuple[float, float]] = []
     for number, item in enumerate(ranges_data):
         item_path = f'{path}.free_when[{number}]'
         if not isinstance(item, list) or len(item) != 2:
-            raise WorldError(f'{source}: {item_path}: expected [lower, upper], got {item!r}')
-        low = _number(item[0], source, f'{item_path}[0]')
-        high = _number(item[1], source, f'{item_path}[1]')
-        if low >= high:
-            raise WorldError(f'{source}: {item_path}: lower {low} must be below upper {high}')
-        if low < master_joint.lower or high > master_joint.upper:
-            raise WorldError(f'{source}: {item_path}: [{low}, {high}] lies outside the range '
-                             f'[{master_joint.lower}, {master_joint.upper}] of master {master!r}')
-        ranges.append((low, high))
-    ordered = sorted(ranges)
-    for (_, first_high), (second_low, _) in zip(ordered, ordered[1:]):
-        if second_low <= first_high:
-            raise WorldError(f'{source}: {path}.free_when: ranges overlap at {second_low}')
+            raise WorldError(f'{source}: {item_path}: expected [lower, upper], got {_shown(item)}')
+        ranges.append((_number(item[0], source, f'{item_path}[0]'), _number(item[1], source, f'{item_path}[1]')))
     return Lock(slave, master, tuple(ranges))
 
 
@@ -213,7 +246,9 @@ def _mapping(value: Any, source: str, path: str) -> Mapping[str, Any]:
     return value
 
 
-def _known_keys(entry: Mapping[str, Any], allowed: tuple[str, ...], source: str, path: str) -> None:
+def _known_keys(entry: Mapping[str, Any], section: str, source: str, path: str) -> None:
+    """WorldError for the first key of `entry` that WORLD_KEYS[section] does not list."""
+    allowed = WORLD_KEYS[section]
     for key in entry:
         if key not in allowed:
             where = f'{path}.{key}' if path else str(key)
@@ -227,16 +262,25 @@ def _required(entry: Mapping[str, Any], key: str, source: str, path: str) -> Any
     return entry[key]
 
 
+def _shown(value: Any) -> str:
+    """`repr(value)`, cut to SHOWN characters so that a huge bad value does not flood the message."""
+    text = repr(value)
+    return text if len(text) <= SHOWN else f'{text[:SHOWN]}...'
+
+
 def _string(value: Any, source: str, path: str) -> str:
     if not isinstance(value, str) or not value:
-        raise WorldError(f'{source}: {path}: expected a non-empty string, got {value!r}')
+        raise WorldError(f'{source}: {path}: expected a non-empty string, got {_shown(value)}')
     return value
 
 
 def _number(value: Any, source: str, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise WorldError(f'{source}: {path}: expected a number, got {type(value).__name__} {value!r}')
-    number = float(value)
+        raise WorldError(f'{source}: {path}: expected a number, got {type(value).__name__} {_shown(value)}')
+    try:
+        number = float(value)
+    except OverflowError:
+        raise WorldError(f'{source}: {path}: the integer {_shown(value)} is too large for a number') from None
     if not math.isfinite(number):
         raise WorldError(f'{source}: {path}: must be finite, got {number}')
     return number
@@ -244,7 +288,7 @@ def _number(value: Any, source: str, path: str) -> float:
 
 def _vector(value: Any, source: str, path: str) -> tuple[float, float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise WorldError(f'{source}: {path}: expected a list of 3 numbers, got {value!r}')
+        raise WorldError(f'{source}: {path}: expected a list of 3 numbers, got {_shown(value)}')
     x, y, z = (_number(item, source, f'{path}[{index}]') for index, item in enumerate(value))
     return (x, y, z)
 
