@@ -51,7 +51,7 @@ def choose_log(given: Path | None, *, resume: bool, folder: Path, log_option: st
         if holds_observations(given):
             raise ObservationLogError(
                 f'{given} already holds an exploration: {resume_option} continues it; for a new exploration give '
-                f'another {log_option}, or none (a new log is made in {folder})')
+                f'another {log_option}, or none (a new one is made)')
         return given
     chosen = given if given is not None else newest_log(folder)
     if chosen is None:

@@ -23,6 +23,7 @@ VERBS: dict[str, tuple[str, str]] = {
     'oracle': ('jointdep_ros.cli.oracle', 'ask the locking-state oracle (query JOINT) or run it (serve)'),
     'posterior': ('jointdep_ros.cli.posterior', 'dependency posterior of a world from an observation log'),
     'replay': ('jointdep_ros.cli.replay', 'replay a bag into new cpd_node and belief_node, print the belief reached'),
+    'reset': ('jointdep_ros.cli.reset', "start a running graph's exploration over (belief_node archives its log)"),
     'run': ('jointdep_ros.cli.run', 'run an executable of a package (what `ros2 run` does)'),
     'world': ('jointdep_ros.cli.world', 'show a world and its ground truth, generate a random one, list built-ins'),
 }

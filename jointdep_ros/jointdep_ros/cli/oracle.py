@@ -7,6 +7,7 @@ import sys
 
 from jointdep_node.processes import ros_arguments
 from jointdep_ros.cli import run
+from jointdep_ros.cli.namespace import add_namespace_argument
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,8 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     query.add_argument('joint')
     query.add_argument('--timeout', type=float, default=10.0,
                        help='seconds to wait for the service and for the answer (default 10)')
-    query.add_argument('--namespace', default='',
-                       help="namespace of the oracle, e.g. /cabinet1 (default: the root namespace)")
+    add_namespace_argument(query, 'the oracle')
     serve = sub.add_parser('serve', help='run oracle_node in the foreground')
     serve.add_argument('--backend', choices=('sim', 'human', 'probe'), default='sim',
                        help='sim: the simulator\'s ground truth; human: ask at this terminal; probe: by touch '
