@@ -30,8 +30,8 @@ def _finished(processes: ProcessGroup, proc: Any, tmp_path: Path, name: str) -> 
     return json.loads((tmp_path / f'{name}.json').read_text())
 
 
-def _log(tmp_path: Path, name: str) -> list[Any]:
-    return list(read_observation_log(tmp_path / name / 'observations.jsonl').observations)
+def _log(record: dict[str, Any]) -> list[Any]:
+    return list(read_observation_log(record['final']['log']).observations)
 
 
 def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(processes, tmp_path: Path) -> None:
@@ -45,7 +45,7 @@ def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(p
         joints = set(record['truth'])
         assert set(record['final']['belief']) == joints
         assert record['final']['correct'] == len(joints), record['final']['learned']
-        log = _log(tmp_path, name)
+        log = _log(record)
         assert {o.exploration for o in log} == {record['exploration']}
         assert all(o.joint in joints and set(o.positions) == joints for o in log)
         for node in ('belief_node', 'cpd_node', 'maxce_node'):
@@ -56,8 +56,8 @@ def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(p
 
 def test_a_reset_mid_exploration_starts_a_new_log_and_the_exploration_goes_on(processes, ros_probe: RosProbe,
                                                                               tmp_path: Path) -> None:
-    proc = _explore(processes, tmp_path, 'reset', '--world', 'pr2_cabinet', '--actions', '10')
     log = tmp_path / 'reset' / 'observations.jsonl'
+    proc = _explore(processes, tmp_path, 'reset', '--world', 'pr2_cabinet', '--actions', '10', '--log', str(log))
     assert wait_until(lambda: log.exists() and len(log.read_text().splitlines()) >= 5, 300.0), processes.output(proc)
     client = ros_probe.node.create_client(Trigger, '/jointdep/reset')
     assert client.wait_for_service(timeout_sec=60.0)
@@ -65,7 +65,7 @@ def test_a_reset_mid_exploration_starts_a_new_log_and_the_exploration_goes_on(pr
     assert answer.success, answer.message
     record = _finished(processes, proc, tmp_path, 'reset')
     archived = list(read_observation_log(tmp_path / 'reset' / 'observations.1.jsonl').observations)
-    after = _log(tmp_path, 'reset')
+    after = _log(record)
     assert len(archived) >= 5 and after, (len(archived), len(after))
     assert max(o.step for o in archived) < min(o.step for o in after)   # nothing before the reset came back
     assert max(o.step for o in after) == 10
