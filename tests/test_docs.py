@@ -47,6 +47,8 @@ def _parser(verb: str) -> argparse.ArgumentParser:
 
 def _parse(words: list[str]) -> str:
     """argparse's complaint about `jointdep WORDS`, or '' when they parse."""
+    if words in (['--help'], ['-h']):
+        return ''
     if not words or words[0] not in VERBS:
         return f'unknown verb in {words}'
     out, err = io.StringIO(), io.StringIO()
@@ -137,7 +139,9 @@ def test_options_named_in_the_text_are_options_of_their_verb() -> None:
     for page in PAGES:
         for span in _INLINE.findall(page.read_text()):
             words = span.split()[1:]
-            if not words or words[0] not in VERBS:
+            if not words or words[0].isupper() or words[0].startswith('-'):   # `jointdep --help`, `jointdep VERB`
+                continue
+            if words[0] not in VERBS:
                 problems.append(f'{page.name}: `{span}`: no such verb')
                 continue
             text = _help(words[:2]) if len(words) > 1 and not words[1].startswith('-') else ''

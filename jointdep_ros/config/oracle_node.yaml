@@ -10,7 +10,7 @@ oracle_node:
     warn_period: 5.0                   # [s] between warnings about rejected joint states
     human_p_wrong: 0.02                # probability that a person's answer is wrong (told to the belief)
     move_action: fake_pr2/move_joints  # probe: the MoveJoints server it pushes with
-    # probe: calibrated on the Tab. II objects and pr2_cabinet (README "Locks found by touch")
+    # probe: calibrated on the Tab. II objects and pr2_cabinet (docs/extensions.md "A probing oracle")
     probe_distance_revolute: 0.02618   # [rad] 1.5 deg, below 2 bins: cpd_node never learns from a probe
     probe_distance_prismatic: 0.008    # [m]
     probe_speed_revolute: 0.2          # [rad/s]

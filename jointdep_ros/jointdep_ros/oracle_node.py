@@ -76,7 +76,7 @@ _PROBE_TEXT = {
     'force_limit_revolute': 'torque along the joint at which a push that has not given stops: locked [N m]',
     'force_limit_prismatic': 'force along the joint at which a push that has not given stops: locked [N]',
     'free_share': 'share of the probe distance a joint must give to count as unlocked',
-    'p_wrong_floor': 'probability that a clear probe is wrong (calibrated; see README "Locks found by touch")',
+    'p_wrong_floor': 'probability that a clear probe is wrong (calibrated; see docs/extensions.md "A probing oracle")',
     'settle_time': 'the joint still this long after the probe before answering [s]',
     'motion_timeout': 'longest push or return [s of ROS time]; then the probe fails',
 }

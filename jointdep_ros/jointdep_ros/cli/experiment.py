@@ -38,8 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-figure', action='store_true', help='do not write fig5.png')
     parser.add_argument('--oracle', choices=('sim', 'probe'), default='sim',
                         help="batch runner: who answers the queries: the simulator's ground truth (sim, default) "
-                             'or the probe (a small force-limited push of the joint, see README "Locks found by '
-                             'touch")')
+                             'or the probe (a small force-limited push of the joint, see docs/extensions.md "A '
+                             'probing oracle")')
     parser.add_argument('--answer-noise', type=float, default=0.0, metavar='P',
                         help='batch runner: flip each answer with probability P in [0, 0.5) (default 0), from a '
                              'generator seeded by the episode')
