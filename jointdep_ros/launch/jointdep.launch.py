@@ -12,22 +12,58 @@ real PR2-like robot with `sim:=false`): proprioception_node and arm_mover join t
 other nodes read furniture/joint_states and move through arm_mover/move_joints. The nodes and these
 wiring parameters per robot come from one table, jointdep_ros.robots (as `jointdep explore --robot`);
 they override the config files' values of the same names.
+Every launch explores anew: belief_node logs to a new `$ROS_HOME/jointdep/observations-<time>.jsonl`
+(ROS_HOME defaults to ~/.ros); `resume:=true` continues `log:=` (default: the newest of those logs),
+and belief_node refuses a log written for another world. `jointdep reset` starts a running graph over.
 """
+
+import os
+from pathlib import Path
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
+from launch.launch_context import LaunchContext
+from launch.substitution import Substitution
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.utilities import perform_substitutions
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
+from jointdep_core.run_logs import choose_log
 from jointdep_ros.robots import ROBOT_NODES, Robot, wiring, wiring_choices
 
 RESPAWN_DELAY = 1.0   # [s] before a node that died is started again (respawn:=true)
+LOG_FOLDER = Path(os.environ.get('ROS_HOME', '~/.ros')).expanduser() / 'jointdep'   # where new logs go
 
 
-def _text(value: LaunchConfiguration | PythonExpression) -> ParameterValue:
+class _ChosenLog(Substitution):
+    """The observation log of this launch (jointdep_core.run_logs.choose_log, as `jointdep explore` picks its own).
+
+    Chosen once per launch and kept, so a respawned belief_node reopens the same log.
+    """
+
+    def __init__(self, log: LaunchConfiguration, resume: LaunchConfiguration) -> None:
+        super().__init__()
+        self._log, self._resume = log, resume
+        self._chosen: str | None = None
+
+    def describe(self) -> str:
+        """How the launch log lists this substitution."""
+        return 'the observation log (log:=, resume:=)'
+
+    def perform(self, context: LaunchContext) -> str:
+        """A new log, or with resume:=true the one to continue; ObservationLogError explains a bad choice."""
+        if self._chosen is None:
+            given = perform_substitutions(context, [self._log]).strip()
+            resume = perform_substitutions(context, [self._resume]).strip().lower() in ('true', '1', 'yes')
+            self._chosen = str(choose_log(Path(given).expanduser() if given else None, resume=resume,
+                                          folder=LOG_FOLDER, log_option='log:=', resume_option='resume:=true'))
+        return self._chosen
+
+
+def _text(value: Substitution) -> ParameterValue:
     """A string parameter from a substitution, kept as text: launch_ros reads a substitution's result as YAML, so a
     world file named `on` would arrive as a boolean. (Digits with an `e`, such as 907258334e52, still reach rcl
     as a double through launch's parameter file, ros2/ros2cli#862: `jointdep explore` makes ids that start `x`.)"""
@@ -59,6 +95,7 @@ def generate_launch_description() -> LaunchDescription:
     arm_action = wiring(Robot.PR2, 'maxce_node')['move_action']
     move_action = PythonExpression([f"{arm_action!r} if '", robot, "' == 'pr2' else "
                                     "('fake_pr2/move_joints' if '", sim, "' == 'true' else 'human_mover/move_joints')"])
+    log = _text(_ChosenLog(LaunchConfiguration('log'), LaunchConfiguration('resume')))
     human_mover = IfCondition(PythonExpression(["'", sim, "' != 'true' and '", robot, "' == 'gripper'"]))
     return LaunchDescription([
         DeclareLaunchArgument('world', default_value='pr2_cabinet', description='built-in world or world file'),
@@ -71,7 +108,12 @@ def generate_launch_description() -> LaunchDescription:
                               description='gripper: furniture joints on joint_states; pr2: the whole PR2 holds the '
                                           'furniture (proprioception_node, arm_mover)'),
         DeclareLaunchArgument('use_changepoints', default_value='true', description='learn segments from F/T'),
-        DeclareLaunchArgument('log', default_value='~/.ros/jointdep_observations.jsonl', description='observation log'),
+        DeclareLaunchArgument('log', default_value='',
+                              description='observation log (default: a new observations-<time>.jsonl in '
+                                          '$ROS_HOME/jointdep); one that holds observations only with resume:=true'),
+        DeclareLaunchArgument('resume', default_value='false',
+                              description='true: continue log:= (default: the newest log in $ROS_HOME/jointdep) '
+                                          'after its last step; a log of another world is refused'),
         DeclareLaunchArgument('terminal', default_value='', description="prefix giving a terminal, e.g. 'xterm -e'"),
         DeclareLaunchArgument('rate', default_value='1.0', description='fake PR2: simulated seconds per wall second'),
         DeclareLaunchArgument('respawn', default_value='false',
@@ -95,7 +137,7 @@ def generate_launch_description() -> LaunchDescription:
                          _wired('cpd_node', robot), {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='belief_node',
              parameters=[PathJoinSubstitution([config, 'belief_node.yaml']),
-                         {'world': world, 'log': _text(LaunchConfiguration('log')),
+                         {'world': world, 'log': log,
                           'use_changepoints': use_changepoints,
                           'exploration': _text(LaunchConfiguration('exploration'))}, {'use_sim_time': sim}]),
         Node(**restart, package='jointdep_ros', executable='oracle_node', prefix=terminal,
