@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 import time
@@ -14,14 +15,17 @@ import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['InFlight', 'StopNode', 'spin_node']
+__all__ = ['STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node']
 
-SIGNAL_SHUTDOWN_WAIT = 2.0   # [s] the longest wait for rclpy's signal thread to shut the context down after Ctrl-C
 SPIN_END_WAIT = 5.0          # [s] the longest wait, after the context is down, for the spin thread to end
 EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take to exit before it is ended
+SIGNAL_PERIOD = 0.1          # [s] the longest a stop signal waits for the main thread to run its handler
+# What stops a node cleanly: Ctrl-C (the terminal sends it to the whole foreground process group) and SIGTERM.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class StopNode(Exception):
@@ -32,91 +36,87 @@ class StopNode(Exception):
         self.code = code
 
 
-def _await_signal_shutdown() -> None:
-    """After Ctrl-C, let rclpy's signal thread shut the context down before the node is torn down.
-
-    rclpy's SIGINT handler raises KeyboardInterrupt in the main thread and shuts the context down on a
-    thread of its own; destroying the node or shutting down meanwhile races it (seen once each in about
-    30 suites: RCLError 'rcl_shutdown already called', and a SIGSEGV in a thread without Python frames).
-    """
-    deadline = time.monotonic() + SIGNAL_SHUTDOWN_WAIT
-    while rclpy.ok() and time.monotonic() < deadline:
-        time.sleep(0.01)
-
-
 class _SpinThread:
-    """The executor spun on a daemon thread while the main thread waits for it to stop.
+    """The executor spun on a daemon thread while the main thread waits for it to end or for a stop signal.
 
-    Ctrl-C raises KeyboardInterrupt in the main thread wherever it is; spun there, it landed inside the
-    executor's own code (once in a fresh-clone run a fake_pr2 that had seen SIGINT never exited: at
-    interpreter exit its main thread waited for a non-daemon thread). Spun here, Ctrl-C only ends the
-    wait, and the executor's workers are daemon threads (they inherit it), so none keeps the process.
+    A stop signal only ends that wait (`on_signal` raises nothing), however many arrive and whenever:
+    a terminal's Ctrl-C reaches a node both directly and forwarded by `jointdep run`, and the
+    KeyboardInterrupt rclpy's handler raised wherever the main thread happened to be (tearing the node
+    down, exiting) ended in a traceback. The wait wakes every SIGNAL_PERIOD: Python runs a signal's
+    handler in the main thread only, and the kernel may deliver the signal to any thread (a DDS one),
+    leaving a main thread blocked without a timeout asleep. The executor's workers are daemon threads
+    (they inherit it), so none keeps the process.
     """
 
-    def __init__(self, executor: Executor) -> None:
-        self._executor = executor
-        self._ended = threading.Event()
+    def __init__(self) -> None:
+        self._wake = threading.Event()       # the spin ended or a stop signal arrived
+        self._spun = threading.Event()       # the spin ended
         self._raised: list[BaseException] = []
         self._started = False
+        self.signalled = False
 
-    def run(self) -> None:
-        """Spin until the executor stops; re-raise here what ended the spin (StopNode, shutdown, errors)."""
+    def on_signal(self, _signum: int, _frame: object) -> None:
+        """A stop signal (Python runs this in the main thread, between two of its steps): end the wait."""
+        self.signalled = True
+        self._wake.set()
+
+    def run(self, executor: Executor) -> None:
+        """Spin `executor` until it stops or a stop signal arrives; re-raise here what ended the spin."""
+        if self._wake.is_set():
+            return          # signalled while the node was being built
         self._started = True
-        threading.Thread(target=self._spin, name='spin', daemon=True).start()
-        self._ended.wait()
+        threading.Thread(target=self._spin, args=(executor,), name='spin', daemon=True).start()
+        while not self._wake.wait(SIGNAL_PERIOD):
+            pass
         if self._raised:
             raise self._raised[0]
 
-    def _spin(self) -> None:
+    def _spin(self, executor: Executor) -> None:
         try:
-            self._executor.spin()
+            executor.spin()
         except BaseException as exc:  # noqa: BLE001 (handed to the main thread, which sorts it)
             self._raised.append(exc)
         finally:
-            self._ended.set()
+            self._spun.set()
+            self._wake.set()
 
     def wait_ended(self, timeout: float) -> None:
         """Wait at most `timeout` [s] for a started spin to end (the context is down: it ends by itself)."""
         if self._started:
-            self._ended.wait(timeout)
+            self._spun.wait(timeout)
 
 
 def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *, threads: int = 1,
               on_interrupt: Callable[[Node], None] | None = None) -> int:
-    """Run one node until Ctrl-C, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
+    """Run one node until a stop signal, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
 
-    `on_interrupt` runs after the spin ends and before the node is destroyed (e.g. to answer a
-    pending request with a failure); the executor's worker threads are joined after it.
+    The stop signals (STOP_SIGNALS) are handled here instead of by rclpy, whose handler shut the context
+    down on a thread of its own, racing the teardown here; they stay handled until the process exits, so
+    one arriving late finds nothing to interrupt. `on_interrupt` runs after the spin ends and before the
+    node is destroyed (e.g. to answer a pending request with a failure); the executor's worker threads
+    are joined after it.
     """
-    rclpy.init(args=args)
+    spinner = _SpinThread()
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, spinner.on_signal)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
-    spinner = _SpinThread(executor)
     node: Node | None = None
     code = 0
-    interrupted = False
     try:
-        try:
-            node = make_node()
-            executor.add_node(node)
-            spinner.run()
-        except KeyboardInterrupt:
-            interrupted = True
-        except ExternalShutdownException:
-            pass
-        except StopNode as stop:
-            code = stop.code
-        except (InvalidParameterValueException, ParameterException, JointdepError) as exc:
-            rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
-            code = 2
-        except Exception:
-            # Ctrl-C while the node was being built shuts the context down under rclpy calls: a clean stop
-            if rclpy.ok():
-                raise
-    except KeyboardInterrupt:
-        interrupted = True  # Ctrl-C (rclpy's handler raises it), possibly inside the handlers above
+        node = make_node()
+        executor.add_node(node)
+        spinner.run(executor)
+    except ExternalShutdownException:
+        pass
+    except StopNode as stop:
+        code = stop.code
+    except (InvalidParameterValueException, ParameterException, JointdepError) as exc:
+        rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
+        code = 2
     finally:
-        if interrupted:
-            _await_signal_shutdown()
+        if spinner.signalled:
+            rclpy.try_shutdown()     # what ends the spin, as rclpy's own handler did
         spinner.wait_ended(SPIN_END_WAIT)
         if node is not None and on_interrupt is not None:
             on_interrupt(node)

@@ -54,9 +54,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=f'jointdep {verb}', description=text)
     module.add_arguments(parser)
     try:
-        return int(module.main(parser.parse_args(rest)))
+        code = int(module.main(parser.parse_args(rest)))
     except KeyboardInterrupt:
-        return 130
+        code = 130
+    # the verb is over: a Ctrl-C from now on (the second of two presses) finds nothing to stop, and raised
+    # during the interpreter's exit it would print a KeyboardInterrupt traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
 
 
 if __name__ == '__main__':

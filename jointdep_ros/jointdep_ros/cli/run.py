@@ -18,25 +18,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run the executable in the foreground, forward SIGINT/SIGTERM, return its exit code."""
+    """Run the executable in the foreground, forward SIGINT/SIGTERM, return its exit code.
+
+    The child stays in this process group, so that it can read this terminal (the human oracle) and
+    a terminal's Ctrl-C reaches it directly as well as forwarded: nodes (jointdep_node.spinning) stop
+    once however many stop signals they get.
+    """
     try:
         path = find_executable(args.package, args.executable)
     except LookupError as exc:
         print(f'jointdep run: {exc}', file=sys.stderr)
         return 1
-    child = subprocess.Popen([str(path), *args.argv])
+    started: list[subprocess.Popen[bytes]] = []
 
     def forward(signum: int, _frame: object) -> None:
-        child.send_signal(signum)
+        for child in started:
+            child.send_signal(signum)
 
     previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        while True:
-            try:
-                code = child.wait()
-                break
-            except KeyboardInterrupt:
-                continue
+        started.append(subprocess.Popen([str(path), *args.argv]))
+        code = started[0].wait()
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
