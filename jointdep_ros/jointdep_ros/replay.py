@@ -31,6 +31,7 @@ from jointdep_core.world import World, parse_world, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation
 from jointdep_ros.bag.errors import BagError
 from jointdep_ros.bag.player import BagPlayer
+from jointdep_ros.bag.progress import PlayProgress
 from jointdep_ros.bag.reader import BagMessage, BagReader, absolute_topic
 from jointdep_ros.conversions import belief_from_msg, segmentation_from_msg
 from jointdep_node.context import PrivateNode
@@ -324,8 +325,11 @@ class Replay:
         self._wait(lambda: time.monotonic() - listener.last_arrival >= _QUIET, 10.0 * _QUIET)
         return listener.beliefs[-1]
 
-    def run(self) -> ReplayResult:
-        """Start the nodes, play the bag, return what they reached; the nodes are always stopped."""
+    def run(self, progress: Callable[[str], None] | None = None) -> ReplayResult:
+        """Start the nodes, play the bag, return what they reached; the nodes are always stopped.
+
+        `progress` gets a line at every tenth of the bag played (bag.progress.PlayProgress).
+        """
         self._deadline = time.monotonic() + self.timeout
         try:
             self._start_nodes()
@@ -334,7 +338,9 @@ class Replay:
             player = BagPlayer(listener.node, self.bag, rate=self.rate, topics=self.topics, qos_overrides=overrides)
             self._ready(player, listener)
             stats = player.play(before_message=lambda message: self._before(listener, message),
-                                should_stop=lambda: time.monotonic() > self._deadline)
+                                should_stop=lambda: time.monotonic() > self._deadline,
+                                on_message=PlayProgress(player.start_ns, self.bag.end_ns, progress)
+                                if progress is not None else None)
             if stats.stopped:
                 self._check_nodes()
             if not player.wait_for_acknowledgements(timeout=10.0):
@@ -369,8 +375,7 @@ def describe(result: ReplayResult) -> list[str]:
                      f'{recorded.entropy_sum:.3f}): largest probability difference {difference:.4f}')
     differences = result.segment_difference()
     for joint, segmentation in result.segments.items():
-        high = np.flatnonzero(segmentation.border_probability >= 0.5)
-        borders = ', '.join(f'{segmentation.lower + (q + 0.5) * segmentation.bin_width:.3f}' for q in high)
+        borders = ', '.join(_border_text(segmentation, run) for run in _border_runs(segmentation))
         line = f'segments of {joint}: borders (p >= 0.5) at {borders or "none"}'
         if joint in differences and math.isinf(differences[joint]):
             line += f'; the recorded ones have {result.recorded.borders[joint].size} bins, not {segmentation.bins}'
@@ -378,3 +383,19 @@ def describe(result: ReplayResult) -> list[str]:
             line += f'; largest difference to the recorded border probabilities {differences[joint]:.4f}'
         lines.append(line)
     return lines
+
+
+def _border_runs(segmentation: Segmentation) -> list[NDArray[np.intp]]:
+    """The bins of each border: runs of adjacent bins with border probability >= 0.5 (one change point can
+    spread over neighbouring bins)."""
+    high = np.flatnonzero(segmentation.border_probability >= 0.5)
+    return [run for run in np.split(high, np.flatnonzero(np.diff(high) > 1) + 1) if run.size]
+
+
+def _border_text(segmentation: Segmentation, run: NDArray[np.intp]) -> str:
+    """`1.614` for a one-bin border; `1.614 (1.597-1.632)` for one over several bins: the probability-weighted
+    centre of its bins, then the centres of its first and last bin [rad | m]."""
+    centres = segmentation.lower + (run + 0.5) * segmentation.bin_width
+    weights = segmentation.border_probability[run]
+    where = f'{float(np.sum(centres * weights) / np.sum(weights)):.3f}'
+    return where if run.size == 1 else f'{where} ({centres[0]:.3f}-{centres[-1]:.3f})'

@@ -129,6 +129,11 @@ class BagPlayer:
             self._clock = node.create_publisher(Clock, '/clock', QoSProfile(
                 depth=1, reliability=ReliabilityPolicy.RELIABLE))
 
+    @property
+    def start_ns(self) -> int:
+        """The bag time (ns) playback starts at: the first stored message plus the start offset."""
+        return self._start_ns
+
     def wait_for_subscribers(self, *, timeout: float, count: int = 1,
                              should_stop: Callable[[], bool] | None = None) -> bool:
         """Wait until every publisher has `count` matched subscriptions; False after `timeout` s or a stop.

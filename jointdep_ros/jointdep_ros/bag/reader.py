@@ -108,6 +108,8 @@ class BagReader:
         problems = [f.problem for f in self._files if f.problem is not None]
         self.problem: BagError | None = problems[0] if problems else None
         self._pair()
+        if self.problem is not None and not self.topics:
+            raise BagError(f'{self.path}: not a bag: not one topic in it can be read ({self.problem})')
         self.disagreements: list[Disagreement] = (
             compare(self.metadata, self.stored_facts()) if self.metadata is not None else [])
 

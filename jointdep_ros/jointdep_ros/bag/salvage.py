@@ -7,6 +7,7 @@ missing when the chunk is uncompressed, so the messages before the damage can st
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
 from collections.abc import Iterator
@@ -117,6 +118,7 @@ def _records(path: Path, handle: BinaryIO) -> Iterator[tuple[int, bytes, int, in
     """
     if handle.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
         raise BagError(f'{path}: not an MCAP file (bad magic at byte 0)')
+    size = os.fstat(handle.fileno()).st_size
     while True:
         offset = handle.tell()
         header = handle.read(_RECORD_HEADER.size)
@@ -126,7 +128,7 @@ def _records(path: Path, handle: BinaryIO) -> Iterator[tuple[int, bytes, int, in
         if len(header) < _RECORD_HEADER.size:
             raise BagError(f'{path}: truncated at byte {offset}: incomplete record header')
         opcode, length = _RECORD_HEADER.unpack(header)
-        body = handle.read(length)
+        body = handle.read(min(length, size - handle.tell()))   # a garbage length is no reason to read more
         if len(body) == length and opcode == _FOOTER:
             return
         if len(body) == length and opcode == _DATA_END:

@@ -119,6 +119,7 @@ def _record(args: argparse.Namespace) -> int:
 def _play(args: argparse.Namespace) -> int:
     from jointdep_node.context import PrivateNode
     from jointdep_ros.bag.player import BagPlayer, PlayedMessage, parse_remap
+    from jointdep_ros.bag.progress import PlayProgress
 
     remaps = dict(parse_remap(text) for text in args.remap)
     stop = _stop_event()
@@ -138,10 +139,12 @@ def _play(args: argparse.Namespace) -> int:
                       f'{", ".join(missing)}; playing anyway', file=sys.stderr, flush=True)
             print(f'playing {args.bag} ({player.bag.message_count} messages) at rate {args.rate}', flush=True)
             played = 0
+            progress = PlayProgress(player.start_ns, player.bag.end_ns, lambda line: print(line, flush=True))
 
-            def count(_message: PlayedMessage) -> None:
+            def count(message: PlayedMessage) -> None:
                 nonlocal played
                 played += 1
+                progress(message)
 
             try:
                 stats = player.play(should_stop=stop.is_set, on_message=count)

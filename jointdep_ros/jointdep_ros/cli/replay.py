@@ -83,7 +83,7 @@ def _replay(args: argparse.Namespace) -> int:
               f'{replay.observation_count} observations) into new '
               f'{"belief_node" if args.no_cpd else "cpd_node and belief_node"} at rate {args.rate:g} on ROS '
               f'domain {domain}' + (f'; node logs in {run_dir}' if args.run_dir is not None else ''), flush=True)
-        result = replay.run()
+        result = replay.run(progress=lambda line: print(line, flush=True))
     for warning in result.warnings:
         print(f'jointdep replay: warning: {warning}', file=sys.stderr, flush=True)
     print(belief_table(result.belief), flush=True)
