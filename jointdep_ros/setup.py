@@ -15,7 +15,8 @@ setup(
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
         ('bin', ['scripts/jointdep']),
-        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+        # node parameters (*.yaml), the RViz config and the Foxglove layout of the belief
+        (f'share/{PACKAGE}/config', glob('config/*.yaml') + glob('config/*.rviz') + glob('config/*.json')),
         (f'share/{PACKAGE}/launch', glob('launch/*.py')),
     ],
     install_requires=['setuptools'],
