@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 import math
 import re
+import shutil
+import subprocess
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -241,3 +243,20 @@ def test_random_environments_of_up_to_the_joint_bound_are_valid_and_beyond_it_re
     assert len(random_environment(3, objects=MAX_JOINTS // 2).joints) == MAX_JOINTS
     with pytest.raises(WorldError, match=rf'^random_3: joints: {MAX_JOINTS + 2} joints, at most {MAX_JOINTS}'):
         random_environment(3, objects=MAX_JOINTS // 2 + 1)
+
+
+def test_world_show_refuses_each_malformed_world_of_the_fault_probe_in_one_line(tmp_path: Path) -> None:
+    """`jointdep world show FILE` as a user runs it: exit status 1 and one line naming the file, no traceback."""
+    command = shutil.which('jointdep')
+    assert command, 'the jointdep command is not on PATH (source install/setup.bash)'
+    files = {'far.yaml': yaml.safe_dump(set_key(cabinet(), 1e308, 'joints', 'drawer', 'upper')).encode(),
+             'long.yaml': yaml.safe_dump(set_key(cabinet(), 1000, 'joints', 'drawer', 'upper')).encode(),
+             'cycle.yaml': yaml.safe_dump(mutual_cabinet([[0.1, 0.35]])).encode(),
+             'binary.yaml': bytes(range(256)) * 4, 'deep.yaml': b'[' * 5000}
+    for name, content in files.items():
+        path = tmp_path / name
+        path.write_bytes(content)
+        result = subprocess.run([command, 'world', 'show', str(path)], capture_output=True, text=True, timeout=60,
+                                check=False)
+        assert (result.returncode, result.stdout) == (1, ''), (name, result)
+        assert re.fullmatch(rf'jointdep world: {re.escape(str(path))}: [^\n]+\n', result.stderr), (name, result.stderr)
