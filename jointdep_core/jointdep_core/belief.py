@@ -188,6 +188,11 @@ class Belief:
         """The border probabilities currently used for `joint`."""
         return self._segmentations[self._names[self.index(joint)]]
 
+    def learned(self, joint: str) -> bool:
+        """Whether the borders of `joint` come from change-point detection rather than the constant baseline."""
+        name = self._names[self.index(joint)]
+        return self._segmentations[name] is not self._baseline[name]
+
     # --- updating ------------------------------------------------------------------------------
     def add(self, observation: Observation) -> None:
         """Condition on one observation in O(N x bins + M_j x pairs)."""

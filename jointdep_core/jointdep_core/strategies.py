@@ -13,9 +13,11 @@ from jointdep_core.candidates import candidate_configurations
 from jointdep_core.errors import JointdepError
 
 __all__ = ['DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError', 'choose_action',
-           'expect_motion_failures', 'motion_failure_probability', 'score_candidates']
+           'answered', 'expect_motion_failures', 'motion_failure_probability', 'objective_from_locked',
+           'score_candidates']
 
-STRATEGIES = ('maxce', 'entropy', 'random')
+# maxce is the paper's one-step MaxCE; maxce-plan plans short sequences of motions (planner.py)
+STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-plan')
 OBJECTIVES = ('kl', 'cross_entropy')
 DEFAULT_CANDIDATES = 4000
 _TIE = 1e-12
@@ -30,14 +32,16 @@ class Action:
     """Move to `target` (all joints), then ask whether `query_joint` is locked there.
 
     `moved` names the joints whose target differs from the current position; `score` is the chosen
-    candidate's objective: expected KL or cross-entropy [nat] for maxce, expected posterior entropy
-    [nat] for entropy (minimised), 0 for random.
+    candidate's objective: expected KL or cross-entropy [nat] for maxce, the same per motion of its
+    plan for maxce-plan, expected posterior entropy [nat] for entropy (minimised), 0 for random. `plan`
+    holds the motions (joint, target) the planner meant to make after this one (empty for one step).
     """
 
     target: dict[str, float]
     query_joint: str
     score: float
     moved: tuple[str, ...]
+    plan: tuple[tuple[str, float], ...] = ()
 
 
 def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective: str,
@@ -60,8 +64,13 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
         moved = configs != configs[0]
         if np.all(moved.sum(axis=1) <= 1):
             return _score_one_joint_moves(belief, configs, moved, objective=objective, p_wrong=p_wrong)
-    locked = _answered(belief.hypothesis_locked(configs), p_wrong)    # (K, N, H)
-    posterior = belief.posterior_matrix()                      # (N, H)
+    return objective_from_locked(answered(belief.hypothesis_locked(configs), p_wrong), belief.posterior_matrix(),
+                                 objective)
+
+
+def objective_from_locked(locked: NDArray[np.float64], posterior: NDArray[np.float64],
+                          objective: str) -> NDArray[np.float64]:
+    """`score_candidates`' (K, N) scores from P(answer locked | D^j = h) (K, N, H) and the posterior (N, H)."""
     p_locked = np.einsum('kjh,jh->kj', locked, posterior)      # predictive P(l = 1)
     outcome = np.stack([1.0 - p_locked, p_locked])             # (2, K, N)
     per_hypothesis = np.stack([1.0 - locked, locked])          # (2, K, N, H)
@@ -75,7 +84,7 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
     return kl + prior_entropy if objective == 'cross_entropy' else kl
 
 
-def _answered(locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64]:
+def answered(locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64]:
     """P(answer locked) from P(truly locked) when answers are flipped with probability `p_wrong`."""
     return locked if p_wrong == 0.0 else (1.0 - p_wrong) * locked + p_wrong * (1.0 - locked)
 
@@ -110,7 +119,7 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
     hypotheses = belief.hypotheses
     posterior = belief.posterior_matrix()                                     # (N, H)
     count = len(belief.names)
-    base = _answered(belief.hypothesis_locked(configs[:1])[0], p_wrong)       # (N, H)
+    base = answered(belief.hypothesis_locked(configs[:1])[0], p_wrong)       # (N, H)
     weighted = _moments(base) * posterior[None]                               # (4, N, H)
     # rows with the same moved joint and target bin score alike: score each such group once.
     # Group 0 is every row that moves nothing (row 0's sums).
@@ -129,7 +138,7 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
         without[..., columns] = 0.0
         segmentation = belief.segmentation(belief.names[joint])
         first, inverse = _first_of_each(segmentation.bin_of(configs[rows, joint]), segmentation.bins)
-        fresh = _answered(belief.moved_locked(configs[0], joint, configs[rows[first], joint]), p_wrong)
+        fresh = answered(belief.moved_locked(configs[0], joint, configs[rows[first], joint]), p_wrong)
         fresh_sums = (_moments(fresh) * posterior[None, None, :, columns]).sum(axis=-1)        # (4, bins, N)
         groups.append(without.sum(axis=-1)[:, None] + fresh_sums)
         group_of_row[rows] = offset + inverse
@@ -182,20 +191,31 @@ def choose_action(belief: Belief, current_config: Mapping[str, float], *, strate
     if objective not in OBJECTIVES:
         raise StrategyError(f"objective: {objective!r} is not one of {', '.join(OBJECTIVES)}")
     current = belief.config_vector(current_config)
+    if strategy == 'maxce-plan':
+        from jointdep_core.planner import plan_choice     # the planner builds on this module's scores
+        planned = plan_choice(belief, current, rng=rng, candidates=candidates, objective=objective, p_wrong=p_wrong)
+        return _action(belief, current, planned.target, planned.query, planned.score,
+                       tuple((belief.names[joint], float(target)) for joint, target in planned.rest))
     configs = candidate_configurations(belief, current, count=candidates, rng=rng)
     if strategy == 'random':
         row, column = int(rng.integers(configs.shape[0])), int(rng.integers(len(belief.names)))
         score = 0.0
     else:
         scores = expect_motion_failures(belief, configs, score_candidates(
-            belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy', p_wrong=p_wrong))
+            belief, configs, objective=objective if strategy == 'maxce' else 'expected_entropy',
+            p_wrong=p_wrong))
         gain = scores if strategy == 'maxce' else -scores
         best = gain.max()
         ties = np.flatnonzero(gain.ravel() >= best - _TIE * max(1.0, abs(best)))
         flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), gain.shape)
         row, column = int(flat_row), int(flat_column)
         score = float(scores[row, column])
-    target = configs[row]
+    return _action(belief, current, configs[row], column, score, ())
+
+
+def _action(belief: Belief, current: NDArray[np.float64], target: NDArray[np.float64], column: int, score: float,
+            plan: tuple[tuple[str, float], ...]) -> Action:
+    """The Action moving from `current` to `target` and querying joint `column`."""
     moved = tuple(name for name, before, after in zip(belief.names, current, target) if after != before)
-    return Action({name: float(value) for name, value in zip(belief.names, target)},
-                  belief.names[int(column)], score, moved)
+    return Action({name: float(value) for name, value in zip(belief.names, target)}, belief.names[int(column)], score,
+                  moved, plan)

@@ -469,6 +469,7 @@ class Exploration:
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
             'truth': dict(truth),
             'initial': {'belief': initial, 'entropy_sum': initial_msg.entropy_sum, 'swept': swept,
+                        'moved_by_sweep': [o.joint for o in monitor.observations if o.source == SWEEP and not o.locked],
                         'correct': count_correct(initial, truth)},
             'steps': steps,
             'restarts': list(self.restarts),

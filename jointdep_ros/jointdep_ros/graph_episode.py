@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from jointdep_core.belief import DEFAULT_MAX_MASTERS
+from jointdep_core.measures import opened_joints, truth_kl
 from jointdep_core.world import random_environment
 from jointdep_core.world_types import World
 from jointdep_sim.experiment.configuration import Configuration, profile_seed
@@ -33,9 +34,10 @@ def run_graph_episode(env: int, configuration: Configuration, *, seed: int, acti
                       max_masters: int = DEFAULT_MAX_MASTERS) -> Episode:
     """`actions` steps of `configuration` in `world` (default: random environment `env`) through the node graph."""
     started = time.monotonic()
+    world = world if world is not None else random_environment(env)
     record = graph_record(env, configuration, seed=seed, actions=actions, world=world, rate=rate, run_root=run_root,
                           max_masters=max_masters)
-    return Episode(env, configuration, tuple(step_lines(record)), {'graph': time.monotonic() - started})
+    return Episode(env, configuration, tuple(step_lines(record, world)), {'graph': time.monotonic() - started})
 
 
 def graph_record(env: int, configuration: Configuration, *, seed: int, actions: int, world: World | None = None,
@@ -59,12 +61,18 @@ def graph_record(env: int, configuration: Configuration, *, seed: int, actions: 
         exploration.stop()
 
 
-def step_lines(record: dict[str, Any]) -> list[dict[str, Any]]:
-    """The batch runner's step lines (step 0: after the sweep) from a `jointdep explore` record."""
+def step_lines(record: dict[str, Any], world: World) -> list[dict[str, Any]]:
+    """The batch runner's step lines (step 0: after the sweep) from a `jointdep explore` record of `world`."""
     initial = record['initial']
-    lines = [{'step': 0, 'correct': initial['correct'], 'entropy_sum': initial['entropy_sum']}]
-    for entry in record['steps']:
-        lines.append({'step': entry['step'], 'correct': entry['correct'], 'entropy_sum': entry['entropy_sum'],
-                      'query': entry['query_joint'], 'locked': entry['locked'],
+    labels = world.truth_labels()
+    reached = [{joint.name: joint.lower for joint in world.joints}] + [entry['reached'] for entry in record['steps']]
+    opened = opened_joints(world, initial['moved_by_sweep'], reached)
+    lines = [{'step': 0, 'joints': len(world.joints), 'correct': initial['correct'],
+              'entropy_sum': initial['entropy_sum'], 'kl_sum': truth_kl(initial['belief'], labels),
+              'opened': opened[0]}]
+    for entry, count in zip(record['steps'], opened[1:]):
+        lines.append({'step': entry['step'], 'joints': len(world.joints), 'correct': entry['correct'],
+                      'entropy_sum': entry['entropy_sum'], 'kl_sum': truth_kl(entry['belief'], labels),
+                      'opened': count, 'query': entry['query_joint'], 'locked': entry['locked'],
                       'failed_motion': entry['failed_motion'], 'positions': entry['reached']})
     return lines

@@ -80,7 +80,7 @@ class _Phase(enum.Enum):
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
     'world': Spec('pr2_cabinet', 'built-in world name or world YAML file', non_empty, read_only=True),
-    'strategy': Spec('maxce', 'maxce | entropy | random', one_of(*STRATEGIES), read_only=True),
+    'strategy': Spec('maxce', 'maxce | entropy | random | maxce-plan', one_of(*STRATEGIES), read_only=True),
     'objective': Spec('kl', 'maxce objective: kl (expected KL) | cross_entropy (literal eq. 1)',
                       one_of(*OBJECTIVES), read_only=True),
     'max_actions': Spec(30, 'number of exploration steps', integer_at_least(0), read_only=True),

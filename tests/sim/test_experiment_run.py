@@ -88,7 +88,7 @@ def test_table_shows_the_reached_action_counts(small_run: Path) -> None:
     assert table[0] == '| configuration | 5 actions | 8 actions |'
     assert len(table) == 2 + len(CONFIGURATIONS)
     mean = summary['configurations']['maxce+cpd']['correct_mean'][5]
-    assert table[2].startswith(f'| maxce+cpd | {mean:.2f} [')
+    assert table[2].startswith(f'| maxce+cpd | {mean:.2f} |')      # two environments: no interval
 
 
 def test_same_seeds_give_identical_episodes_whatever_the_jobs(small_run: Path, tmp_path: Path) -> None:

@@ -52,8 +52,33 @@ def test_summary_names_the_first_missing_step() -> None:
 
 
 def test_table_has_the_issues_columns_for_a_full_run() -> None:
-    summary = summarise(_records(2, 30), envs=[0, 1], actions=30, labels=['maxce+cpd'])
+    summary = summarise(_records(3, 30), envs=[0, 1, 2], actions=30, labels=['maxce+cpd'])
     lines = markdown_table(summary).splitlines()
     assert lines[0] == '| configuration | 5 actions | 10 actions | 20 actions | 30 actions |'
-    assert lines[2].startswith('| maxce+cpd | 3.50 [')
+    assert lines[2].startswith('| maxce+cpd | 3.67 [')      # step 5: 4, 3 and 4 correct
     assert lines[2].count('[') == 4
+
+
+def test_table_of_fewer_than_three_environments_shows_means_without_intervals() -> None:
+    summary = summarise(_records(2, 30), envs=[0, 1], actions=30, labels=['maxce+cpd'])
+    assert markdown_table(summary).splitlines()[2] == '| maxce+cpd | 3.50 | 3.50 | 3.50 | 3.50 |'
+
+
+def _lockbox_records() -> list[dict[str, Any]]:
+    # env 0 (4 joints) all correct from step 2; env 1 (5 joints) never; env 2 (4 joints) at step 3
+    correct = {0: [1, 2, 4, 4], 1: [1, 2, 3, 4], 2: [0, 1, 2, 4]}
+    joints = {0: 4, 1: 5, 2: 4}
+    return [{'configuration': 'maxce+cpd', 'env': env, 'step': step, 'correct': correct[env][step],
+             'joints': joints[env], 'entropy_sum': 1.0, 'kl_sum': 2.0 * (3 - step), 'opened': step + 1}
+            for env in range(3) for step in range(4)]
+
+
+def test_summary_of_lockbox_records_has_the_share_correct_kl_opened_and_when_all_were_correct() -> None:
+    data = summarise(_lockbox_records(), envs=[0, 1, 2], actions=3, labels=['maxce+cpd'])['configurations']['maxce+cpd']
+    np.testing.assert_allclose(data['fraction_mean'], [(0.25 + 0.2 + 0.0) / 3, (0.5 + 0.4 + 0.25) / 3,
+                                                       (1.0 + 0.6 + 0.5) / 3, (1.0 + 0.8 + 1.0) / 3])
+    assert data['kl_mean'] == [6.0, 4.0, 2.0, 0.0]
+    assert data['opened_mean'] == [1.0, 2.0, 3.0, 4.0]
+    assert data['solved'] == 2 and data['solved_at_mean'] == 2.5
+    assert markdown_table(summarise(_lockbox_records(), envs=[0, 1, 2], actions=3, labels=['maxce+cpd']),
+                          measure='opened').splitlines()[2].startswith('| maxce+cpd | 4.00 [')

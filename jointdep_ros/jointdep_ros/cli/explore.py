@@ -30,7 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='gripper: the floating gripper moves the furniture (default); pr2: the whole simulated '
                              'PR2 holds it, felt through its joints (proprioception_node) and moved by its arm '
                              '(arm_mover)')
-    parser.add_argument('--strategy', choices=('maxce', 'entropy', 'random'), default='maxce')
+    parser.add_argument('--strategy', choices=('maxce', 'entropy', 'random', 'maxce-plan'), default='maxce',
+                        help="maxce: the paper's one-step MaxCE (default); entropy: minimum expected entropy; random; "
+                             'maxce-plan: MaxCE over short plans of motions (docs/extensions.md)')
     parser.add_argument('--objective', choices=('kl', 'cross_entropy'), default='kl',
                         help='MaxCE objective: expected KL (default) or the literal cross-entropy of eq. 1')
     parser.add_argument('--no-cpd', action='store_true',

@@ -15,7 +15,7 @@ __all__ = ['CPD_CHOICES', 'STRATEGIES', 'Configuration', 'OracleKind', 'OracleSe
            'parse_configurations', 'profile_seed', 'strategy_seed']
 
 # Order fixes seeds, file order and table order; never reorder, only append.
-STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-ce')
+STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-ce', 'maxce-plan')
 CPD_CHOICES = {'both': (True, False), 'on': (True,), 'off': (False,)}
 _PROFILE_TAG = 0x5EE9       # separates the sweep's seed from every configuration's seed
 _NOISE_TAG = 0xF11B         # separates the answer flips' seed from the explorer's and the simulation's
@@ -23,7 +23,7 @@ _NOISE_TAG = 0xF11B         # separates the answer flips' seed from the explorer
 
 @dataclass(frozen=True, order=True)
 class Configuration:
-    """A strategy (`maxce`, `entropy`, `random`, `maxce-ce`) with change points (`cpd`) or the baseline."""
+    """A strategy (STRATEGIES) with change points (`cpd`) or the constant-border baseline."""
 
     strategy: str
     cpd: bool

@@ -16,6 +16,7 @@ from typing import Any
 
 from jointdep_core.belief import DEFAULT_MAX_MASTERS, Belief, classification_correct
 from jointdep_core.explorer import Explorer, ExplorerSettings, Record
+from jointdep_core.measures import opened_joints, truth_kl
 from jointdep_core.strategies import DEFAULT_CANDIDATES
 from jointdep_core.world import random_environment
 from jointdep_core.world_types import World
@@ -31,7 +32,7 @@ __all__ = ['Episode', 'episode_lines', 'episode_settings', 'run_episode']
 
 SOURCE = 'sim'
 _STRATEGY = {'maxce': ('maxce', 'kl'), 'entropy': ('entropy', 'kl'), 'random': ('random', 'kl'),
-             'maxce-ce': ('maxce', 'cross_entropy')}
+             'maxce-ce': ('maxce', 'cross_entropy'), 'maxce-plan': ('maxce-plan', 'kl')}
 
 
 @dataclass(frozen=True)
@@ -66,25 +67,33 @@ def run_episode(env: int, configuration: Configuration, *, seed: int, actions: i
     world = world if world is not None else random_environment(env)
     oracle = oracle if oracle is not None else OracleSettings()
     truth = world.truth()
+    labels = world.truth_labels()
     steps: list[dict[str, Any]] = []
+    swept: list[str] = []
+    reached = [{joint.name: joint.lower for joint in world.joints}]
 
     def record(command: Record, belief: Belief) -> None:
-        line = {'step': 0 if command.report is None else command.report.step,
-                'correct': classification_correct(belief, truth), 'entropy_sum': belief.entropy_sum()}
+        line = {'step': 0 if command.report is None else command.report.step, 'joints': len(world.joints),
+                'correct': classification_correct(belief, truth), 'entropy_sum': belief.entropy_sum(),
+                'kl_sum': truth_kl(belief.posteriors(), labels)}
         report = command.report
         if report is None:
-            line['swept'] = [o.joint for o in command.observations if not o.locked]
+            swept.extend(o.joint for o in command.observations if not o.locked)
+            line['swept'] = list(swept)
         else:
+            reached.append(report.positions)
             action = report.action
             line |= {'moved': list(action.moved) if action else [],
                      'target': [action.target[n] for n in action.moved] if action else [],
                      'outcome': report.outcome.name.lower() if report.outcome is not None else None,
                      'failed_motion': report.failed_motion, 'query': report.query, 'locked': report.locked,
-                     'score': action.score if action else None, 'positions': report.positions}
+                     'score': action.score if action else None, 'positions': report.positions,
+                     'plan': [[joint, target] for joint, target in action.plan] if action else []}
             if not oracle.default:
                 answers = [o.p_wrong for o in command.observations if o.joint == report.query and o.step == report.step
                            and o.source == oracle.kind.value]
                 line['p_wrong'] = answers[-1] if answers else None
+        line['opened'] = opened_joints(world, swept, reached)[-1]
         steps.append(line)
 
     with Simulation(world, seed=profile_seed(seed, env)) as simulation:

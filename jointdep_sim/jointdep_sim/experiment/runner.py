@@ -15,9 +15,8 @@ from typing import Any, TextIO
 
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import DEFAULT_MAX_MASTERS
-from jointdep_core.world_types import World
-
 from jointdep_sim.experiment.configuration import Configuration
+from jointdep_sim.experiment.environments import Environments, RandomEnvironments
 from jointdep_sim.experiment.episode import Episode, episode_lines, run_episode
 from jointdep_sim.experiment.errors import ExperimentError
 from jointdep_sim.experiment.figure import plot_fig5
@@ -39,16 +38,17 @@ class RunResult:
 
 
 EpisodeFunction = Callable[..., Episode]
+RANDOM_ENVIRONMENTS = RandomEnvironments()
 
 
 def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[Configuration], seed: int,
                    actions: int, jobs: int, progress: TextIO | None = None, figure: bool = True,
-                   world: World | None = None, runner: str = 'batch', max_masters: int = DEFAULT_MAX_MASTERS,
-                   episode: EpisodeFunction = run_episode) -> RunResult:
+                   environments: Environments = RANDOM_ENVIRONMENTS, runner: str = 'batch',
+                   max_masters: int = DEFAULT_MAX_MASTERS, episode: EpisodeFunction = run_episode) -> RunResult:
     """Run the missing episodes of `envs` x `configurations` into `out`, then write summary.json and fig5.png.
 
-    `envs` are random-environment seeds, or with `world` the episode indices of that one world (each
-    its own simulation seed). `episode(env, configuration, seed=, actions=, world=)` runs one episode:
+    `envs` are the episode indices: the seeds of random environments or lockboxes, or with one world
+    (each its own simulation seed). `episode(env, configuration, seed=, actions=, world=)` runs one episode:
     `run_episode` in-process, or the node graph's runner (`runner` names it in run.json). Finished
     episodes already in `out` (same settings) are kept and not rerun; an episode's lines do not depend
     on scheduling, jobs or resumption.
@@ -60,21 +60,21 @@ def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[C
     if jobs < 1:
         raise ExperimentError(f'jobs: need at least 1, got {jobs}')
     started = time.monotonic()
-    store = RunStore(out, seed=seed, actions=actions, world=world.name if world is not None else 'random',
-                     runner=runner, max_masters=max_masters)
+    store = RunStore(out, seed=seed, actions=actions, world=environments.label, runner=runner,
+                     max_masters=max_masters)
     todo = [(env, c) for env in envs for c in configurations if not store.finished(env, c)]
     bar = Progress(len(todo), stream=progress)
     try:
         if todo:
             with _executor(jobs) as pool:
-                _schedule(pool, jobs, todo, store, partial(episode, seed=seed, actions=actions, world=world,
-                                                           max_masters=max_masters), bar)
+                _schedule(pool, jobs, todo, store, partial(_in_world, episode, environments, seed=seed,
+                                                           actions=actions, max_masters=max_masters), bar)
     finally:
         bar.close()
         store.rewrite()
     summary = summarise(store.all_lines(), envs=envs, actions=actions,
                         labels=[c.label for c in configurations])
-    summary['world'] = world.name if world is not None else 'random'
+    summary['world'] = environments.label
     summary['runner'] = runner
     summary['max_masters'] = max_masters
     (out / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n', encoding='utf-8')
@@ -96,6 +96,12 @@ def _schedule(pool: Executor, jobs: int, todo: Sequence[tuple[int, Configuration
             result = future.result()
             store.add(episode_lines(result), result.timing())
             bar.advance()
+
+
+def _in_world(episode: EpisodeFunction, environments: Environments, env: int, configuration: Configuration,
+              **settings: Any) -> Episode:
+    """Episode `env` in its world (built in the worker: a world is made from its seed, not shipped)."""
+    return episode(env, configuration, world=environments.world(env), **settings)
 
 
 class _InProcess(Executor):

@@ -1,0 +1,206 @@
+"""Planning MaxCE: short sequences of motions that make a query informative, not only one-joint moves.
+
+One-step MaxCE scores moving one joint from where the furniture stands, then querying. Two things
+keep it from lockboxes: a joint behind a closed master cannot be moved, so the query that would tell
+its master needs two or three motions first; and a joint whose borders were never learned (it was
+locked through the sweep) looks like one segment, so moving it promises nothing. The planner adds:
+
+- **Border learning foreseen.** Moving a joint whose borders are still the constant baseline
+  teaches them (the border learning runs after the motion, before the query). With probability
+  1 - w (w the baseline's same-segment weight between start and target) the target lies in a new
+  segment, where every hypothesis containing the joint has no data; with probability w it lies in
+  the same one. The move is scored as that mixture instead of at the averaged weight w.
+- **No motion believed blocked.** A joint believed locked is not moved: querying it where it stands
+  says as much as a motion that is stopped.
+- **Plans.** From the current configuration, every joint believed free is moved to each of a few
+  representative targets (its limits and the centres of its believed segments); a joint that such a
+  motion is believed to free (believed locked before, free after) is then moved in turn, up to
+  `horizon` motions. A plan's value is the sum over its motions of the probability that every motion
+  so far runs times the best query's expected information there, per motion; motions believed
+  blocked are never planned. The best plan is compared with the best single step by that rate, and
+  only its first motion is carried out: the next step plans again on the new belief.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from jointdep_core.belief import Belief
+from jointdep_core.candidates import AMBIGUOUS_BORDER, candidate_configurations
+from jointdep_core.strategies import (answered, expect_motion_failures, motion_failure_probability,
+                                      objective_from_locked, score_candidates)
+
+__all__ = ['DEFAULT_HORIZON', 'PlannedChoice', 'plan_choice', 'representative_targets']
+
+DEFAULT_HORIZON = 3
+LOCKED = 0.5            # a joint believed locked with at least this probability is not moved by a plan
+MAX_TARGETS = 5         # representative targets per joint
+MAX_NODES = 256         # plan nodes scored per motion of the horizon
+MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)
+
+
+@dataclass(frozen=True)
+class PlannedChoice:
+    """The configuration to move to now, the joint to query there, the score, and the rest of the plan."""
+
+    target: NDArray[np.float64]
+    query: int
+    score: float
+    rest: tuple[tuple[int, float], ...]
+
+
+@dataclass
+class _Node:
+    config: NDArray[np.float64]
+    moves: tuple[tuple[int, float], ...]
+    probability: float
+    value: float
+    before: NDArray[np.float64]           # P(joint locked) before the node's last motion, every joint
+    locked: NDArray[np.float64]           # ... and after it
+
+
+def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.Generator, candidates: int,
+                objective: str, horizon: int = DEFAULT_HORIZON, p_wrong: float = 0.0) -> PlannedChoice:
+    """The planner's next motion and query from `current` (see the module docstring); ties broken with `rng`."""
+    configs = candidate_configurations(belief, current, count=candidates, rng=rng)
+    representatives = [(joint, target) for joint in range(len(belief.names))
+                        for target in representative_targets(belief, joint, float(current[joint]))]
+    extra = np.tile(current, (len(representatives), 1))
+    for row, (joint, target) in enumerate(representatives):
+        extra[row, joint] = target
+    configs = np.concatenate([configs, extra])
+    scores = _foreseen(belief, configs, score_candidates(belief, configs, objective=objective, p_wrong=p_wrong),
+                       objective=objective, p_wrong=p_wrong)
+    single = expect_motion_failures(belief, configs, scores)
+    # a motion believed blocked is never planned: asking whether that joint is locked tells as much
+    single[motion_failure_probability(belief, configs) >= LOCKED] = -np.inf
+    best = float(single.max())
+    ties = np.flatnonzero(single.ravel() >= best - 1e-12 * max(1.0, abs(best)))
+    flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), single.shape)
+    choice = PlannedChoice(configs[int(flat_row)], int(flat_column), best, ())
+    if horizon < 2:
+        return choice
+    plan = _best_plan(belief, current, configs, scores, len(configs) - len(representatives), representatives,
+                      objective=objective, horizon=horizon, p_wrong=p_wrong)
+    if plan is None or plan[0] <= best:
+        return choice
+    rate, node = plan
+    first_row = len(configs) - len(representatives) + representatives.index(node.moves[0])
+    query = int(np.argmax(single[first_row]))
+    return PlannedChoice(configs[first_row], query, rate, node.moves[1:])
+
+
+def representative_targets(belief: Belief, joint: int, position: float) -> list[float]:
+    """A few targets of `joint` that reach its other believed segments: its limits and the centres of the
+    widest believed segments (bins whose border probability exceeds AMBIGUOUS_BORDER split them)."""
+    spec = belief.joints[joint]
+    segmentation = belief.segmentation(spec.name)
+    width = segmentation.bin_width
+    targets = [spec.lower, spec.upper]
+    if belief.learned(spec.name):
+        border = np.flatnonzero(segmentation.border_probability > AMBIGUOUS_BORDER)
+        edges = np.concatenate([[-1], border, [segmentation.bins - 1]])
+        spans = [(int(start) + 1, int(end)) for start, end in zip(edges[:-1], edges[1:])
+                 if int(end) - int(start) - 1 >= MIN_SEGMENT_BINS]
+        spans.sort(key=lambda span: span[0] - span[1])
+        targets += [segmentation.lower + 0.5 * (first + last + 1) * width for first, last in spans[:MAX_TARGETS - 2]]
+    else:
+        targets.append(0.5 * (spec.lower + spec.upper))
+    here = int(segmentation.bin_of(position))
+    chosen = sorted({round(float(np.clip(t, spec.lower, spec.upper)), 6) for t in targets})
+    return [t for t in chosen if abs(int(segmentation.bin_of(t)) - here) > 1]
+
+
+def _foreseen(belief: Belief, configs: NDArray[np.float64], scores: NDArray[np.float64], *, objective: str,
+              p_wrong: float, base: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Scores with border learning foreseen for rows whose one moved joint (against `base`, default row 0)
+    still has baseline borders (see the module docstring); other rows unchanged."""
+    if not belief.use_changepoints:
+        return scores
+    origin = configs[0] if base is None else base
+    moved = configs != origin[None, :]
+    single = moved.sum(axis=1) == 1
+    joint_moved = np.where(single, moved.argmax(axis=1), -1)
+    unlearned = [j for j in np.unique(joint_moved[joint_moved >= 0]) if not belief.learned(belief.names[int(j)])]
+    if not unlearned:
+        return scores
+    posterior = belief.posterior_matrix()
+    here = answered(belief.hypothesis_locked(origin[None, :]), p_wrong)          # (1, N, H)
+    stay = objective_from_locked(here, posterior, objective)[0]                   # (N,)
+    fresh_locked = np.repeat(here, len(unlearned), axis=0)
+    prior_locked = answered(np.array(belief.alpha[1] / sum(belief.alpha)), p_wrong)
+    for row, joint in enumerate(unlearned):
+        fresh_locked[row][:, belief.hypotheses.containing(int(joint))] = prior_locked
+    fresh = objective_from_locked(fresh_locked, posterior, objective)              # (U, N)
+    result = scores.copy()
+    for row, joint in enumerate(unlearned):
+        rows = np.flatnonzero(joint_moved == joint)
+        weight = _same_segment(belief, int(joint), float(origin[joint]), configs[rows, joint])
+        result[rows] = weight[:, None] * stay[None, :] + (1.0 - weight[:, None]) * fresh[row][None, :]
+    return result
+
+
+def _same_segment(belief: Belief, joint: int, start: float, targets: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The same-segment weight w(start, target) of eq. 6 for every target of `joint`."""
+    segmentation = belief.segmentation(belief.names[joint])
+    cost = np.concatenate([[0.0], np.cumsum(-np.log1p(-np.minimum(segmentation.border_probability, 1.0 - 1e-12)))])
+    return np.exp(-np.abs(cost[segmentation.bin_of(targets)] - cost[segmentation.bin_of(start)]))
+
+
+def _locked(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """P(joint locked) at every configuration, (K, N), mixed over the posterior."""
+    return np.einsum('kjh,jh->kj', belief.hypothesis_locked(configs), belief.posterior_matrix())
+
+
+def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np.float64],
+               scores: NDArray[np.float64], offset: int, representatives: list[tuple[int, float]], *,
+               objective: str, horizon: int, p_wrong: float) -> tuple[float, _Node] | None:
+    """The plan of two or more motions with the highest information per motion, and that rate."""
+    locked_now = _locked(belief, current[None, :])[0]
+    first = [row for row, (joint, _) in enumerate(representatives) if locked_now[joint] < LOCKED]
+    if not first:
+        return None
+    first_configs = configs[offset + np.array(first)]
+    first_locked = _locked(belief, first_configs)
+    frontier = []
+    for index, row in enumerate(first):
+        joint, target = representatives[row]
+        probability = 1.0 - float(locked_now[joint])
+        value = probability * float(scores[offset + row].max())
+        frontier.append(_Node(first_configs[index], ((joint, target),), probability, value, locked_now,
+                              first_locked[index]))
+    best: tuple[float, _Node] | None = None
+    for depth in range(2, horizon + 1):
+        children: list[_Node] = []
+        bases: list[NDArray[np.float64]] = []
+        for node in sorted(frontier, key=lambda n: -n.probability):
+            enabled = np.flatnonzero((node.locked < LOCKED) & (node.before >= LOCKED))
+            for joint in enabled.tolist():
+                for target in representative_targets(belief, int(joint), float(node.config[joint])):
+                    config = node.config.copy()
+                    config[joint] = target
+                    probability = node.probability * (1.0 - float(node.locked[joint]))
+                    children.append(_Node(config, (*node.moves, (int(joint), target)), probability, node.value,
+                                          node.locked, node.locked))
+                    bases.append(node.config)
+            if len(children) >= MAX_NODES:
+                break
+        if not children:
+            break
+        children, bases = children[:MAX_NODES], bases[:MAX_NODES]
+        stacked = np.array([child.config for child in children])
+        raw = score_candidates(belief, stacked, objective=objective, p_wrong=p_wrong)
+        locked = _locked(belief, stacked)
+        for index, child in enumerate(children):
+            child_scores = _foreseen(belief, stacked[index:index + 1], raw[index:index + 1], objective=objective,
+                                     p_wrong=p_wrong, base=bases[index])[0]
+            child.value += child.probability * float(child_scores.max())
+            child.locked = locked[index]
+            rate = child.value / depth
+            if best is None or rate > best[0]:
+                best = (rate, child)
+        frontier = children
+    return best
