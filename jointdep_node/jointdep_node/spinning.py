@@ -19,13 +19,17 @@ from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node']
+__all__ = ['STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node', 'stop_when_answered']
 
 SPIN_END_WAIT = 5.0          # [s] the longest wait, after the context is down, for the spin thread to end
 EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take to exit before it is ended
 SIGNAL_PERIOD = 0.1          # [s] the longest a stop signal waits for the main thread to run its handler
+ANSWER_WAIT = 5.0            # [s] the longest stop_when_answered waits for the running callbacks to return
+ANSWER_GRACE = 1.0           # [s] after they returned, for the executor to send their answers (a loaded machine)
 # What stops a node cleanly: Ctrl-C (the terminal sends it to the whole foreground process group) and SIGTERM.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+# The spin of this process's node (spin_node runs one node per process): what stop_when_answered stops.
+_RUNNING: list[_SpinThread] = []
 
 
 class StopNode(Exception):
@@ -36,40 +40,70 @@ class StopNode(Exception):
         self.code = code
 
 
+def stop_when_answered(in_flight: InFlight, code: int, reason: str) -> None:
+    """End the spin of this process's node with exit status `code` once the callbacks `in_flight` counts answered.
+
+    For a callback that must still answer (a service or a goal) when it finds the node cannot go on:
+    StopNode raised in it would end the spin without its answer (and a multi-threaded executor raises
+    a callback's exception only when another callback runs). The main thread waits for the callbacks,
+    then ANSWER_GRACE for the executor to send their answers, then stops as for StopNode.
+    """
+    for spinner in _RUNNING:
+        spinner.request_stop(StopNode(code, reason), in_flight)
+
+
 class _SpinThread:
     """The executor spun on a daemon thread while the main thread waits for it to end or for a stop signal.
 
     A stop signal only ends that wait (`on_signal` raises nothing), however many arrive and whenever:
     a terminal's Ctrl-C reaches a node both directly and forwarded by `jointdep run`, and the
     KeyboardInterrupt rclpy's handler raised wherever the main thread happened to be (tearing the node
-    down, exiting) ended in a traceback. The wait wakes every SIGNAL_PERIOD: Python runs a signal's
-    handler in the main thread only, and the kernel may deliver the signal to any thread (a DDS one),
-    leaving a main thread blocked without a timeout asleep. The executor's workers are daemon threads
-    (they inherit it), so none keeps the process.
+    down, exiting) ended in a traceback. The wait wakes every SIGNAL_PERIOD to look at the flag the
+    handler sets: Python runs a signal's handler in the main thread only, and the kernel may deliver
+    the signal to any thread (a DDS one), leaving a main thread blocked without a timeout asleep.
+    The executor's workers are daemon threads (they inherit it), so none keeps the process.
     """
 
     def __init__(self) -> None:
-        self._wake = threading.Event()       # the spin ended or a stop signal arrived
+        self._wake = threading.Event()       # the spin ended or a stop was requested
         self._spun = threading.Event()       # the spin ended
         self._raised: list[BaseException] = []
+        self._stop: tuple[StopNode, InFlight] | None = None
         self._started = False
         self.signalled = False
 
+    @property
+    def spun(self) -> bool:
+        """Whether a started spin has ended by itself (an exception or StopNode in a callback, a shutdown)."""
+        return self._spun.is_set()
+
     def on_signal(self, _signum: int, _frame: object) -> None:
-        """A stop signal (Python runs this in the main thread, between two of its steps): end the wait."""
+        """A stop signal (Python runs this in the main thread, between two of its steps): end the wait.
+
+        It only sets a flag: taking a lock here (Event.set) deadlocks when a second signal interrupts the
+        first one's handler while it holds that lock.
+        """
         self.signalled = True
+
+    def request_stop(self, stop: StopNode, in_flight: InFlight) -> None:
+        """From any thread: end the wait, and raise `stop` once the callbacks `in_flight` counts have answered."""
+        self._stop = (stop, in_flight)
         self._wake.set()
 
     def run(self, executor: Executor) -> None:
         """Spin `executor` until it stops or a stop signal arrives; re-raise here what ended the spin."""
-        if self._wake.is_set():
+        if self.signalled:
             return          # signalled while the node was being built
         self._started = True
         threading.Thread(target=self._spin, args=(executor,), name='spin', daemon=True).start()
-        while not self._wake.wait(SIGNAL_PERIOD):
+        while not self._wake.wait(SIGNAL_PERIOD) and not self.signalled:
             pass
         if self._raised:
             raise self._raised[0]
+        if self._stop is not None and not self.signalled:
+            stop, in_flight = self._stop
+            in_flight.wait_idle(ANSWER_WAIT, ANSWER_GRACE)
+            raise stop
 
     def _spin(self, executor: Executor) -> None:
         try:
@@ -97,6 +131,7 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
     are joined after it.
     """
     spinner = _SpinThread()
+    _RUNNING[:] = [spinner]
     for sig in STOP_SIGNALS:
         signal.signal(sig, spinner.on_signal)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -115,8 +150,8 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
         rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
         code = 2
     finally:
-        if spinner.signalled:
-            rclpy.try_shutdown()     # what ends the spin, as rclpy's own handler did
+        if not spinner.spun:
+            rclpy.try_shutdown()     # a signal or a stop request ended the wait: end the spin, as rclpy's handler did
         spinner.wait_ended(SPIN_END_WAIT)
         if node is not None and on_interrupt is not None:
             on_interrupt(node)
@@ -177,3 +212,4 @@ class InFlight:
         if idle:
             time.sleep(grace)
         return idle
+

@@ -38,7 +38,10 @@ def test_ctrl_c_to_the_process_group_ends_jointdep_run_and_its_node_quietly(node
     assert ros_probe.spin_until(running, 60.0), processes.output(proc)
     for _ in range(presses):
         os.killpg(proc.pid, signal.SIGINT)
-    assert wait_until(lambda: proc.poll() is not None, EXIT_WAIT), processes.output(proc)
+    if not wait_until(lambda: proc.poll() is not None, EXIT_WAIT):
+        os.killpg(proc.pid, signal.SIGABRT)      # faulthandler (PYTHONFAULTHANDLER) writes every thread's stack
+        wait_until(lambda: proc.poll() is not None, EXIT_WAIT)
+        raise AssertionError(f'still running {EXIT_WAIT:g} s after SIGINT:\n{processes.output(proc)}')
     output = processes.output(proc)
     assert proc.returncode in (0, 130), output
     assert 'Traceback' not in output and 'KeyboardInterrupt' not in output, output
