@@ -2,7 +2,9 @@
 
 Names are relative (`human_mover/move_joints`, `joint_states`), so a namespace moves the node.
 Joint states and goals are checked with jointdep_ros.validation; a goal for a joint whose position
-the node has not seen yet is rejected, since the person could not be told where it is now.
+the node has not seen yet is rejected, since the person could not be told where it is now. Once
+the input has ended (a pipe of confirmations used up, Ctrl-D), the goal aborts, the node says so
+once and stops with exit status 1: nobody is left to move the furniture.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.spinning import InFlight, spin_node
-from jointdep_ros.terminal import Terminal
+from jointdep_ros.terminal import END_OF_INPUT, Terminal, stop_at_end_of_input
 from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_name, validate_joint_state
 
 __all__ = ['PARAMETERS', 'HumanMover', 'main', 'parse_confirmation']
@@ -162,7 +164,8 @@ class HumanMover(Node):
                 self._active = None
         achieved = self._current(names)
         if answer is None:
-            reason = 'the terminal was closed (EOF)' if self._terminal.ended else 'interrupted'
+            reason = END_OF_INPUT if self._terminal.ended else 'interrupted'
+            stop_at_end_of_input(self, self._terminal, self._in_flight, 'motions can be confirmed')
             if handle.is_cancel_requested:
                 handle.canceled()
                 outcome = MoveJoints.Result.CANCELLED

@@ -5,7 +5,9 @@ awaits the simulator's answer (and a steady-clock timer for the timeout), so any
 pending while joint states, timers and the answers themselves still find a thread. Backend
 `human` asks one question at a time (a person answers one at a time): the service runs in a
 mutually exclusive callback group of its own, so it blocks at most one thread, and later requests
-wait in the executor until the person has answered the current one. Backend `probe` finds out by
+wait in the executor until the person has answered the current one; once its input has ended (a
+pipe of answers used up, Ctrl-D), the node answers failure, says so once and stops with exit status
+1, as nobody is left to answer. Backend `probe` finds out by
 touch (probe_backend.py, jointdep_core.probe): a small force-limited push of the joint through
 MoveJoints, watched on the joint states, and back; like the person, the probe (one arm) answers one
 request at a time in a mutually exclusive group of its own, waiting on events, never polling.
@@ -37,7 +39,7 @@ from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positi
 from jointdep_node.qos import latest_qos
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
-from jointdep_ros.terminal import Terminal, parse_locking_answer
+from jointdep_ros.terminal import END_OF_INPUT, Terminal, parse_locking_answer, stop_at_end_of_input
 from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
                                      validate_joint_state)
 
@@ -316,7 +318,10 @@ class OracleNode(Node):
             "answer locked (l) or unlocked (u):",
             parse_locking_answer, "please answer exactly 'locked', 'l', 'unlocked' or 'u':")
         if locked is None:
-            return _failure('the terminal was closed (EOF)' if self._terminal.ended else 'interrupted at the terminal')
+            if not self._terminal.ended:
+                return _failure('interrupted at the terminal')
+            stop_at_end_of_input(self, self._terminal, self._in_flight, 'questions can be answered')
+            return _failure(END_OF_INPUT)
         names, positions = self._configuration()
         return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions,
                                           p_wrong=float(self.get_parameter('human_p_wrong').value))

@@ -7,9 +7,16 @@ import threading
 from collections.abc import Callable
 from typing import TextIO, TypeVar
 
-__all__ = ['Terminal', 'parse_locking_answer']
+from rclpy.node import Node
+
+from jointdep_node.spinning import InFlight, stop_when_answered
+
+__all__ = ['END_OF_INPUT', 'Terminal', 'parse_locking_answer', 'stop_at_end_of_input']
 
 T = TypeVar('T')
+
+# Why a question got no answer once the input has ended (a pipe drained, Ctrl-D at a terminal).
+END_OF_INPUT = 'the input ended (EOF)'
 
 _LOCKED = {'locked': True, 'l': True, 'unlocked': False, 'u': False}
 
@@ -22,37 +29,44 @@ def parse_locking_answer(line: str) -> bool | None:
 class Terminal:
     """Asks one question at a time on `sink` and reads the answer lines from `source`.
 
-    Lines typed while no question is pending are ignored (counted), so a stale line never answers a
-    later question. `ask` returns None when the source has ended (EOF) or `interrupt` was called.
+    From a pipe or a file every line is an answer, in order, typed ahead or not (a script of answers:
+    `printf 'l\\nu\\n' | ...`). At a terminal, lines typed while no question is pending are dropped
+    (counted), so a stray Enter never confirms a question not yet shown. `ask` returns None once the
+    source has ended and its lines are used up (`ended`), or when `interrupt` was called.
     """
 
     def __init__(self, source: TextIO, sink: TextIO) -> None:
         self._source = source
         self._sink = sink
-        self._lines: queue.Queue[str | None] = queue.Queue()
+        self._typed_ahead = not _is_terminal(source)
+        self._lines: queue.Queue[str] = queue.Queue()
         self._asking = threading.Event()
         self._interrupted = threading.Event()
-        self._ended = threading.Event()
+        self._source_ended = threading.Event()
         self._one_question = threading.Lock()
+        self._end_said = threading.Lock()
         self.ignored_lines = 0
         threading.Thread(target=self._read, name='terminal-reader', daemon=True).start()
 
     @property
     def ended(self) -> bool:
-        """Whether the source has reached end of file."""
-        return self._ended.is_set()
+        """Whether the source has ended and every line it gave has been used: no question can be answered now."""
+        return self._source_ended.is_set() and self._lines.empty()
+
+    def say_end_once(self) -> bool:
+        """True the first time it is asked after the input ended (whoever asks then says so), False after."""
+        return self.ended and self._end_said.acquire(blocking=False)
 
     def _read(self) -> None:
         try:
             for line in iter(self._source.readline, ''):
-                if self._asking.is_set():
+                if self._typed_ahead or self._asking.is_set():
                     self._lines.put(line)
                 else:
                     self.ignored_lines += 1
         except (OSError, ValueError):
             pass  # the source was closed under us: same as end of file
-        self._ended.set()
-        self._lines.put(None)
+        self._source_ended.set()
 
     def say(self, text: str) -> None:
         """Write a line to the person."""
@@ -62,10 +76,10 @@ class Terminal:
     def ask(self, question: str, parse: Callable[[str], T | None], again: str) -> T | None:
         """Print `question`, read lines until `parse` accepts one (printing `again` otherwise).
 
-        Returns the parsed answer, or None on end of file or interrupt.
+        Returns the parsed answer, or None once the source has ended or on interrupt.
         """
         with self._one_question:
-            if self._ended.is_set():
+            if self.ended:
                 return None
             self._interrupted.clear()
             self._asking.set()
@@ -75,11 +89,9 @@ class Terminal:
                     try:
                         line = self._lines.get(timeout=0.05)
                     except queue.Empty:
-                        if self._interrupted.is_set() or self._ended.is_set() and self._lines.empty():
+                        if self._interrupted.is_set() or self.ended:
                             return None
                         continue
-                    if line is None:
-                        return None
                     answer = parse(line)
                     if answer is not None:
                         return answer
@@ -90,3 +102,23 @@ class Terminal:
     def interrupt(self) -> None:
         """Make a pending `ask` return None (Ctrl-C at the terminal)."""
         self._interrupted.set()
+
+
+def stop_at_end_of_input(node: Node, terminal: Terminal, in_flight: InFlight, what: str) -> None:
+    """When `terminal`'s input has ended: say once that no more `what` (e.g. 'questions can be answered'), and stop.
+
+    The node ends with exit status 1 once the callbacks `in_flight` counts have sent their answers (the
+    caller's, a failure, among them): nobody is left to answer, and a node that stayed would fail
+    every later request without saying why a person did not answer.
+    """
+    if terminal.say_end_once():
+        node.get_logger().error(f'{END_OF_INPUT}: no more {what}; stopping (exit status 1)')
+        stop_when_answered(in_flight, 1, END_OF_INPUT)
+
+
+def _is_terminal(source: TextIO) -> bool:
+    """Whether `source` is an interactive terminal (a closed or odd stream counts as not one)."""
+    try:
+        return source.isatty()
+    except (OSError, ValueError):
+        return False

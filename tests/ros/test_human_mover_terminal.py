@@ -12,6 +12,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.processes import find_executable
+from support import wait_until
 from waits import publish_until, wait_for_log
 
 MOVER = str(find_executable('jointdep_ros', 'human_mover'))
@@ -88,14 +89,18 @@ def test_a_confirmed_motion_that_ended_off_target_is_not_lock_evidence(processes
     assert result.message == 'drawer not within 0.02 of the target'
 
 
-def test_human_mover_aborts_on_eof(processes, ros_probe) -> None:
+def test_human_mover_aborts_on_eof_and_stops(processes, ros_probe) -> None:
     proc, _, client = _setup(processes, ros_probe)
     result_future = _send(ros_probe, client, ['drawer'], [0.3]).get_result_async()
     _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.3000")
     proc.stdin.close()
     result = ros_probe.wait_future(result_future, 10.0).result
     assert not result.reached and result.outcome == MoveJoints.Result.TIMED_OUT
-    assert result.message == 'no confirmation: the terminal was closed (EOF)'
+    assert result.message == 'no confirmation: the input ended (EOF)'
+    # nobody is left to move the furniture: the mover says so once and stops instead of failing every goal
+    assert wait_until(lambda: proc.poll() is not None, 30.0), processes.output(proc)
+    assert proc.returncode == 1, processes.output(proc)
+    assert processes.output(proc).count('no more motions can be confirmed; stopping') == 1
 
 
 def test_human_mover_rejects_goals_it_cannot_give_to_the_person(processes, ros_probe) -> None:

@@ -138,7 +138,7 @@ def test_human_oracle_asks_concurrent_questions_one_after_the_other(processes, r
     assert answers[other].success and not answers[other].locked
 
 
-def test_human_oracle_answers_failure_on_eof(processes, ros_probe) -> None:
+def test_human_oracle_answers_failure_on_eof_and_stops(processes, ros_probe) -> None:
     proc, _, client = _human_with_configuration(processes, ros_probe)
     future = _query(client, 'drawer')
     _asked(processes, proc, ros_probe, 'drawer')
@@ -146,10 +146,10 @@ def test_human_oracle_answers_failure_on_eof(processes, ros_probe) -> None:
     proc.stdin.close()
     answer = ros_probe.wait_future(future, 10.0)
     assert not answer.success
-    assert 'EOF' in answer.message
-    # the node keeps running and refuses to guess afterwards too
-    answer = ros_probe.wait_future(_query(client, 'key'), 10.0)
-    assert not answer.success and 'EOF' in answer.message and proc.poll() is None
+    assert answer.message == 'the input ended (EOF)'
+    # nobody is left to answer: the oracle stops instead of refusing every later question
+    assert wait_until(lambda: proc.poll() is not None, 30.0), processes.output(proc)
+    assert proc.returncode == 1, processes.output(proc)
 
 
 def test_human_oracle_answers_failure_on_ctrl_c_and_exits_cleanly(processes, ros_probe) -> None:
