@@ -97,3 +97,32 @@ def test_segmentations_file_round_trips_and_names_the_file_on_errors(tmp_path: P
         read_segmentations(path)
     with pytest.raises(SegmentationError, match=r'missing\.json: cannot read'):
         read_segmentations(tmp_path / 'missing.json')
+
+
+SAFE_OBSERVATIONS = [Observation(0, 'door', True, {'door': 0.0, 'handle': 0.0, 'dial': 0.0}, 'sim'),
+                     Observation(1, 'door', False, {'door': 0.0, 'handle': 1.2, 'dial': 2.0}, 'sim')]
+
+
+@pytest.mark.parametrize('max_masters', [1, 2])
+def test_posterior_max_masters_prints_the_paper_one_master_model_or_pairs(
+        max_masters: int, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / 'log.jsonl'
+    append_observations(log, SAFE_OBSERVATIONS)
+    assert main(['posterior', '--world', 'safe', '--observations', str(log), '--no-cpd',
+                 '--max-masters', str(max_masters), '--json']) == 0
+    printed = json.loads(capsys.readouterr().out)
+    belief = Belief(load_world('safe'), use_changepoints=False, max_masters=max_masters)
+    belief.extend(SAFE_OBSERVATIONS)
+    assert printed == {'joints': belief.posteriors(), 'entropy_sum': belief.entropy_sum()}
+    assert ('handle+dial' in printed['joints']['door']) == (max_masters == 2)
+
+
+def test_posterior_of_a_world_that_has_none_of_the_logged_joints_is_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / 'log.jsonl'
+    append_observations(log, OBSERVATIONS)              # drawer and key of pr2_cabinet
+    assert main(['posterior', '--world', 'safe', '--observations', str(log)]) == 1
+    out, err = capsys.readouterr()
+    assert out == ''
+    assert (f"jointdep posterior: world 'safe' (door, handle, dial) has none of the joints {log} observes "
+            '(drawer): the log is of another world') in err

@@ -15,12 +15,14 @@ from jointdep_core.world import load_world
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """--world, --observations, --segments, --no-cpd, --json."""
+    """--world, --observations, --segments, --no-cpd, --max-masters, --json."""
     parser.add_argument('--world', required=True, metavar='NAME|FILE', help='built-in world name or YAML file')
     parser.add_argument('--observations', required=True, metavar='LOG.jsonl', help='observation log (JSON lines)')
     parser.add_argument('--segments', metavar='SEG.json', help='border probabilities per joint (change points)')
     parser.add_argument('--no-cpd', action='store_true',
                         help='ignore change points: constant border probability (the paper baseline)')
+    parser.add_argument('--max-masters', type=int, choices=(1, 2), default=2,
+                        help="largest master set of a hypothesis: 1 = the paper's model, 2 = pairs too (default)")
     parser.add_argument('--json', action='store_true', help='print {"joints": {...}, "entropy_sum": ...}')
 
 
@@ -35,9 +37,15 @@ def main(args: argparse.Namespace) -> int:
         world = load_world(args.world)
         log = read_observation_log(args.observations)
         segmentations = read_segmentations(args.segments) if args.segments else None
-        belief = Belief(world, segmentations=segmentations, use_changepoints=not args.no_cpd)
+        belief = Belief(world, segmentations=segmentations, use_changepoints=not args.no_cpd,
+                        max_masters=args.max_masters)
     except JointdepError as exc:
         print(f'jointdep posterior: {exc}', file=sys.stderr)
+        return 1
+    logged = sorted({observation.joint for observation in log.observations})
+    if logged and not set(logged) & set(world.names):
+        print(f'jointdep posterior: world {world.name!r} ({", ".join(world.names)}) has none of the joints '
+              f'{args.observations} observes ({", ".join(logged)}): the log is of another world', file=sys.stderr)
         return 1
     for problem in log.problems:
         print(f'jointdep posterior: skipped {problem}', file=sys.stderr)
@@ -49,8 +57,9 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(posterior_json(belief.posteriors(), belief.entropy_sum()))
         return 0
+    masters = "one master (the paper's model)" if args.max_masters == 1 else 'one or two masters'
     print(f'{world.name}: {len(belief.observations)} observations, '
-          f'{"constant borders" if args.no_cpd or not args.segments else "change-point borders"}')
+          f'{"constant borders" if args.no_cpd or not args.segments else "change-point borders"}, {masters}')
     for joint, posterior in belief.posteriors().items():
         ranked = sorted(posterior.items(), key=lambda item: -item[1])
         shares = ', '.join(f'{name} {probability:.3f}' for name, probability in ranked)
