@@ -15,7 +15,7 @@ ROS_TEST_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$$(( RANDO
 .PHONY: help setup test demo bench bags lint clean freeze python-check
 
 help:
-	@echo "make setup   create .venv with the pinned dependencies and colcon build the four packages"
+	@echo "make setup   create .venv with the pinned dependencies and colcon build the five packages (msgs, core, node, sim, ros)"
 	@echo "make test    setup, then pytest over tests/ in TEST_JOBS=2 workers (localhost DDS, a domain id per test)"
 	@echo "make demo    setup, then explore pr2_cabinet headless with MaxCE"
 	@echo "make bench   setup, then run the benchmarks in tests/bench (prints figures)"
