@@ -15,6 +15,9 @@ from typing import Any
 
 from jointdep_ros.cli.namespace import add_namespace_argument
 
+# The node name of an endpoint whose participant DDS has not described yet (it is named a moment later).
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """--watch, the namespace of the graph and how long to wait for the first belief."""
@@ -100,10 +103,11 @@ class ExplorationEnd:
     def news(self, latest: Any) -> str | None:
         """The closing line of an exploration, once (None before and after); call after every spin."""
         publishers = self._node.get_publishers_info_by_topic(self._action)
-        if self._explorer is None and not self._final and publishers:
-            self._explorer = f'{publishers[0].node_namespace.rstrip("/")}/{publishers[0].node_name}'
+        named = [p for p in publishers if p.node_name != UNKNOWN_NODE]
+        if self._explorer is None and not self._final and named:
+            self._explorer = f'{named[0].node_namespace.rstrip("/")}/{named[0].node_name}'
             self._steps = None
-            self._ask_steps(publishers[0].node_namespace, publishers[0].node_name)
+            self._ask_steps(named[0].node_namespace, named[0].node_name)
         if self._explorer is None:
             return self._closing(latest)
         if self._steps is None:
