@@ -14,8 +14,9 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
   changepoint.stream); so every choice sees the borders of every motion before it;
 - a step chooses with the strategy on the belief the driver hands over (`Decide`), with a generator
   seeded by (seed, step), so a restarted explorer continues the same random stream;
-- only a motion BLOCKED by a lock is evidence (a one-joint motion shows that joint locked where it
-  started); rejected, cancelled and timed-out motions add nothing and are reported;
+- a one-joint motion is evidence about its joint where it started: BLOCKED by a lock, the joint was
+  locked there; REACHED, it was free (recorded only when the step queries another joint, since the
+  query would tell the same again); rejected, cancelled and timed-out motions add nothing and are reported;
 - the queried joint's answer is an observation at the configuration the oracle reports.
 """
 
@@ -31,7 +32,8 @@ from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.changepoint.stream import tracked
 from jointdep_core.errors import JointdepError
-from jointdep_core.observations import Observation, failed_motion_observation, sweep_observation
+from jointdep_core.observations import (Observation, failed_motion_observation, reached_motion_observation,
+                                        sweep_observation)
 from jointdep_core.strategies import DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action, choose_action
 from jointdep_core.world_types import World
 
@@ -56,8 +58,8 @@ class MotionOutcome(enum.IntEnum):
 
     @property
     def is_evidence(self) -> bool:
-        """Only a motion held by a lock says anything about locking."""
-        return self is MotionOutcome.BLOCKED
+        """A motion held by a lock or run to its end says whether its joint was locked; the others say nothing."""
+        return self in (MotionOutcome.BLOCKED, MotionOutcome.REACHED)
 
     @property
     def moved(self) -> bool:
@@ -258,9 +260,12 @@ class Explorer:
             result = yield from self._move({n: action.target[n] for n in action.moved}, step, sweep=False,
                                            config=config)
             outcome, message, config = result.outcome, result.message, result.configuration
-            if outcome.is_evidence and len(action.moved) == 1:
-                failed = action.moved[0]
-                evidence.append(self._stamped(failed_motion_observation(step, failed, start)))
+            if len(action.moved) == 1 and outcome.is_evidence:
+                if outcome is MotionOutcome.BLOCKED:
+                    failed = action.moved[0]
+                    evidence.append(self._stamped(failed_motion_observation(step, failed, start)))
+                elif action.moved[0] != action.query_joint:
+                    evidence.append(self._stamped(reached_motion_observation(step, action.moved[0], start)))
         answer = yield Query(action.query_joint, step)
         locked: bool | None = None
         if isinstance(answer, QueryResult):

@@ -10,11 +10,13 @@ from typing import Any
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['FAILED_MOTION', 'SWEEP', 'Observation', 'ObservationError', 'failed_motion_observation',
-           'sweep_observation']
+__all__ = ['FAILED_MOTION', 'MOTION_SOURCES', 'REACHED_MOTION', 'SWEEP', 'Observation', 'ObservationError',
+           'failed_motion_observation', 'reached_motion_observation', 'sweep_observation']
 
 FAILED_MOTION = 'failed_motion'
+REACHED_MOTION = 'reached_motion'
 SWEEP = 'sweep'
+MOTION_SOURCES = (FAILED_MOTION, REACHED_MOTION)     # what a step's motion, not its query, showed
 
 
 class ObservationError(JointdepError):
@@ -104,6 +106,11 @@ class Observation:
 def failed_motion_observation(step: int, moved_joint: str, start: Mapping[str, float]) -> Observation:
     """A motion whose moved joint did not move: that joint was locked at the configuration it started from."""
     return Observation(step, moved_joint, True, start, FAILED_MOTION)
+
+
+def reached_motion_observation(step: int, moved_joint: str, start: Mapping[str, float]) -> Observation:
+    """A motion that reached its target: its one moved joint was free at the configuration it started from."""
+    return Observation(step, moved_joint, False, start, REACHED_MOTION)
 
 
 def sweep_observation(joint: str, moved: bool, start: Mapping[str, float]) -> Observation:

@@ -37,6 +37,7 @@ __all__ = ['DEFAULT_HORIZON', 'PlannedChoice', 'plan_choice', 'representative_ta
 
 DEFAULT_HORIZON = 3
 LOCKED = 0.5            # a joint believed locked with at least this probability is not moved by a plan
+BLOCKED = 0.9           # ... nor tried at all from this probability on
 MAX_TARGETS = 5         # representative targets per joint
 MAX_NODES = 256         # plan nodes scored per motion of the horizon
 MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)
@@ -60,6 +61,7 @@ class _Node:
     value: float
     before: NDArray[np.float64]           # P(joint locked) before the node's last motion, every joint
     locked: NDArray[np.float64]           # ... and after it
+    scores: NDArray[np.float64]           # the expected information of querying each joint here
 
 
 def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.Generator, candidates: int,
@@ -74,9 +76,9 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
     configs = np.concatenate([configs, extra])
     scores = _foreseen(belief, configs, score_candidates(belief, configs, objective=objective, p_wrong=p_wrong),
                        objective=objective, p_wrong=p_wrong)
-    single = expect_motion_failures(belief, configs, scores)
-    # a motion believed blocked is never planned: asking whether that joint is locked tells as much
-    single[motion_failure_probability(belief, configs) >= LOCKED] = -np.inf
+    single = expect_motion_failures(belief, configs, scores) + _motion_information(configs, scores)
+    # a motion the belief predicts blocked is not made: it would tell nothing new
+    single[motion_failure_probability(belief, configs) >= BLOCKED] = -np.inf
     best = float(single.max())
     ties = np.flatnonzero(single.ravel() >= best - 1e-12 * max(1.0, abs(best)))
     flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), single.shape)
@@ -112,6 +114,17 @@ def representative_targets(belief: Belief, joint: int, position: float) -> list[
     here = int(segmentation.bin_of(position))
     chosen = sorted({round(float(np.clip(t, spec.lower, spec.upper)), 6) for t in targets})
     return [t for t in chosen if abs(int(segmentation.bin_of(t)) - here) > 1]
+
+
+def _motion_information(configs: NDArray[np.float64], scores: NDArray[np.float64]) -> NDArray[np.float64]:
+    """What each row's one-joint motion tells by running or being stopped (its joint's state where it
+    starts, row 0: that joint's score there), for every query of another joint, as a (K, N) array."""
+    moved = configs != configs[0][None, :]
+    one = moved.sum(axis=1) == 1
+    joint = moved.argmax(axis=1)
+    information = np.where(one, scores[0][joint], 0.0)[:, None] * np.ones(scores.shape[1])[None, :]
+    information[np.flatnonzero(one), joint[one]] = 0.0     # the query of the moved joint tells the same again
+    return information
 
 
 def _foreseen(belief: Belief, configs: NDArray[np.float64], scores: NDArray[np.float64], *, objective: str,
@@ -169,9 +182,9 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
     for index, row in enumerate(first):
         joint, target = representatives[row]
         probability = 1.0 - float(locked_now[joint])
-        value = probability * float(scores[offset + row].max())
+        value = float(scores[0, joint]) + probability * float(np.delete(scores[offset + row], joint).max())
         frontier.append(_Node(first_configs[index], ((joint, target),), probability, value, locked_now,
-                              first_locked[index]))
+                              first_locked[index], scores[offset + row]))
     best: tuple[float, _Node] | None = None
     for depth in range(2, horizon + 1):
         children: list[_Node] = []
@@ -183,8 +196,9 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
                     config = node.config.copy()
                     config[joint] = target
                     probability = node.probability * (1.0 - float(node.locked[joint]))
-                    children.append(_Node(config, (*node.moves, (int(joint), target)), probability, node.value,
-                                          node.locked, node.locked))
+                    value = node.value + node.probability * float(node.scores[joint])
+                    children.append(_Node(config, (*node.moves, (int(joint), target)), probability, value,
+                                          node.locked, node.locked, node.scores))
                     bases.append(node.config)
             if len(children) >= MAX_NODES:
                 break
@@ -197,8 +211,10 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
         for index, child in enumerate(children):
             child_scores = _foreseen(belief, stacked[index:index + 1], raw[index:index + 1], objective=objective,
                                      p_wrong=p_wrong, base=bases[index])[0]
-            child.value += child.probability * float(child_scores.max())
+            last = child.moves[-1][0]
+            child.value += child.probability * float(np.delete(child_scores, last).max())
             child.locked = locked[index]
+            child.scores = child_scores
             rate = child.value / depth
             if best is None or rate > best[0]:
                 best = (rate, child)

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from jointdep_core.observation_log import read_observation_log
-from jointdep_core.observations import FAILED_MOTION, SWEEP, Observation
+from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Observation
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
@@ -365,7 +365,7 @@ class Exploration:
                                f'{"is locked" if observation.locked else "moves"} at the start\n')
                 self._printed += 1
                 continue
-            if observation.source == FAILED_MOTION:
+            if observation.source in MOTION_SOURCES:
                 self._printed += 1
                 continue
             belief = belief_from_msg(belief_msg)
@@ -432,8 +432,9 @@ class Exploration:
         for index, observation in enumerate(monitor.observations):
             if observation.source == SWEEP:
                 continue
-            if observation.source == FAILED_MOTION:
-                failed[observation.step] = observation.joint
+            if observation.source in MOTION_SOURCES:
+                if observation.source == FAILED_MOTION:
+                    failed[observation.step] = observation.joint
                 continue
             belief_msg = monitor.latest if monitor.reset_seen else monitor.after(index)
             if belief_msg is None:
@@ -463,7 +464,7 @@ class Exploration:
             true_value = truth[joint]
             learned[joint] = {'value': value, 'probability': probability, 'truth': true_value,
                               'correct': posterior.get(true_value, 0.0) >= 0.5}
-        observed = {o.step for o in monitor.observations if o.source not in (FAILED_MOTION, SWEEP)}
+        observed = {o.step for o in monitor.observations if o.source not in (*MOTION_SOURCES, SWEEP)}
         return {
             'world': self.world.name, 'robot': str(self.settings.robot), 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,

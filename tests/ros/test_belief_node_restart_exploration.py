@@ -7,7 +7,7 @@ import signal
 import numpy as np
 
 from jointdep_core.belief import Belief
-from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief
 from jointdep_node.processes import find_executable
@@ -60,4 +60,4 @@ def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(pr
     lines = log.read_text().splitlines()
     assert len(set(lines)) == len(lines), 'an observation was logged twice'
     assert [o.joint for o in final.observations if o.source == SWEEP] == ['drawer', 'key']
-    assert [o.step for o in final.observations if o.source not in (FAILED_MOTION, SWEEP)] == list(range(1, ACTIONS + 1))
+    assert [o.step for o in final.observations if o.source not in (*MOTION_SOURCES, SWEEP)] == list(range(1, ACTIONS + 1))

@@ -18,7 +18,7 @@ import pytest
 
 from jointdep_core.belief import Belief
 from jointdep_core.observation_log import observation_key
-from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import load_world
 from support import wait_until
@@ -79,7 +79,7 @@ def _check_log_and_belief(log: Path, record: dict) -> None:
     keys = [observation_key(o) for o in logged.observations]
     assert len(set(keys)) == len(keys), 'an observation was logged twice'
     assert sorted(o.joint for o in logged.observations if o.source == SWEEP) == ['drawer', 'key']
-    steps = [o.step for o in logged.observations if o.source not in (SWEEP, FAILED_MOTION)]
+    steps = [o.step for o in logged.observations if o.source not in (SWEEP, *MOTION_SOURCES)]
     assert sorted(steps) == list(range(1, ACTIONS + 1)), steps
     assert record['final']['skipped_steps'] == []
     world = load_world('pr2_cabinet')

@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 
 from jointdep_core.observation_log import observation_key
-from jointdep_core.observations import FAILED_MOTION, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, claim_domain, wait_until
 
@@ -265,7 +265,7 @@ def _assert_every_observation_once(run: Run) -> None:
     keys = [observation_key(o) for o in run.observations]
     assert len(set(keys)) == len(keys), 'an observation was logged twice'
     assert sorted(o.joint for o in run.observations if o.source == SWEEP) == ['drawer', 'key']
-    steps = [o.step for o in run.observations if o.source not in (SWEEP, FAILED_MOTION)]
+    steps = [o.step for o in run.observations if o.source not in (SWEEP, *MOTION_SOURCES)]
     assert sorted(steps) == list(range(1, ACTIONS + 1)), steps
     assert run.record['final']['skipped_steps'] == []
     assert run.record['final']['observations'] == len(run.observations)
