@@ -60,4 +60,5 @@ def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(pr
     lines = log.read_text().splitlines()
     assert len(set(lines)) == len(lines), 'an observation was logged twice'
     assert [o.joint for o in final.observations if o.source == SWEEP] == ['drawer', 'key']
-    assert [o.step for o in final.observations if o.source not in (*MOTION_SOURCES, SWEEP)] == list(range(1, ACTIONS + 1))
+    queries = [o.step for o in final.observations if o.source not in (*MOTION_SOURCES, SWEEP)]
+    assert queries == list(range(1, ACTIONS + 1))

@@ -46,7 +46,8 @@ def test_maxce_learns_that_the_drawer_depends_on_the_key(processes, tmp_path: Pa
     assert len(set(lines)) == len(lines) == record['final']['observations']
     sweep = [json.loads(line) for line in lines if json.loads(line)['source'] == 'sweep']
     assert [(o['joint'], o['locked']) for o in sweep] == [('drawer', True), ('key', False)]
-    queries = [json.loads(line) for line in lines if json.loads(line)['source'] not in ('failed_motion', 'reached_motion', 'sweep')]
+    queries = [json.loads(line) for line in lines
+               if json.loads(line)['source'] not in ('failed_motion', 'reached_motion', 'sweep')]
     assert [o['step'] for o in queries] == list(range(1, 9))
     assert {o['exploration'] for o in map(json.loads, lines)} == {record['exploration']}
     # the learned borders are in the record: the key's feedback band [1.27, 1.62] is found at both ends
