@@ -39,7 +39,7 @@ def test_learner_finds_the_friction_step_and_ignores_the_acceleration(start: flo
 
 
 def test_without_the_steady_filter_the_acceleration_shows_as_a_border() -> None:
-    learner = JointProfileLearner(KEY, steady_fraction=0.0, settle_margin=0.0)
+    learner = JointProfileLearner(KEY, steady_fraction=0.0)
     learner.add_motion(*_motion(0.0, np.pi))
     border = learner.segmentation().border_probability
     assert border[:4].max() > 0.5
@@ -59,10 +59,6 @@ def test_a_bad_steady_fraction_is_rejected() -> None:
     with pytest.raises(ChangePointError, match=r'steady_fraction must lie in \[0, 1\), got 1.5'):
         JointProfileLearner(KEY, steady_fraction=1.5)
 
-
-def test_a_bad_settle_margin_is_rejected() -> None:
-    with pytest.raises(ChangePointError, match=r'settle_margin must be a finite time >= 0 s, got -1'):
-        JointProfileLearner(KEY, settle_margin=-1.0)
 
 
 def test_the_relative_noise_floor_ignores_a_short_small_transient_of_an_averaged_signal() -> None:

@@ -21,10 +21,10 @@ EXPECTED_BINS_PER_SEGMENT = 30.0
 EDGE_BINS = 3
 # Relative noise floor of the detector (see JointProfileLearner).
 NOISE_FLOOR = 0.1
-# Samples this close in time [s] to the first or last steady sample of a motion are left out: the arm's
-# controller settles there after the speed ramp (the applied force steps when the acceleration ends), which
-# the detector would report as a border about ten degrees inside every motion's ends.
-SETTLE_MARGIN = 0.2
+# Samples slower than this share of a motion's median speed are left out: while the arm's controller ramps
+# the speed up or down (and settles after the ramp), the applied force is mostly inertia, which the detector
+# reported as a border about ten degrees inside the ends of every motion at half the median speed.
+STEADY_FRACTION = 0.95
 
 
 def default_bin_width(joint: Joint) -> float:
@@ -38,21 +38,19 @@ class JointProfileLearner:
     def __init__(self, joint: Joint, *, bin_width: float | None = None,
                  prior: float = BASELINE_BORDER_PROBABILITY, mass: float = 0.0, min_speed: float = 1e-3,
                  expected_length: float = EXPECTED_BINS_PER_SEGMENT,
-                 detector_prior: NormalGammaPrior | None = None, steady_fraction: float = 0.5,
-                 noise_floor: float = NOISE_FLOOR, settle_margin: float = SETTLE_MARGIN) -> None:
+                 detector_prior: NormalGammaPrior | None = None, steady_fraction: float = STEADY_FRACTION,
+                 noise_floor: float = NOISE_FLOOR) -> None:
         """Untraversed bins keep `prior`; the detector settings are those of `detect_motion`.
 
         Samples slower than `steady_fraction` times the motion's median speed (starting and stopping)
-        are left out: there the applied force is mostly inertia, which would show as borders at the ends;
-        so are those within `settle_margin` [s] of the first and last remaining sample (see SETTLE_MARGIN).
+        are left out: there the applied force is mostly inertia, which would show as borders at the ends
+        (STEADY_FRACTION).
         `noise_floor` (relative to the typical resistance): averaged per bin, the friction is almost
         noise-free and a drift of a few percent would count as a change; key points change it several-fold.
         """
         if not 0.0 <= steady_fraction < 1.0:
             raise ChangePointError(f'steady_fraction must lie in [0, 1), got {steady_fraction}')
-        if not (np.isfinite(settle_margin) and settle_margin >= 0.0):
-            raise ChangePointError(f'settle_margin must be a finite time >= 0 s, got {settle_margin}')
-        self._steady_fraction, self._noise_floor, self._settle_margin = steady_fraction, noise_floor, settle_margin
+        self._steady_fraction, self._noise_floor = steady_fraction, noise_floor
         self.joint = joint
         self.bin_width = default_bin_width(joint) if bin_width is None else bin_width
         self._builder = SegmentationBuilder(joint.name, joint.lower, joint.upper, bin_width=self.bin_width,
@@ -68,10 +66,6 @@ class JointProfileLearner:
         moving = speed[np.isfinite(speed) & (speed >= self._min_speed)]
         if moving.size:
             keep = ~(speed < self._steady_fraction * float(np.median(moving)))  # NaN rows stay for counting
-            times = np.asarray(t, dtype=np.float64)
-            steady = times[keep & np.isfinite(speed)]
-            if steady.size:
-                keep &= (times >= steady[0] + self._settle_margin) & (times <= steady[-1] - self._settle_margin)
             t, position, velocity, force = (np.asarray(c, dtype=np.float64)[keep]
                                             for c in (t, position, velocity, force))
         changes = detect_motion(t, position, velocity, force, bins=(self.joint.lower, self.bin_width),
