@@ -69,7 +69,7 @@ def test_cpd_verb_prints_the_change_point_and_writes_seg_json_and_plot(
     assert status == 0
     printed = capsys.readouterr().out
     head, *lines = printed.splitlines()
-    assert head.startswith('drawer: 599 moving intervals (0 non-finite samples, 0 still intervals dropped), ')
+    assert head.startswith('drawer: 599 moving intervals (0 non-finite samples, 0 still intervals left out), ')
     # The force steps inside one sampling interval, whose mean force is mixed: one or two adjacent starts.
     assert 1 <= len(lines) <= 2
     assert all(' bin=20 ' in line for line in lines)

@@ -167,4 +167,4 @@ def test_jointdep_belief_prints_the_published_belief_as_a_table(processes, ros_p
 def test_jointdep_belief_without_a_belief_node_says_so(ros_env) -> None:
     done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
-    assert 'nothing on jointdep/belief within 1 s' in done.stderr
+    assert 'nothing on /jointdep/belief within 1 s' in done.stderr

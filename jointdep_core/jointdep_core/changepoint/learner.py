@@ -23,8 +23,10 @@ EDGE_BINS = 3
 NOISE_FLOOR = 0.1
 # Samples slower than this share of a motion's median speed are left out: while the arm's controller ramps
 # the speed up or down (and settles after the ramp), the applied force is mostly inertia, which the detector
-# reported as a border about ten degrees inside the ends of every motion at half the median speed.
-STEADY_FRACTION = 0.95
+# reported as a border about ten degrees inside the ends of most motions at half the median speed (eleven
+# false borders in five motions of a bolt, four at 0.9). Above 0.9, a window of 5 degrees at a limit, which
+# every motion to or from that limit starts or ends in, is no longer learned by a full traversal.
+STEADY_FRACTION = 0.9
 
 
 def default_bin_width(joint: Joint) -> float:

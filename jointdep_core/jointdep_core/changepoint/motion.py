@@ -78,7 +78,7 @@ def detect_motion(t: NDArray[np.float64], position: NDArray[np.float64], velocit
     if values.shape[0] < 2:
         raise ProfileError(
             f'motion has {friction.friction.shape[0]} moving intervals, need >= 2 '
-            f'({friction.dropped_nonfinite} non-finite samples, {friction.dropped_still} still intervals dropped)')
+            f'({friction.dropped_nonfinite} non-finite samples, {friction.dropped_still} still intervals left out)')
     if prior is None and noise_floor > 0.0:
         prior = NormalGammaPrior.empirical(values, alpha=FLOOR_STRENGTH, relative_noise_floor=noise_floor)
     detector = BayesianDetector(expected_length=expected_length, prior=prior, truncation=truncation)

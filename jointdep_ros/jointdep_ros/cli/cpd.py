@@ -73,7 +73,7 @@ def main(args: argparse.Namespace) -> int:
 
 def _report(joint: str, changes: MotionChanges, segmentation: Segmentation, unit: str) -> None:
     print(f'{joint}: {changes.friction.shape[0]} {unit} '
-          f'({changes.dropped_nonfinite} non-finite samples, {changes.dropped_still} still intervals dropped), '
+          f'({changes.dropped_nonfinite} non-finite samples, {changes.dropped_still} still intervals left out), '
           f'{changes.change_points.shape[0]} change points')
     bins = segmentation.bin_of(changes.position[changes.change_points]) if changes.change_points.size else []
     for index, q in zip(changes.change_points, bins, strict=True):
