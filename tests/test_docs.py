@@ -69,14 +69,19 @@ def _help(words: list[str]) -> str:
     return out.getvalue()
 
 
-def _code_lines(text: str) -> list[str]:
+_SHELL_OPERATORS = {'>', '>>', '<', '|', '&&', '||', ';', '2>', '&'}
+
+
+def _code_lines(text: str) -> list[list[str]]:
     """The lines of the fenced code blocks, continuation lines joined, comments and prompts removed."""
     lines = []
     for block in _FENCE.findall(text):
         for line in block.replace('\\\n', ' ').splitlines():
             words = shlex.split(line, comments=True) if line.strip() else []
-            if words:
-                lines.append(words)
+            # a shell redirection or pipe ends the command the program parses
+            cut = next((index for index, word in enumerate(words) if word in _SHELL_OPERATORS), len(words))
+            if words[:cut]:
+                lines.append(words[:cut])
     return lines
 
 
