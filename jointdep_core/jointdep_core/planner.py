@@ -10,8 +10,8 @@ locked through the sweep) looks like one segment, so moving it promises nothing.
   1 - w (w the baseline's same-segment weight between start and target) the target lies in a new
   segment, where every hypothesis containing the joint has no data; with probability w it lies in
   the same one. The move is scored as that mixture instead of at the averaged weight w.
-- **No motion believed blocked.** A joint believed locked is not moved: querying it where it stands
-  says as much as a motion that is stopped.
+- **No motion believed blocked.** A joint believed locked (0.9) is not moved, nor one that was found
+  locked before with every joint in the same believed segments (the furniture is deterministic).
 - **Plans.** From the current configuration, every joint believed free is moved to each of a few
   representative targets (its limits and the centres of its believed segments); a joint that such a
   motion is believed to free (believed locked before, free after) is then moved in turn, up to
@@ -41,6 +41,7 @@ BLOCKED = 0.9           # ... nor tried at all from this probability on
 MAX_TARGETS = 5         # representative targets per joint
 MAX_NODES = 256         # plan nodes scored per motion of the horizon
 MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)
+_SIGNATURE_SEED = 0x5E6  # the fixed weights that turn a configuration's segments into one number
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,38 @@ class _Node:
     scores: NDArray[np.float64]           # the expected information of querying each joint here
 
 
+class _Blocked:
+    """Where joints were found locked, two configurations being the same when every joint lies in the same
+    believed segment: the furniture is deterministic, so a motion stopped there before would be stopped again."""
+
+    def __init__(self, belief: Belief) -> None:
+        self._belief = belief
+        self._segment = []
+        for name in belief.names:
+            border = belief.segmentation(name).border_probability > AMBIGUOUS_BORDER
+            self._segment.append(np.concatenate([[0], np.cumsum(border[:-1])]).astype(np.uint64))
+        self._weights = np.random.default_rng(_SIGNATURE_SEED).integers(1, 2 ** 62, size=len(belief.names),
+                                                                         dtype=np.uint64)
+        self._locked: list[set[int]] = [set() for _ in belief.names]
+        for observation in belief.observations:
+            if observation.locked:
+                config = belief.config_vector(observation.positions)
+                self._locked[belief.index(observation.joint)].add(self._signature(config))
+
+    def _signature(self, config: NDArray[np.float64]) -> int:
+        """One number, equal for configurations whose joints lie in the same believed segments."""
+        total = np.uint64(0)
+        for column, name in enumerate(self._belief.names):
+            segment = self._segment[column][self._belief.segmentation(name).bin_of(config[column])]
+            total += segment * self._weights[column]
+        return int(total)
+
+    def here(self, config: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """(N,): whether each joint was found locked already at (the segments of) `config`."""
+        signature = self._signature(config)
+        return np.array([signature in locked for locked in self._locked])
+
+
 def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.Generator, candidates: int,
                 objective: str, horizon: int = DEFAULT_HORIZON, p_wrong: float = 0.0) -> PlannedChoice:
     """The planner's next motion and query from `current` (see the module docstring); ties broken with `rng`."""
@@ -77,8 +110,10 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
     scores = _foreseen(belief, configs, score_candidates(belief, configs, objective=objective, p_wrong=p_wrong),
                        objective=objective, p_wrong=p_wrong)
     single = expect_motion_failures(belief, configs, scores) + _motion_information(configs, scores)
-    # a motion the belief predicts blocked is not made: it would tell nothing new
-    single[motion_failure_probability(belief, configs) >= BLOCKED] = -np.inf
+    # a motion the belief predicts blocked, or that was blocked here before, is not made: it would tell nothing new
+    moved = configs != current[None, :]
+    blocked_before = np.where(moved.any(axis=1), _Blocked(belief).here(current)[moved.argmax(axis=1)], False)
+    single[(motion_failure_probability(belief, configs) >= BLOCKED) | blocked_before] = -np.inf
     best = float(single.max())
     ties = np.flatnonzero(single.ravel() >= best - 1e-12 * max(1.0, abs(best)))
     flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), single.shape)

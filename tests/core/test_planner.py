@@ -74,3 +74,15 @@ def test_representative_targets_are_the_limits_and_the_centres_of_the_believed_s
     assert targets[-1] == pytest.approx(3.1416)
     assert any(WINDOW[0] < t < WINDOW[1] for t in targets) and any(0.2 < t < WINDOW[0] for t in targets)
     assert all(t > 0.05 for t in targets)            # the start's own bin is no target
+
+
+def test_a_joint_found_locked_counts_as_locked_again_with_every_joint_in_the_same_segments_only() -> None:
+    from jointdep_core.planner import _Blocked
+    belief = _known_borders_belief()
+    blocked = _Blocked(belief)
+    names = list(belief.names)
+    same = np.array([1.0, 0.5, 2.0, 0.0, 1.5])          # every bolt below its window, as at the start
+    assert blocked.here(same).tolist() == [False, True, True, True, True]     # the sweep found bolt1-4 locked
+    opened = same.copy()
+    opened[names.index('bolt0')] = 3.0                   # bolt0 in its window: another segment
+    assert blocked.here(opened).tolist() == [False, False, True, True, True]  # bolt1 answered free there
