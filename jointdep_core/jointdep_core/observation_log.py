@@ -33,8 +33,9 @@ from jointdep_core.world_types import World
 
 __all__ = ['LoadedLog', 'LogDamage', 'LogWorld', 'LogWorldError', 'ObservationLog', 'ObservationLogError', 'Reset',
            'ResetLedger', 'append_observations', 'archive_name', 'check_log_world', 'check_writable',
-           'holds_observations', 'observation_key', 'open_log', 'read_log_world', 'read_observation_log',
-           'read_resets', 'repair_log', 'reset_log', 'resets_path', 'world_path', 'write_log_world']
+           'holds_observations', 'observation_identity', 'observation_key', 'open_log', 'read_log_world',
+           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'resets_path', 'world_path',
+           'write_log_world']
 
 # How much of a damaged line a report shows.
 PREVIEW = 60
@@ -128,6 +129,11 @@ class LoadedLog:
 def observation_key(observation: Observation) -> str:
     """The identity of an observation in the log and in the reset ledger (its canonical JSON line)."""
     return observation.to_json()
+
+
+def observation_identity(observation: Observation) -> tuple[str, int, str, str]:
+    """What makes an observation one and not another: (exploration, step, joint, source); a second is a copy."""
+    return observation.exploration, observation.step, observation.joint, observation.source
 
 
 def resets_path(path: str | Path) -> Path:
@@ -285,8 +291,9 @@ def _split(data: bytes) -> tuple[list[bytes], bytes]:
 def read_observation_log(path: str | Path) -> ObservationLog:
     """Read a JSON-lines log; bad lines are reported as `path:LINE: problem` and skipped, blank lines ignored.
 
-    An unterminated last line is kept if it is a complete observation, else it is reported as
-    `damage` (a cut write), not as a problem.
+    An observation whose identity (`observation_identity`) an earlier line already has is a copy:
+    the first is kept, the copy reported as a problem. An unterminated last line is kept if it is a
+    complete observation, else it is reported as `damage` (a cut write), not as a problem.
     """
     log = Path(path)
     try:
@@ -296,6 +303,17 @@ def read_observation_log(path: str | Path) -> ObservationLog:
     lines, tail = _split(data)
     observations: list[Observation] = []
     problems: list[str] = []
+    first_line: dict[tuple[str, int, str, str], int] = {}
+
+    def take(number: int, observation: Observation) -> None:
+        identity = observation_identity(observation)
+        if identity in first_line:
+            problems.append(f'{log}:{number}: observation of step {observation.step} ({observation.joint}, '
+                            f'{observation.source}) is already on line {first_line[identity]}: the copy is skipped')
+            return
+        first_line[identity] = number
+        observations.append(observation)
+
     for number, raw in enumerate(lines, start=1):
         if not raw.strip():
             continue
@@ -303,7 +321,7 @@ def read_observation_log(path: str | Path) -> ObservationLog:
         if isinstance(parsed, str):
             problems.append(parsed)
         else:
-            observations.append(parsed)
+            take(number, parsed)
     damage = None
     if tail.strip(b' \t\r'):
         parsed = _parse(log, len(lines) + 1, tail)
@@ -311,7 +329,7 @@ def read_observation_log(path: str | Path) -> ObservationLog:
             damage = LogDamage(log, len(lines) + 1, len(data) - len(tail), len(tail),
                                tail[:PREVIEW].decode('utf-8', errors='replace'))
         else:
-            observations.append(parsed)
+            take(len(lines) + 1, parsed)
     return ObservationLog(tuple(observations), tuple(problems), damage)
 
 

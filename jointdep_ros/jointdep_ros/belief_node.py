@@ -10,7 +10,8 @@ from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import Belief, BeliefError
 from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
-                                           observation_key, open_log, read_resets, reset_log)
+                                           observation_identity, observation_key, open_log, read_resets,
+                                           reset_log)
 from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
@@ -73,7 +74,7 @@ class BeliefNode(Node):
         self._segmentations: dict[str, Segmentation] = {}
         self._motions: dict[str, int] = {}
         self._belief = Belief(self.world, **self._settings)
-        self._seen: set[str] = set()
+        self._seen: set[tuple[str, int, str, str]] = set()     # observation_identity of each one held
         self._bins = {name: self._belief.segmentation(name).bins for name in self.world.names}
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
         self._marker_pub = self.create_publisher(MarkerArray, MARKERS, state_qos())
@@ -106,7 +107,7 @@ class BeliefNode(Node):
                 self.get_logger().warning(f'{self.log_path}: skipped observation of step {observation.step}: {problem}')
                 continue
             self._belief.add(observation)
-            self._seen.add(observation_key(observation))
+            self._seen.add(observation_identity(observation))
         self.get_logger().info(f'{"new" if loaded.created else "reloaded"} observation log {self.log_path}: '
                                f'{len(self._belief.observations)} observations, epoch {self.epoch}')
 
@@ -140,11 +141,10 @@ class BeliefNode(Node):
                 RejectionKind.OTHER_EXPLORATION, f'exploration: observation of step {observation.step} belongs to '
                 f'exploration {observation.exploration!r}, not {self.exploration!r}: ignored'))
             return
-        key = observation_key(observation)
-        if key in self._seen:
+        if observation_identity(observation) in self._seen:
             self.get_logger().debug(f'observation of step {observation.step} is already in the log')
             return
-        if key in self._cleared:
+        if observation_key(observation) in self._cleared:
             self._reject(self._observation_topic, Rejection(
                 RejectionKind.CLEARED, f'observation of step {observation.step} was cleared by a reset: '
                 'not used again'))
@@ -160,7 +160,7 @@ class BeliefNode(Node):
             self.get_logger().error(f'observation of step {observation.step} not logged, so not used: {exc}',
                                     throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
-        self._seen.add(key)
+        self._seen.add(observation_identity(observation))
         self._belief.add(observation)
         self._publish()
 

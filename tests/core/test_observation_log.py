@@ -127,8 +127,9 @@ def test_a_complete_last_line_that_only_lacks_its_newline_is_kept(tmp_path: Path
     _log_with_cut_last_line(path, len(OBSERVATIONS[2].to_json().encode()))
     read = read_observation_log(path)
     assert read.observations == tuple(OBSERVATIONS) and read.damage is None
-    append_observations(path, OBSERVATIONS[:1])         # the newline is written before the new line
-    assert read_observation_log(path).observations == (*OBSERVATIONS, OBSERVATIONS[0])
+    later = Observation(3, 'key', True, {'key': 0.0, 'drawer': 0.1}, 'sim', 'run1')
+    append_observations(path, [later])                  # the newline is written before the new line
+    assert read_observation_log(path).observations == (*OBSERVATIONS, later)
     assert path.read_text().count('\n') == 4
     _log_with_cut_last_line(path, len(OBSERVATIONS[2].to_json().encode()))
     assert repair_log(path) is None                       # repair keeps it too, and terminates it
@@ -315,3 +316,18 @@ def test_a_reset_of_a_missing_log_still_counts(tmp_path: Path) -> None:
     path = tmp_path / 'obs.jsonl'
     reset = reset_log(path)
     assert reset.epoch == 1 and reset.cleared == 0 and path.exists() and reset.archive.exists()
+
+
+def test_a_copied_line_is_taken_once_and_the_first_of_an_identity_is_kept(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    first = Observation(1, 'drawer', True, {'key': 0.0, 'drawer': 0.0}, 'sim', 'run-a')
+    other = Observation(2, 'key', False, {'key': 0.5, 'drawer': 0.0}, 'sim', 'run-a')
+    flipped = Observation(1, 'drawer', False, {'key': 0.1, 'drawer': 0.0}, 'sim', 'run-a')
+    of_another_run = Observation(1, 'drawer', True, {'key': 0.0, 'drawer': 0.0}, 'sim', 'run-b')
+    append_observations(path, [first, other, first, flipped, of_another_run])
+    log = read_observation_log(path)
+    assert log.observations == (first, other, of_another_run)
+    assert len(log.problems) == 2
+    assert all(f'{path}:{line}: observation of step 1 (drawer, sim) is already on line 1' in problem
+               for line, problem in zip((3, 4), log.problems))
+    assert open_log(path).observations == (first, other, of_another_run)
