@@ -41,7 +41,7 @@ BLOCKED = 0.9           # ... nor tried at all from this probability on
 MAX_TARGETS = 5         # representative targets per joint
 MAX_NODES = 256         # plan nodes scored per motion of the horizon
 MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)
-_SIGNATURE_SEED = 0x5E6  # the fixed weights that turn a configuration's segments into one number
+_TIE = 1e-9             # relative score difference below which two choices count as equal
 
 
 @dataclass(frozen=True)
@@ -74,27 +74,22 @@ class _Blocked:
         self._segment = []
         for name in belief.names:
             border = belief.segmentation(name).border_probability > AMBIGUOUS_BORDER
-            self._segment.append(np.concatenate([[0], np.cumsum(border[:-1])]).astype(np.uint64))
-        self._weights = np.random.default_rng(_SIGNATURE_SEED).integers(1, 2 ** 62, size=len(belief.names),
-                                                                         dtype=np.uint64)
-        self._locked: list[set[int]] = [set() for _ in belief.names]
+            self._segment.append(np.concatenate([[0], np.cumsum(border[:-1])]))
+        self._locked: list[set[tuple[int, ...]]] = [set() for _ in belief.names]
         for observation in belief.observations:
             if observation.locked:
                 config = belief.config_vector(observation.positions)
-                self._locked[belief.index(observation.joint)].add(self._signature(config))
+                self._locked[belief.index(observation.joint)].add(self._segments(config))
 
-    def _signature(self, config: NDArray[np.float64]) -> int:
-        """One number, equal for configurations whose joints lie in the same believed segments."""
-        total = np.uint64(0)
-        for column, name in enumerate(self._belief.names):
-            segment = self._segment[column][self._belief.segmentation(name).bin_of(config[column])]
-            total += segment * self._weights[column]
-        return int(total)
+    def _segments(self, config: NDArray[np.float64]) -> tuple[int, ...]:
+        """The believed segment of every joint at `config`."""
+        return tuple(int(self._segment[column][self._belief.segmentation(name).bin_of(config[column])])
+                     for column, name in enumerate(self._belief.names))
 
     def here(self, config: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(N,): whether each joint was found locked already at (the segments of) `config`."""
-        signature = self._signature(config)
-        return np.array([signature in locked for locked in self._locked])
+        segments = self._segments(config)
+        return np.array([segments in locked for locked in self._locked])
 
 
 def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.Generator, candidates: int,
@@ -115,19 +110,25 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
     blocked_before = np.where(moved.any(axis=1), _Blocked(belief).here(current)[moved.argmax(axis=1)], False)
     single[(motion_failure_probability(belief, configs) >= BLOCKED) | blocked_before] = -np.inf
     best = float(single.max())
-    ties = np.flatnonzero(single.ravel() >= best - 1e-12 * max(1.0, abs(best)))
+    ties = np.flatnonzero(single.ravel() >= best - _tolerance(best))
     flat_row, flat_column = np.unravel_index(int(rng.choice(ties)), single.shape)
     choice = PlannedChoice(configs[int(flat_row)], int(flat_column), best, ())
     if horizon < 2:
         return choice
     plan = _best_plan(belief, current, configs, scores, len(configs) - len(representatives), representatives,
                       objective=objective, horizon=horizon, p_wrong=p_wrong)
-    if plan is None or plan[0] <= best:
+    if plan is None or plan[0] <= best + _tolerance(best):
         return choice
     rate, node = plan
     first_row = len(configs) - len(representatives) + representatives.index(node.moves[0])
     query = int(np.argmax(single[first_row]))
     return PlannedChoice(configs[first_row], query, rate, node.moves[1:])
+
+
+def _tolerance(value: float) -> float:
+    """Scores closer than this are equal: a belief rebuilt from its log (maxce_node) and one updated observation by
+    observation (the batch runner) differ in the last bits, which must not change a choice."""
+    return _TIE * max(1.0, abs(value))
 
 
 def representative_targets(belief: Belief, joint: int, position: float) -> list[float]:
@@ -251,7 +252,7 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
             child.locked = locked[index]
             child.scores = child_scores
             rate = child.value / depth
-            if best is None or rate > best[0]:
+            if best is None or rate > best[0] + _tolerance(best[0]):
                 best = (rate, child)
         frontier = children
     return best
