@@ -20,6 +20,7 @@ the next append.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -381,7 +382,8 @@ def append_observations(path: str | Path, observations: Iterable[Observation]) -
             stream.flush()
             os.fsync(stream.fileno())
     except OSError as exc:
-        raise ObservationLogError(f'{log}: cannot append: {exc}') from exc
+        cause = errno.errorcode.get(exc.errno or 0, 'OSError')
+        raise ObservationLogError(f'{log}: cannot append ({cause}): {exc.strerror or exc}') from exc
 
 
 def read_resets(path: str | Path) -> ResetLedger:

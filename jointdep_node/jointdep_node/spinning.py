@@ -146,6 +146,8 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
         pass
     except StopNode as stop:
         code = stop.code
+        if code:
+            rclpy.logging.get_logger(name).error(f'stopped: {stop}')
     except (InvalidParameterValueException, ParameterException, JointdepError) as exc:
         rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
         code = 2

@@ -19,7 +19,7 @@ from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObserv
 from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
-from jointdep_node.spinning import spin_node
+from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
 from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_observation,
@@ -157,9 +157,11 @@ class BeliefNode(Node):
         try:
             append_observations(self.log_path, [observation])
         except ObservationError as exc:
-            self.get_logger().error(f'observation of step {observation.step} not logged, so not used: {exc}',
-                                    throttle_duration_sec=float(self.get_parameter('warn_period').value))
-            return
+            # evidence that is not logged would be lost on a restart: the exploration stops here, and goes on
+            # (--resume) from the log once it can be written again
+            raise StopNode(1, f'observation of step {observation.step} not logged, so not used: {exc}; make '
+                           f'{self.log_path.parent} writable (free space, remount read-write) and continue the '
+                           'exploration from its log (jointdep explore --resume)') from exc
         self._seen.add(observation_identity(observation))
         self._belief.add(observation)
         self._publish()

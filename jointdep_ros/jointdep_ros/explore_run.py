@@ -8,6 +8,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from rcl_interfaces.msg import Log
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
 from jointdep_core.observation_log import read_observation_log
 from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Observation
 from jointdep_core.world import World, world_to_yaml
@@ -28,6 +31,7 @@ HUMAN_ORACLE_TIMEOUT = 3600.0  # a person may take a while; maxce_node waits thi
 RESPAWN_ORACLE_ATTEMPTS = 6     # with --respawn, oracle calls per step: a restarting fake_pr2 is waited for
 MONITORED_OBSERVERS = 2         # maxce_node waits for belief_node and this command's monitor before its first step
 FINAL_WAIT = 30.0               # [s] at most this long for the belief of the last logged observations
+ROSOUT_DEPTH = 100              # log lines of the graph's nodes the monitor queues between two spins
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,11 @@ class ExploreMonitor(PrivateNode):
         self.segments: dict[str, JointSegmentation] = {}
         self._keys: set[tuple[int, str, str, bool]] = set()
         self.arrivals: list[float | None] = []     # monotonic arrival of each observation; None: taken from the log
+        # loggers of nodes in this namespace are `<ns with dots>.<node>`
+        self._logger_prefix = ''.join(part + '.' for part in namespace.strip('/').split('/') if part)
+        self.node_errors: list[str] = []            # `node: message` of every ERROR the graph's nodes logged
+        self.node.create_subscription(Log, '/rosout', self._on_log,
+                                      QoSProfile(depth=ROSOUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
 
     @property
     def base(self) -> int:
@@ -144,6 +153,13 @@ class ExploreMonitor(PrivateNode):
             self._keys.add(key)
             self.observations.append(msg)
             self.arrivals.append(time.monotonic())
+
+    def _on_log(self, msg: Log) -> None:
+        """Keep the errors of this namespace's nodes: a node that cannot go on, or a journal that switched off."""
+        node = msg.name[len(self._logger_prefix):]
+        if (msg.level >= Log.ERROR and msg.name.startswith(self._logger_prefix) and node and '.' not in node
+                and node != self.node.get_name()):
+            self.node_errors.append(f'{node}: {msg.msg}')
 
     def _foreign(self, exploration: str) -> bool:
         """True (and counted) for a message of another exploration than the monitored one."""
@@ -180,6 +196,7 @@ class Exploration:
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: ExploreMonitor | None = None
         self._printed = 0
+        self._errors_printed = 0
         self._foreign_warned = False
         self.restarts: list[dict[str, Any]] = []
         self._started = time.monotonic()
@@ -238,6 +255,7 @@ class Exploration:
                 self._catch_up()
                 self._print_progress()
                 self._warn_foreign()
+                self._print_node_errors()
                 maxce = self._check_children(maxce)
                 if maxce.process.poll() is not None:
                     break
@@ -318,6 +336,17 @@ class Exploration:
                        f'{topics} (another graph on this domain?): ignored, counted in the record as '
                        f'foreign_messages\n')
         self.out.flush()
+
+    def _print_node_errors(self) -> None:
+        """Show on the console each error a node of the graph logged (otherwise only in its own log)."""
+        monitor = self._monitor
+        if monitor is None:
+            return
+        for line in monitor.node_errors[self._errors_printed:]:
+            self.out.write(f'error      {line}\n')
+        if len(monitor.node_errors) > self._errors_printed:
+            self._errors_printed = len(monitor.node_errors)
+            self.out.flush()
 
     def _check_children(self, maxce: Child) -> Child:
         """Restart (with --respawn, up to its budget) or report a node that died; the maxce_node Child to watch."""
@@ -415,6 +444,7 @@ class Exploration:
         last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
         return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,
                 'truth': dict(self.truth), 'restarts': list(self.restarts),
+                'node_errors': [] if monitor is None else list(monitor.node_errors),
                 'observations': observations,
                 'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
                                                     'correct': count_correct(belief_from_msg(last), self.truth)}}
@@ -474,6 +504,7 @@ class Exploration:
                         'correct': count_correct(initial, truth)},
             'steps': steps,
             'restarts': list(self.restarts),
+            'node_errors': list(monitor.node_errors),
             'borders': {joint: {'lower': m.lower, 'upper': m.upper, 'bin_width': m.bin_width, 'motions': m.motions,
                                 'border_probability': [float(b) for b in m.border_probability]}
                         for joint, m in sorted(monitor.segments.items())},

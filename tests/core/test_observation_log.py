@@ -221,7 +221,7 @@ def test_check_writable_refuses_a_folder_in_place_of_the_log(tmp_path: Path) -> 
 def test_appending_to_a_full_device_raises() -> None:
     if not Path('/dev/full').exists():
         pytest.skip('no /dev/full')
-    with pytest.raises(ObservationLogError, match=r'/dev/full: cannot append: .*No space left'):
+    with pytest.raises(ObservationLogError, match=r'/dev/full: cannot append \(ENOSPC\): No space left on device'):
         append_observations('/dev/full', OBSERVATIONS[:1])
 
 

@@ -1,0 +1,76 @@
+"""Faults that used to stall an exploration silently: an observation log that turns read-only mid-run.
+
+The log's folder is made read-only only inside a private mount namespace of the run (`unshare --mount`,
+a bind mount of the folder onto itself, remounted read-only with `nsenter`): the host's mounts are not
+touched, and the files stay where they are when the run's namespace ends, for the `--resume` run.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+from jointdep_core.observation_log import observation_identity
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
+from support import wait_until
+
+ACTIONS = 6
+RATE = 4             # simulated seconds per wall second (see test_faults.py)
+STOP_AT = 4          # observation-log lines (2 of the sweep, then steps) when the folder turns read-only
+RUN_LIMIT = 300.0    # [s] generous bound of a run on a loaded 2-core machine
+FAIL_LIMIT = 60.0    # [s] bound of the wait for the run to end once its log cannot be written
+
+
+def _lines(log: Path) -> int:
+    return len(log.read_text().splitlines()) if log.exists() else 0
+
+
+def _explore(tmp_path: Path, log: Path, record: Path, *extra: str) -> list[str]:
+    return ['jointdep', 'explore', '--world', 'pr2_cabinet', '--actions', str(ACTIONS), '--rate', str(RATE),
+            '--candidates', '1000', '--run-dir', str(tmp_path / 'run'), '--log', str(log), '--json', str(record),
+            *extra]
+
+
+def test_a_log_that_turns_read_only_ends_the_run_at_once_and_resume_loses_nothing(processes, tmp_path: Path) -> None:
+    folder = tmp_path / 'logs'
+    folder.mkdir()
+    log, record_path = folder / 'obs.jsonl', tmp_path / 'record.json'
+    command = ' '.join(_explore(tmp_path, log, record_path))
+    proc = processes.start(['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+                            f'mount --bind {folder} {folder} && exec {command}'], name='explore')
+    assert wait_until(lambda: _lines(log) >= STOP_AT or proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    assert proc.poll() is None, processes.output(proc)
+    remounts: list[subprocess.CompletedProcess[str]] = []
+
+    def read_only() -> bool:        # busy while a node has a file of the folder open for writing: again
+        remounts.append(subprocess.run(['nsenter', '-t', str(proc.pid), '-m', 'mount', '-o', 'remount,bind,ro',
+                                        str(folder)], capture_output=True, text=True, timeout=30))
+        return remounts[-1].returncode == 0
+
+    assert wait_until(read_only, 30.0, interval=0.2), remounts[-1].stderr
+    logged = read_observation_log(log).observations
+    assert wait_until(lambda: proc.poll() is not None, FAIL_LIMIT), processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 1, output
+    # the console names the file and the cause, and says the motion journal beside it switched off
+    assert f'{log}: cannot append (EROFS): Read-only file system' in output, output
+    assert 'error      cpd_node: ' in output and 'journal off' in output, output
+    record = json.loads(record_path.read_text())
+    assert record['status'] == 'failed' and str(log) in record['error']
+    # the observation belief_node could not log is in the record, and not in the log
+    seen = {(o['step'], o['joint'], o['source']) for o in record['observations']}
+    in_log = {(o.step, o.joint, o.source) for o in read_observation_log(log).observations}
+    assert in_log == {(o.step, o.joint, o.source) for o in logged}
+    assert seen > in_log, (seen, in_log)
+
+    resumed = processes.start(_explore(tmp_path, log, tmp_path / 'resumed.json', '--resume'), name='resume')
+    assert wait_until(lambda: resumed.poll() is not None, RUN_LIMIT), processes.output(resumed)
+    assert resumed.returncode == 0, processes.output(resumed)
+    final = read_observation_log(log)
+    assert final.problems == () and final.damage is None
+    assert final.observations[:len(logged)] == logged
+    identities = [observation_identity(o) for o in final.observations]
+    assert len(set(identities)) == len(identities)
+    steps = sorted(o.step for o in final.observations if o.source not in (SWEEP, *MOTION_SOURCES))
+    assert steps == list(range(1, ACTIONS + 1)), steps
