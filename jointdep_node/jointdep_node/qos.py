@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['ACTION_HISTORY', 'BELIEF_HISTORY', 'JOINT_STATE_DEPTH', 'OBSERVATION_DEPTH', 'WRENCH_DEPTH', 'latest_qos',
-           'observation_qos', 'sensor_qos', 'state_qos']
+__all__ = ['ACTION_HISTORY', 'BELIEF_HISTORY', 'JOINT_STATE_DEPTH', 'OBSERVATION_DEPTH', 'SERVICE_DEPTH',
+           'WRENCH_DEPTH', 'latest_qos', 'observation_qos', 'sensor_qos', 'service_qos', 'state_qos']
 
 # Observations a publisher keeps for late joiners: more than any exploration makes.
 OBSERVATION_DEPTH = 10000
@@ -17,6 +17,9 @@ ACTION_HISTORY = 1000
 # machine) loses nothing. Joint states: 200 s of 100 Hz, 20 s at 10 x real time; wrench: 20 s of 1 kHz.
 JOINT_STATE_DEPTH = 20000
 WRENCH_DEPTH = 20000
+# Requests a service (and responses a client) queues: ROS's default of 10 dropped all but 10 of 20 concurrent
+# resets and most of 200 concurrent oracle queries (forwarded to the simulator's service).
+SERVICE_DEPTH = 1000
 
 
 def state_qos(depth: int = 1) -> QoSProfile:
@@ -39,6 +42,12 @@ def sensor_qos(depth: int = 1000) -> QoSProfile:
     """High-rate sensor streams (/joint_states, F/T): reliable, volatile, deep enough for 1 kHz bursts."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+def service_qos() -> QoSProfile:
+    """Services and their clients: reliable, volatile, with room for many concurrent requests (SERVICE_DEPTH)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SERVICE_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
 
 
 def latest_qos() -> QoSProfile:

@@ -18,7 +18,7 @@ from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
 from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
-from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
@@ -82,8 +82,8 @@ class BeliefNode(Node):
         self.create_subscription(JointSegmentation, params['segments_topic'], self._on_segmentation,
                                  state_qos(64))
         self.create_subscription(LockingObservation, OBSERVATIONS, self._on_observation, observation_qos())
-        self.create_service(Trigger, RESET, self._on_reset)
-        self.create_service(GetBeliefState, STATE, self._on_state)
+        self.create_service(Trigger, RESET, self._on_reset, qos_profile=service_qos())
+        self.create_service(GetBeliefState, STATE, self._on_state, qos_profile=service_qos())
         self._publish()
 
     def _load(self) -> None:

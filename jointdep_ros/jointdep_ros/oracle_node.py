@@ -27,7 +27,6 @@ from collections.abc import Callable
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
@@ -36,29 +35,20 @@ from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_query
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
-from jointdep_node.qos import latest_qos
+from jointdep_node.qos import latest_qos, service_qos
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, parse_locking_answer, stop_at_end_of_input
 from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
                                      validate_joint_state)
 
-__all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'SERVICE', 'OracleNode', 'main', 'service_qos']
+__all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'SERVICE', 'OracleNode', 'main']
 
 SERVICE = 'jointdep/oracle/query'
 # The start of the failure message of a human oracle that has not seen a configuration yet.
 NO_JOINT_STATES = 'no joint states yet'
 # How often a request polls for the simulator's service to appear [s].
 DISCOVERY_POLL = 0.05
-# Requests (and replies) the oracle's service and its client to the simulator hold before DDS drops the
-# oldest: the default depth of 10 loses requests when 20 arrive at once.
-REQUEST_DEPTH = 1000
-
-
-def service_qos() -> QoSProfile:
-    """Reliable service traffic with room for many concurrent requests."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REQUEST_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
 
 
 def _p_wrong(value: object) -> str | None:

@@ -44,7 +44,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
-from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH
+from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, service_qos
 from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_parameters import PR2_PARAMETERS
@@ -142,7 +142,7 @@ class FakePr2(Node):
                                     goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                     cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         self.create_service(QueryLockingState, values['locking_state_service'], self._on_query,
-                            callback_group=group)
+                            qos_profile=service_qos(), callback_group=group)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = time.monotonic()
         self._ticks = 0

@@ -34,7 +34,7 @@ from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import observation_qos, state_qos
 from jointdep_ros.conversions import observation_to_msg, segmentation_to_msg
-from jointdep_ros.oracle_node import service_qos
+from jointdep_node.qos import service_qos
 from bad_messages import (BAD_JOINT_STATES, BAD_WRENCHES, HUGE, INF, NAN, TIMEOUT, LogWatch, set_stamp, state_msg,
                           wrench_msg)
 from waits import publish_until

@@ -13,7 +13,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.srv import QueryLockingState
-from jointdep_ros.oracle_node import service_qos
+from jointdep_node.qos import service_qos
 from jointdep_node.processes import find_executable
 from support import wait_until
 from waits import publish_until, wait_for_log
