@@ -10,6 +10,8 @@ locked through the sweep) looks like one segment, so moving it promises nothing.
   1 - w (w the baseline's same-segment weight between start and target) the target lies in a new
   segment, where every hypothesis containing the joint has no data; with probability w it lies in
   the same one. The move is scored as that mixture instead of at the averaged weight w.
+- **What a motion tells.** A one-joint motion is an observation of its joint (it ran or was stopped,
+  see jointdep_core.explorer), counted with the query of another joint.
 - **No motion believed blocked.** A joint believed locked (0.9) is not moved, nor one that was found
   locked before with every joint in the same believed segments (the furniture is deterministic).
 - **Plans.** From the current configuration, every joint believed free is moved to each of a few
@@ -56,6 +58,8 @@ class PlannedChoice:
 
 @dataclass
 class _Node:
+    """A plan so far: where it leads, its motions, the chance they all run and the information gathered."""
+
     config: NDArray[np.float64]
     moves: tuple[tuple[int, float], ...]
     probability: float
