@@ -67,6 +67,7 @@ STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
 CANCEL_WAIT = 10.0        # [s, wall] a goal cancelled on its timeout this long without a result: its end is unknown
+LEARN_NOTICE = 10.0       # [s, wall] borders this late: an error, said again at each doubling of the wait
 
 
 class _Phase(enum.Enum):
@@ -131,6 +132,7 @@ class _Waiting:
     rereading: float | None = None      # since when the configuration is read again from joint states [s, monotonic]
     unknown: str = ''                   # why the motion's end is unknown
     outcome: MotionOutcome = MotionOutcome.TIMED_OUT    # what the motion counts as once the configuration is read
+    notice: float = LEARN_NOTICE        # wait [s] after which a late answer of cpd_node is said next
 
 
 class MaxceNode(Node):
@@ -508,9 +510,18 @@ class MaxceNode(Node):
         if not state.use_changepoints:
             return None
         missing = [j for j in command.joints if motions.get(j, 0) <= self._before.get(j, 0)]
+        waited = time.monotonic() - waiting.since
         if not missing:
+            if waiting.notice > LEARN_NOTICE:        # the wait was said to be late
+                self.get_logger().info(f'cpd_node answered after {waited:.0f} s: borders of '
+                                       f'{", ".join(command.joints)} learned')
             return None
-        if time.monotonic() - waiting.since > float(self._param('learn_timeout')):
+        if waited > waiting.notice:
+            waiting.notice *= 2.0
+            self.get_logger().error(f'cpd_node has not answered for {waited:.0f} s: no new borders of '
+                                    f'{", ".join(missing)} after the last motion (stopped, hung or overloaded?); '
+                                    f'waiting at most {float(self._param("learn_timeout")):g} s (learn_timeout)')
+        if waited > float(self._param('learn_timeout')):
             self.get_logger().warning(f'no new borders of {", ".join(missing)} from cpd_node within '
                                       f'{float(self._param("learn_timeout")):g} s; going on without them')
             return None

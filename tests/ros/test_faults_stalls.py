@@ -1,4 +1,4 @@
-"""Faults that used to stall an exploration silently: an observation log that turns read-only mid-run.
+"""Faults that used to stall an exploration silently: a log that turns read-only, a node that stops answering.
 
 The log's folder is made read-only only inside a private mount namespace of the run (`unshare --mount`,
 a bind mount of the folder onto itself, remounted read-only with `nsenter`): the host's mounts are not
@@ -8,6 +8,8 @@ touched, and the files stay where they are when the run's namespace ends, for th
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 from pathlib import Path
 
@@ -20,6 +22,19 @@ RATE = 4             # simulated seconds per wall second (see test_faults.py)
 STOP_AT = 4          # observation-log lines (2 of the sweep, then steps) when the folder turns read-only
 RUN_LIMIT = 300.0    # [s] generous bound of a run on a loaded 2-core machine
 FAIL_LIMIT = 60.0    # [s] bound of the wait for the run to end once its log cannot be written
+
+
+def _cpd_node_of(run_dir: Path) -> int | None:
+    """The pid of the cpd_node started with a world file from `run_dir`, None before it runs."""
+    for proc in Path('/proc').iterdir():
+        try:
+            args = (proc / 'cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        if proc.name.isdigit() and any(str(run_dir).encode() in arg for arg in args) and \
+                any(Path(arg.decode(errors='replace')).name == 'cpd_node' for arg in args[:2]):
+            return int(proc.name)
+    return None
 
 
 def _lines(log: Path) -> int:
@@ -74,3 +89,26 @@ def test_a_log_that_turns_read_only_ends_the_run_at_once_and_resume_loses_nothin
     assert len(set(identities)) == len(identities)
     steps = sorted(o.step for o in final.observations if o.source not in (SWEEP, *MOTION_SOURCES))
     assert steps == list(range(1, ACTIONS + 1)), steps
+
+
+def test_a_cpd_node_that_stops_answering_is_named_on_the_console_and_the_run_goes_on(
+        processes, tmp_path: Path) -> None:
+    log, record_path = tmp_path / 'obs.jsonl', tmp_path / 'record.json'
+    proc = processes.start(_explore(tmp_path, log, record_path), name='explore')
+    assert wait_until(lambda: _lines(log) >= STOP_AT or proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    pid = _cpd_node_of(tmp_path / 'run')
+    assert proc.poll() is None and pid is not None, processes.output(proc)
+    os.kill(pid, signal.SIGSTOP)       # while the exploration moves on: its next motion goes unheard
+    try:
+        assert wait_until(lambda: 'error      maxce_node: cpd_node has not answered for' in processes.output(proc)
+                          or proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 0, output
+    assert 'error      maxce_node: cpd_node has not answered for 10 s: no new borders of' in output, output
+    steps = sorted(o.step for o in read_observation_log(log).observations if o.source not in (SWEEP, *MOTION_SOURCES))
+    assert steps == list(range(1, ACTIONS + 1)), steps
+    record = json.loads(record_path.read_text())
+    assert any(line.startswith('maxce_node: cpd_node has not answered for') for line in record['node_errors'])
