@@ -10,6 +10,7 @@ import time
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Protocol, runtime_checkable
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
@@ -30,6 +31,23 @@ ANSWER_GRACE = 1.0           # [s] after they returned, for the executor to send
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 # The spin of this process's node (spin_node runs one node per process): what stop_when_answered stops.
 _RUNNING: list[_SpinThread] = []
+
+
+@runtime_checkable
+class _Counts(Protocol):
+    """What a node that refuses bad input counts (jointdep_ros.validation.RejectionCounts)."""
+
+    @property
+    def total(self) -> int: ...
+
+    def summary(self) -> str: ...
+
+
+def _log_rejections(name: str, node: Node) -> None:
+    """Write, at exit, how many inputs of each kind the node refused (`node.rejections`, where it counts them)."""
+    counts = getattr(node, 'rejections', None)
+    if isinstance(counts, _Counts):
+        rclpy.logging.get_logger(name).info(f'rejected inputs at exit: {counts.summary() if counts.total else "none"}')
 
 
 class StopNode(Exception):
@@ -157,6 +175,8 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
         spinner.wait_ended(SPIN_END_WAIT)
         if node is not None and on_interrupt is not None:
             on_interrupt(node)
+        if node is not None:
+            _log_rejections(name, node)
         executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()

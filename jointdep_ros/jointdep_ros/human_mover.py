@@ -64,7 +64,7 @@ class HumanMover(Node):
         tolerance = float(params['limit_tolerance'])
         self._rules = (JointRules.from_world(world, tolerance=tolerance) if world is not None
                        else JointRules(tolerance=tolerance))
-        self._rejections = RejectionCounts()
+        self.rejections = RejectionCounts()
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         group = ReentrantCallbackGroup()
         self._lock = threading.Lock()
@@ -85,7 +85,7 @@ class HumanMover(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            self.get_logger().warning(f'{self._states_topic}: rejected: {self._rejections.add(sample)}',
+            self.get_logger().warning(f'{self._states_topic}: rejected: {self.rejections.add(sample)}',
                                       throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return
         with self._lock:

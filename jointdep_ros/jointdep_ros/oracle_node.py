@@ -118,7 +118,7 @@ class OracleNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._state_lock = threading.Lock()
         self._state: dict[str, float] = {}
-        self._rejections = RejectionCounts()
+        self.rejections = RejectionCounts()
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         self._stopping = threading.Event()
         self._terminal: Terminal | None = None
@@ -157,7 +157,7 @@ class OracleNode(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            line = self._rejections.add(sample)
+            line = self.rejections.add(sample)
             self.get_logger().warning(f'{self._states_topic}: rejected: {line}',
                                       throttle_duration_sec=float(self.get_parameter('warn_period').value))
             return

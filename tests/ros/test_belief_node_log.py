@@ -168,3 +168,20 @@ def test_jointdep_belief_without_a_belief_node_says_so(ros_env) -> None:
     done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
     assert 'nothing on /jointdep/belief within 1 s' in done.stderr
+
+
+def test_belief_node_writes_its_rejections_per_kind_at_exit(processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    proc = _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    peer.send(observation_to_msg(OBSERVATIONS[0]), 1)      # belief_node hears this publisher from here on
+    bad = [LockingObservation(step=1, joint='lid', locked=True, names=['drawer', 'key'], positions=[0.0, 0.0]),
+           LockingObservation(step=2, joint='drawer', locked=True, names=['drawer', 'lid'], positions=[0.0, 0.0]),
+           LockingObservation(step=3, joint='drawer', locked=True, names=['drawer'], positions=[0.0, 0.0])]
+    for msg in bad:
+        peer.pub.publish(msg)
+    peer.send(observation_to_msg(OBSERVATIONS[1]), 2)      # published after the bad ones: they arrived before it
+    assert processes.stop(proc) == 0
+    output = processes.output(proc)
+    line = next((line for line in output.splitlines() if 'rejected inputs at exit:' in line), output)
+    assert line.endswith('rejected inputs at exit: length_mismatch 1, unknown_name 2'), line
