@@ -45,6 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--seed', type=int, default=0, help='exploration seed (default 0)')
     parser.add_argument('--jobs', type=int, default=None,
                         help='parallel worker processes (default: the number of cores; 1 for the graph runner)')
+    parser.add_argument('--cluster', metavar='ADDRESS',
+                        help='run the episodes as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto), or '
+                             'on a Ray instance started here for the run (local; --jobs CPUs); --jobs is then the '
+                             'number of episodes in flight (default: all); see docs/cluster.md')
     parser.add_argument('--out', type=Path, default=Path('experiment'),
                         help='output directory; finished episodes in it are kept and not rerun (default ./experiment)')
     parser.add_argument('--no-figure', action='store_true', help='do not write fig5.png')
@@ -67,6 +71,7 @@ def main(args: argparse.Namespace) -> int:
     from jointdep_core.lockbox import Layout, Topology
     from jointdep_core.world import load_world
     from jointdep_ros.graph_episode import run_graph_episode
+    from jointdep_sim.experiment.cluster import LOCAL
     from jointdep_sim.experiment.configuration import OracleKind, OracleSettings, parse_configurations
     from jointdep_sim.experiment.environments import Lockboxes, OneWorld, RandomEnvironments
     from jointdep_sim.experiment.episode import run_episode
@@ -96,6 +101,8 @@ def main(args: argparse.Namespace) -> int:
             environments = OneWorld(load_world(args.world)) if args.world else RandomEnvironments()
         if count < 1:
             raise JointdepError(f'--lockboxes: need at least 1, got {count}')
+        if args.cluster not in (None, LOCAL) and args.jobs is None:
+            jobs = count * len(configurations)
         oracle = OracleSettings(OracleKind(args.oracle), args.answer_noise, args.noise_model == 'on')
         if args.runner == 'graph' and not oracle.default:
             raise JointdepError('--oracle probe and --answer-noise run with the batch runner only '
@@ -106,8 +113,8 @@ def main(args: argparse.Namespace) -> int:
         result = run_experiment(out=args.out, envs=range(args.first_env, args.first_env + count),
                                 configurations=configurations, seed=args.seed, actions=args.actions, jobs=jobs,
                                 progress=sys.stderr, figure=not args.no_figure, environments=environments,
-                                runner=runner,
-                                episode=episode, max_masters=args.max_masters)
+                                runner=runner, episode=episode, max_masters=args.max_masters,
+                                cluster=args.cluster)
     except JointdepError as exc:
         print(f'jointdep experiment: {exc}', file=sys.stderr)
         return 1
@@ -123,7 +130,8 @@ def main(args: argparse.Namespace) -> int:
     if not args.no_figure:
         print(f'figure: {args.out / "fig5.png"}', file=sys.stderr)
     phases = ', '.join(f'{phase} {seconds:.1f} s' for phase, seconds in sorted(result.seconds.items()))
+    where = f' on Ray at {args.cluster}' if args.cluster else ''
     print(f'\n{result.new_episodes} new episodes in {result.wall_seconds:.1f} s wall time '
-          f'with {jobs} jobs; worker time over all episodes in {args.out}: {phases or "none"}',
+          f'with {jobs} jobs{where}; worker time over all episodes in {args.out}: {phases or "none"}',
           file=sys.stderr)
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import TextIO
 
 __all__ = ['Progress']
@@ -20,6 +21,7 @@ class Progress:
         self.started = time.monotonic()
         self.interactive = bool(stream is not None and stream.isatty())
         self._last_percent = -100
+        self.detail: Callable[[], str] | None = None    # more to show after the times, e.g. the working nodes
         self.draw()
 
     def advance(self, count: int = 1) -> None:
@@ -42,6 +44,8 @@ class Progress:
         bar = '#' * filled + '.' * (self.width - filled)
         text = (f'[{bar}] {self.done}/{self.total} episodes {percent:3d}% '
                 f'elapsed {_clock(elapsed)} left {_clock(left)}')
+        if self.detail is not None:
+            text += f' {self.detail()}'
         self.stream.write(('\r' + text) if self.interactive else text + '\n')
         self.stream.flush()
 

@@ -15,6 +15,7 @@ from typing import Any, TextIO
 
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import DEFAULT_MAX_MASTERS
+from jointdep_sim.experiment.cluster import RayExecutor, ray_executor
 from jointdep_sim.experiment.configuration import Configuration
 from jointdep_sim.experiment.environments import Environments, RandomEnvironments
 from jointdep_sim.experiment.episode import Episode, episode_lines, run_episode
@@ -44,14 +45,16 @@ RANDOM_ENVIRONMENTS = RandomEnvironments()
 def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[Configuration], seed: int,
                    actions: int, jobs: int, progress: TextIO | None = None, figure: bool = True,
                    environments: Environments = RANDOM_ENVIRONMENTS, runner: str = 'batch',
-                   max_masters: int = DEFAULT_MAX_MASTERS, episode: EpisodeFunction = run_episode) -> RunResult:
+                   max_masters: int = DEFAULT_MAX_MASTERS, episode: EpisodeFunction = run_episode,
+                   cluster: str | None = None) -> RunResult:
     """Run the missing episodes of `envs` x `configurations` into `out`, then write summary.json and fig5.png.
 
     `envs` are the episode indices: the seeds of random environments or lockboxes, or with one world
     (each its own simulation seed). `episode(env, configuration, seed=, actions=, world=)` runs one episode:
     `run_episode` in-process, or the node graph's runner (`runner` names it in run.json). Finished
     episodes already in `out` (same settings) are kept and not rerun; an episode's lines do not depend
-    on scheduling, jobs or resumption.
+    on scheduling, jobs or resumption. `cluster` (a Ray address, or `local`) runs the episodes as Ray tasks,
+    `jobs` of them in flight (and `local` starts Ray with `jobs` CPUs); without it, `jobs` worker processes.
     """
     if actions < 1:
         raise ExperimentError(f'actions: need at least 1, got {actions}')
@@ -66,7 +69,8 @@ def run_experiment(*, out: Path, envs: Sequence[int], configurations: Sequence[C
     bar = Progress(len(todo), stream=progress)
     try:
         if todo:
-            with _executor(jobs) as pool:
+            with _executor(jobs, cluster) as pool:
+                bar.detail = pool.describe if isinstance(pool, RayExecutor) else None
                 _schedule(pool, jobs, todo, store, partial(_in_world, episode, environments, seed=seed,
                                                            actions=actions, max_masters=max_masters), bar)
     finally:
@@ -117,12 +121,16 @@ class _InProcess(Executor):
 
 
 @contextmanager
-def _executor(jobs: int) -> Iterator[Executor]:
-    """Worker processes, forked: spawning would re-run the `jointdep` script, which has no main guard.
+def _executor(jobs: int, cluster: str | None = None) -> Iterator[Executor]:
+    """Ray tasks on `cluster`, else worker processes, forked: spawning would re-run the `jointdep` script.
 
     The parent holds no physics client, so nothing pybullet owns is duplicated. The allocator setting
-    of `keep_freed_memory` is made here, so the workers inherit it.
+    of `keep_freed_memory` is made here, so the workers inherit it (a Ray task makes it itself).
     """
+    if cluster is not None:
+        with ray_executor(cluster, cpus=jobs) as pool:
+            yield pool
+        return
     keep_freed_memory()
     if jobs == 1:
         yield _InProcess()
