@@ -12,8 +12,10 @@ locked through the sweep) looks like one segment, so moving it promises nothing.
   the same one. The move is scored as that mixture instead of at the averaged weight w.
 - **What a motion tells.** A one-joint motion is an observation of its joint (it ran or was stopped,
   see jointdep_core.explorer), counted with the query of another joint.
-- **No motion believed blocked.** A joint believed locked (0.9) is not moved, nor one that was found
-  locked before with every joint in the same believed segments (the furniture is deterministic).
+- **No motion known to be blocked.** A joint found locked before with every joint in the same
+  believed segments is not moved (the furniture is deterministic), nor one believed locked with 0.99.
+  Trying a joint believed locked but never tried where the furniture stands is a second test in the
+  same action, beside the query.
 - **Plans.** From the current configuration, every joint believed free is moved to each of a few
   representative targets (its limits and the centres of its believed segments); a joint that such a
   motion is believed to free (believed locked before, free after) is then moved in turn, up to
@@ -39,7 +41,7 @@ __all__ = ['DEFAULT_HORIZON', 'PlannedChoice', 'plan_choice', 'representative_ta
 
 DEFAULT_HORIZON = 3
 LOCKED = 0.5            # a joint believed locked with at least this probability is not moved by a plan
-BLOCKED = 0.9           # ... nor tried at all from this probability on
+BLOCKED = 0.99          # ... nor tried at all from this probability on
 MAX_TARGETS = 5         # representative targets per joint
 MAX_NODES = 256         # plan nodes scored per motion of the horizon
 MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)

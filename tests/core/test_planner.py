@@ -1,4 +1,4 @@
-"""The planning explorer: it plans through a master it believes in, never moves a joint it believes locked,
+"""The planning explorer: it plans through a master it believes in, makes no motion it knows to be blocked,
 and is reproducible from its generator."""
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def test_the_planner_opens_the_known_master_first_to_move_the_joint_behind_it() 
 
 
 @pytest.mark.parametrize('seed', range(4))
-def test_the_planner_never_moves_a_joint_it_believes_locked(seed: int) -> None:
+def test_a_plans_first_motion_is_one_the_planner_believes_runs(seed: int) -> None:
     belief = _known_borders_belief()
     current = np.zeros(len(belief.names))
     action = choose_action(belief, dict.fromkeys(belief.names, 0.0), strategy='maxce-plan',
