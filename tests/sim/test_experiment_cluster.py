@@ -117,3 +117,11 @@ def test_cluster_without_ray_installed_says_how_to_install_it(tmp_path: Path) ->
     assert result.returncode == 1
     assert "--cluster needs Ray" in result.stderr and "ray==" in result.stderr and 'make setup' in result.stderr
     assert 'Traceback' not in result.stderr
+
+
+def test_an_address_where_no_head_answers_is_refused_at_once(tmp_path: Path) -> None:
+    result = _experiment_in_python(tmp_path, 'import sys', *TINY, '--cluster', '127.0.0.1:1',
+                                   '--out', str(tmp_path / 'run'))
+    assert result.returncode == 1
+    assert '--cluster 127.0.0.1:1: no Ray head answers there' in result.stderr
+    assert 'Traceback' not in result.stderr

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import socket
 import threading
 from collections import Counter
 from collections.abc import Callable, Iterator
@@ -20,6 +21,7 @@ __all__ = ['LOCAL', 'MAX_RETRIES', 'RayExecutor', 'ray_executor']
 LOCAL = 'local'         # --cluster local: start a Ray instance of this machine for the run (Ray's own address name)
 MAX_RETRIES = 3         # reruns of an episode whose worker or node died (a raised error is never retried)
 LOOPBACK_ONLY = 'RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER'    # '0': Ray's single-machine mode, every address on loopback
+CONNECT_TIMEOUT = 10.0  # [s] wall: to reach a head at HOST:PORT (Ray itself retries for minutes)
 INSTALL_HINT = ("pip install \"$(grep -m1 '^ray==' requirements.txt)\" into the workspace's venv "
                 '(`make setup` installs every pin)')
 
@@ -32,6 +34,18 @@ def _import_ray(address: str) -> ModuleType:
         return importlib.import_module('ray')
     except ImportError as exc:
         raise ExperimentError(f'--cluster needs Ray, which is not installed ({exc}): {INSTALL_HINT}') from exc
+
+
+def _check_reachable(address: str) -> None:
+    """Refuse a HOST:PORT where nothing answers, at once; other addresses (`auto`, `ray://...`) are Ray's to judge."""
+    host, colon, port = address.rpartition(':')
+    if not colon or not port.isdigit() or '://' in address:
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise ExperimentError(f'--cluster {address}: no Ray head answers there ({exc}); start one with '
+                              '`ray start --head` (docs/cluster.md)') from exc
 
 
 def _on_node(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, str]:
@@ -90,6 +104,7 @@ class RayExecutor(Executor):
 @contextmanager
 def ray_executor(address: str, *, cpus: int) -> Iterator[RayExecutor]:
     """Connect to the Ray cluster at `address` (`local`: start one here with `cpus` CPUs) for the run."""
+    _check_reachable(address)
     ray = _import_ray(address)
     settings: dict[str, Any] = {'address': address, 'logging_level': 'WARNING', 'log_to_driver': False}
     if address == LOCAL:
