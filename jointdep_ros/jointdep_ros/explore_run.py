@@ -342,8 +342,10 @@ class Exploration:
         monitor = self._monitor
         if monitor is None:
             return
+        on_console = ('oracle_node: ',) if self.settings.oracle == 'human' else ()     # said there already
         for line in monitor.node_errors[self._errors_printed:]:
-            self.out.write(f'error      {line}\n')
+            if not line.startswith(on_console):
+                self.out.write(f'error      {line}\n')
         if len(monitor.node_errors) > self._errors_printed:
             self._errors_printed = len(monitor.node_errors)
             self.out.flush()
