@@ -44,10 +44,10 @@ class _Counts(Protocol):
 
 
 def _log_rejections(name: str, node: Node) -> None:
-    """Write, at exit, how many inputs of each kind the node refused (`node.rejections`, where it counts them)."""
+    """Write, at exit, how many inputs of each kind the node refused (`node.rejections`), if it refused any."""
     counts = getattr(node, 'rejections', None)
-    if isinstance(counts, _Counts):
-        rclpy.logging.get_logger(name).info(f'rejected inputs at exit: {counts.summary() if counts.total else "none"}')
+    if isinstance(counts, _Counts) and counts.total:
+        rclpy.logging.get_logger(name).info(f'rejected inputs at exit: {counts.summary()}')
 
 
 class StopNode(Exception):
