@@ -15,8 +15,10 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
 - a step chooses with the strategy on the belief the driver hands over (`Decide`), with a generator
   seeded by (seed, step), so a restarted explorer continues the same random stream;
 - a one-joint motion is evidence about its joint where it started: BLOCKED by a lock, the joint was
-  locked there; REACHED, it was free (recorded only when the step queries another joint, since the
-  query would tell the same again); rejected, cancelled and timed-out motions add nothing and are reported;
+  locked there; REACHED, it was free (recorded for the strategies of COUNTS_REACHED_MOTIONS, and only
+  when the step queries another joint, since the query would tell the same again; the paper's
+  protocol counts queries and blocked motions only); rejected, cancelled and timed-out motions add
+  nothing and are reported;
 - the queried joint's answer is an observation at the configuration the oracle reports.
 """
 
@@ -34,7 +36,8 @@ from jointdep_core.changepoint.stream import tracked
 from jointdep_core.errors import JointdepError
 from jointdep_core.observations import (Observation, failed_motion_observation, reached_motion_observation,
                                         sweep_observation)
-from jointdep_core.strategies import DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action, choose_action
+from jointdep_core.strategies import (COUNTS_REACHED_MOTIONS, DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action,
+                                     choose_action)
 from jointdep_core.world_types import World
 
 __all__ = ['Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn', 'MotionOutcome',
@@ -264,7 +267,7 @@ class Explorer:
                 if outcome is MotionOutcome.BLOCKED:
                     failed = action.moved[0]
                     evidence.append(self._stamped(failed_motion_observation(step, failed, start)))
-                elif action.moved[0] != action.query_joint:
+                elif action.moved[0] != action.query_joint and s.strategy in COUNTS_REACHED_MOTIONS:
                     evidence.append(self._stamped(reached_motion_observation(step, action.moved[0], start)))
         answer = yield Query(action.query_joint, step)
         locked: bool | None = None

@@ -12,12 +12,16 @@ from jointdep_core.belief import Belief, entropy_rows
 from jointdep_core.candidates import candidate_configurations
 from jointdep_core.errors import JointdepError
 
-__all__ = ['DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError', 'choose_action',
+__all__ = ['COUNTS_REACHED_MOTIONS', 'DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError',
+           'choose_action',
            'answered', 'expect_motion_failures', 'motion_failure_probability', 'objective_from_locked',
            'score_candidates']
 
 # maxce is the paper's one-step MaxCE; maxce-plan plans short sequences of motions (planner.py)
 STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-plan')
+# Strategies whose steps also count a motion that ran as evidence (its joint was free where it started); the
+# others keep the paper's protocol, in which only queries and motions stopped by a lock are observations.
+COUNTS_REACHED_MOTIONS = frozenset({'maxce-plan'})
 OBJECTIVES = ('kl', 'cross_entropy')
 DEFAULT_CANDIDATES = 4000
 _TIE = 1e-12
