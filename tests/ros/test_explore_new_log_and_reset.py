@@ -108,9 +108,9 @@ def test_two_runs_in_one_run_folder_each_explore_anew_and_say_the_real_time_fact
 
 
 def test_jointdep_reset_starts_a_running_graph_in_its_namespace_over(processes: ProcessGroup, tmp_path: Path) -> None:
-    """30 actions at 5 x real time last long after the reset; the run is stopped once it went on after it."""
+    """500 actions cannot end before the reset; the run is stopped once it went on after it."""
     log = tmp_path / 'obs.jsonl'
-    proc = _explore(processes, 'explore', '--actions', '30', '--rate', '5', '--namespace', 'resetting',
+    proc = _explore(processes, 'explore', '--actions', '500', '--rate', '5', '--namespace', 'resetting',
                     '--log', str(log), '--run-dir', str(tmp_path / 'run'))
     assert wait_until(lambda: log.exists() and len(read_observation_log(log).observations) >= 4, 300.0), \
         processes.output(proc)
