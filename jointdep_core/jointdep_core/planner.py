@@ -230,7 +230,7 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
     best: tuple[float, _Node] | None = None
     for depth in range(2, horizon + 1):
         children: list[_Node] = []
-        bases: list[NDArray[np.float64]] = []
+        parents: list[_Node] = []          # parent of each child (a parent's children are consecutive)
         for node in sorted(frontier, key=lambda n: -n.probability):
             enabled = np.flatnonzero((node.locked < LOCKED) & (node.before >= LOCKED))
             for joint in enabled.tolist():
@@ -241,18 +241,22 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
                     value = node.value + node.probability * float(node.scores[joint])
                     children.append(_Node(config, (*node.moves, (int(joint), target)), probability, value,
                                           node.locked, node.locked, node.scores))
-                    bases.append(node.config)
+                    parents.append(node)
             if len(children) >= MAX_NODES:
                 break
         if not children:
             break
-        children, bases = children[:MAX_NODES], bases[:MAX_NODES]
+        children, parents = children[:MAX_NODES], parents[:MAX_NODES]
         stacked = np.array([child.config for child in children])
         raw = score_candidates(belief, stacked, objective=objective, p_wrong=p_wrong)
         locked = _locked(belief, stacked)
+        foreseen = np.empty_like(raw)
+        starts = [index for index in range(len(children)) if index == 0 or parents[index] is not parents[index - 1]]
+        for start, stop in zip(starts, [*starts[1:], len(children)]):   # once per parent: its children share a base
+            foreseen[start:stop] = _foreseen(belief, stacked[start:stop], raw[start:stop], objective=objective,
+                                             p_wrong=p_wrong, base=parents[start].config)
         for index, child in enumerate(children):
-            child_scores = _foreseen(belief, stacked[index:index + 1], raw[index:index + 1], objective=objective,
-                                     p_wrong=p_wrong, base=bases[index])[0]
+            child_scores = foreseen[index]
             last = child.moves[-1][0]
             child.value += child.probability * float(np.delete(child_scores, last).max())
             child.locked = locked[index]

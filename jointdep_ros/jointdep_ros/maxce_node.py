@@ -500,7 +500,7 @@ class MaxceNode(Node):
         return _PENDING
 
     def _moved(self, command: Move, outcome: MotionOutcome, message: str) -> MoveResult:
-        if not outcome.is_evidence and outcome is not MotionOutcome.REACHED:
+        if not outcome.is_evidence:
             self.get_logger().warning(f'motion of {", ".join(command.targets)}: {outcome.name.lower()} '
                                       f'({message}); no observation is made of it')
         return MoveResult(outcome, self._configuration(), message)
