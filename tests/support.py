@@ -1,8 +1,16 @@
-"""Helpers for tests that start processes: a process group that always stops, and polling."""
+"""Helpers for tests that start processes: a process group that always stops, and polling.
+
+Every test's graph lives in a ROS domain and a namespace of its own (`claim_domain`, `graph_namespace`):
+the domain keeps tests apart from each other, the namespace keeps them apart from a graph someone
+started by hand on the same domain id (it has the default names, /jointdep/...).
+"""
 
 from __future__ import annotations
 
+import functools
+import secrets
 import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -12,15 +20,63 @@ from jointdep_node import processes
 from jointdep_node.context import PrivateNode
 from jointdep_node.domains import claim_domain as claim_domain_of
 from jointdep_node.handshake import RESEND_PERIOD, Handshake
+from jointdep_ros.explore_run import graph_remaps
+
+NODE_SCRIPTS = Path(__file__).resolve().parent / 'ros'     # the tests' own node scripts (interface_peer.py, ...)
+NODE_PACKAGES = ('jointdep_ros', 'jointdep_sim')
+NODE_VERBS = (('run',), ('oracle', 'serve'))              # `jointdep` verbs whose trailing arguments reach a node
+
+
+def graph_namespace() -> str:
+    """A namespace no other graph uses (`/t` and 12 random hex digits), for one test's nodes and probes."""
+    return '/t' + secrets.token_hex(6)
+
+
+def namespace_arguments(namespace: str) -> list[str]:
+    """The ROS arguments that move a node into `namespace`, its /clock included (as `jointdep explore` does)."""
+    return processes.ros_arguments({}, graph_remaps(namespace)) if namespace else []
+
+
+@functools.cache
+def _node_executables() -> frozenset[str]:
+    return frozenset(str(processes.find_executable(package, name))
+                     for package in NODE_PACKAGES for name in processes.executables(package))
+
+
+def starts_a_node(args: Sequence[str]) -> bool:
+    """Whether `args` run a ROS node that reads ROS arguments: a package's executable, `jointdep run` or
+    `jointdep oracle serve`, or one of the tests' node scripts. `jointdep` verbs that make nodes of their
+    own (explore, belief, reset, oracle query) take the namespace from ROS_NAMESPACE instead."""
+    if not args:
+        return False
+    if args[0] == 'jointdep':
+        return any(tuple(args[1:1 + len(verb)]) == verb for verb in NODE_VERBS)
+    if args[0] == sys.executable and len(args) > 1:
+        return Path(args[1]).resolve().parent == NODE_SCRIPTS
+    return args[0] in _node_executables()
+
+
+def in_namespace(args: Sequence[str], namespace: str) -> list[str]:
+    """`args` with the node they start moved into `namespace`, if they start one (`starts_a_node`).
+
+    The arguments go last: rcl takes the first `__ns` rule, so a test that names a namespace of its own
+    (e.g. `f'{namespace}/cabinet1'`) keeps it.
+    """
+    return [*args, *namespace_arguments(namespace)] if namespace and starts_a_node(args) else list(args)
 
 
 class ProcessGroup(processes.ProcessGroup):
-    """The project's process group with the tests' shorthand: `start` returns the Popen, logs by process."""
+    """The project's process group with the tests' shorthand: `start` returns the Popen, logs by process.
+
+    Every node it starts runs in the test's namespace (`in_namespace`, from ROS_NAMESPACE of its env).
+    """
 
     def start(self, args: Sequence[str], *, name: str | None = None, stdin: Any = None,  # type: ignore[override]
               env: dict[str, str] | None = None, terminal: bool = False) -> subprocess.Popen[bytes]:
         """Start `args` (stdout and stderr to `<name>.log`) in its own session, tied to this process."""
-        return super().start(args, name=name, stdin=stdin, env=env, terminal=terminal).process
+        namespace = (env if env is not None else self.env).get('ROS_NAMESPACE', '')
+        return super().start(in_namespace(args, namespace), name=name, stdin=stdin, env=env,
+                             terminal=terminal).process
 
     def _child(self, proc: subprocess.Popen[bytes]) -> processes.Child:
         for child in self.children:
@@ -85,7 +141,15 @@ def first_answer(send: Any, wait: Callable[[Callable[[], bool], float], bool], t
 
 
 class RosProbe(PrivateNode):
-    """A node in the test process on the test's domain, with a private context and executor."""
+    """A node in the test process on the test's domain and in its namespace, with a private context and executor.
+
+    Names a test gives it relative (`jointdep/oracle/query`) resolve in the test's namespace, where the
+    test's nodes are; its /clock is the namespace's, as theirs is.
+    """
+
+    def __init__(self, name: str, namespace: str = '', **node_options: Any) -> None:
+        super().__init__(name, args=namespace_arguments(namespace), **node_options)
+        self.namespace = namespace
 
     def first_answer(self, send: Any, timeout: float, what: str = 'answer') -> tuple[Any, list[Any]]:
         """`first_answer` with this probe's executor handling the callbacks."""

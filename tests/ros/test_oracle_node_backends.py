@@ -20,7 +20,7 @@ from waits import publish_until, wait_for_log
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 
-SERVICE = '/jointdep/oracle/query'
+SERVICE = 'jointdep/oracle/query'
 CONFIGURATION = JointState(name=['drawer', 'key'], position=[0.1, 1.5])
 
 
@@ -43,7 +43,7 @@ def _say(proc, text: str) -> None:
 def _human_with_configuration(processes, ros_probe, *params: str, state: JointState = CONFIGURATION):
     """A human oracle that has reported the configuration `state`, and a client of it."""
     proc = _start_human(processes, *params)
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
@@ -89,7 +89,7 @@ def test_human_oracle_without_a_configuration_says_so_instead_of_asking(processe
     assert not answer.success and answer.message.startswith('no joint states yet')
     assert "is joint 'drawer' locked?" not in processes.output(proc)
     # the observable state to retry on: once the oracle has a configuration, it asks
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
     publish_until(ros_probe, lambda: states.publish(CONFIGURATION),
                   lambda: 'joint states received: drawer, key' in processes.output(proc))
     future = _query(client, 'drawer')
@@ -174,7 +174,7 @@ def _truth(calls: list[str]):
 
 def test_sim_oracle_forwards_to_the_simulator_service(processes, ros_probe) -> None:
     calls: list[str] = []
-    ros_probe.node.create_service(QueryLockingState, '/fake_pr2/locking_state', _truth(calls))
+    ros_probe.node.create_service(QueryLockingState, 'fake_pr2/locking_state', _truth(calls))
     proc = processes.start([ORACLE], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
@@ -202,7 +202,7 @@ def test_sim_oracle_answers_twenty_concurrent_queries(processes, ros_probe) -> N
         response.names, response.positions = ['drawer', 'key'], [0.0, 0.2]
         return response
 
-    ros_probe.node.create_service(QueryLockingState, '/fake_pr2/locking_state', truth, qos_profile=service_qos(),
+    ros_probe.node.create_service(QueryLockingState, 'fake_pr2/locking_state', truth, qos_profile=service_qos(),
                                   callback_group=ReentrantCallbackGroup())
     proc = processes.start([ORACLE, '--ros-args', '-p', 'timeout:=60.0'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE, qos_profile=service_qos())
@@ -220,7 +220,7 @@ def test_sim_oracle_answers_twenty_concurrent_queries(processes, ros_probe) -> N
 
 def test_sim_oracle_refuses_empty_malformed_and_unknown_joints_without_asking(processes, ros_probe) -> None:
     calls: list[str] = []
-    ros_probe.node.create_service(QueryLockingState, '/fake_pr2/locking_state', _truth(calls))
+    ros_probe.node.create_service(QueryLockingState, 'fake_pr2/locking_state', _truth(calls))
     proc = processes.start([ORACLE, '--ros-args', '-p', 'world:=pr2_cabinet'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
@@ -246,36 +246,37 @@ def test_sim_oracle_without_simulator_fails_after_its_timeout(processes, ros_pro
     assert answer.message == '/nobody/here not available after 0.5 s'
 
 
-def test_sim_oracle_whose_simulator_never_answers_fails_after_its_timeout(processes, ros_probe) -> None:
+def test_sim_oracle_whose_simulator_never_answers_fails_after_its_timeout(processes, ros_probe, ros_namespace) -> None:
     never = Future()
 
     async def silent(request, response):
         await never
         return response
 
-    ros_probe.node.create_service(QueryLockingState, '/fake_pr2/locking_state', silent,
+    ros_probe.node.create_service(QueryLockingState, 'fake_pr2/locking_state', silent,
                                   callback_group=ReentrantCallbackGroup())
     proc = processes.start([ORACLE, '--ros-args', '-p', 'timeout:=1.0'], name='oracle_sim')
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
     answers = [ros_probe.wait_future(f, 30.0) for f in [_query(client, 'drawer'), _query(client, 'key')]]
-    assert [a.message for a in answers] == ['/fake_pr2/locking_state did not answer within 1 s'] * 2
+    assert [a.message for a in answers] == [f'{ros_namespace}/fake_pr2/locking_state did not answer within 1 s'] * 2
     never.set_result(True)
 
 
-def test_oracle_names_are_relative_so_a_namespace_moves_it(processes, ros_probe) -> None:
+def test_oracle_names_are_relative_so_a_namespace_moves_it(processes, ros_probe, ros_namespace) -> None:
     calls: list[str] = []
-    ros_probe.node.create_service(QueryLockingState, '/cabinet1/fake_pr2/locking_state', _truth(calls))
-    proc = processes.start([ORACLE, '--ros-args', '-r', '__ns:=/cabinet1'], name='oracle_ns')
-    client = ros_probe.node.create_client(QueryLockingState, '/cabinet1/jointdep/oracle/query')
+    cabinet = f'{ros_namespace}/cabinet1'
+    ros_probe.node.create_service(QueryLockingState, 'cabinet1/fake_pr2/locking_state', _truth(calls))
+    proc = processes.start([ORACLE, '--ros-args', '-r', f'__ns:={cabinet}'], name='oracle_ns')
+    client = ros_probe.node.create_client(QueryLockingState, 'cabinet1/jointdep/oracle/query')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
     assert ros_probe.wait_future(_query(client, 'drawer'), 15.0).locked
     assert calls == ['drawer']
-    assert 'serving /cabinet1/jointdep/oracle/query' in processes.output(proc)
-    assert 'forwarding to /cabinet1/fake_pr2/locking_state' in processes.output(proc)
-    query = processes.start(['jointdep', 'oracle', 'query', 'key', '--namespace', '/cabinet1'], name='query_ns')
+    assert f'serving {cabinet}/jointdep/oracle/query' in processes.output(proc)
+    assert f'forwarding to {cabinet}/fake_pr2/locking_state' in processes.output(proc)
+    query = processes.start(['jointdep', 'oracle', 'query', 'key', '--namespace', cabinet], name='query_ns')
     assert ros_probe.spin_until(lambda: query.poll() is not None, 30.0)
     assert query.returncode == 0 and processes.output(query).strip().splitlines()[-1] == 'key: unlocked'
 
@@ -296,7 +297,7 @@ def test_oracle_refuses_an_unknown_world(processes) -> None:
 
 def test_jointdep_oracle_query_prints_the_answer_or_the_failure(processes, ros_probe) -> None:
     ros_probe.node.create_service(
-        QueryLockingState, '/fake_pr2/locking_state',
+        QueryLockingState, 'fake_pr2/locking_state',
         lambda req, res: QueryLockingState.Response(success=req.joint == 'drawer', locked=True,
                                                     message='' if req.joint == 'drawer' else 'unknown joint'))
     processes.start([ORACLE], name='oracle_sim')
@@ -311,13 +312,15 @@ def test_jointdep_oracle_query_prints_the_answer_or_the_failure(processes, ros_p
         assert processes.output(query).strip().splitlines()[-1] == text, stream
 
 
-def test_jointdep_oracle_serve_passes_its_options_and_the_ros_arguments_to_the_node(processes, ros_probe) -> None:
+def test_jointdep_oracle_serve_passes_its_options_and_the_ros_arguments_to_the_node(
+        processes, ros_probe, ros_namespace) -> None:
     proc = processes.start(['jointdep', 'oracle', 'serve', '--backend', 'probe', '--world', 'pr2_cabinet',
-                     '--ros-args', '-r', '__ns:=/served', '-p', 'timeout:=0.5'], name='oracle_serve')
-    client = ros_probe.node.create_client(GetParameters, '/served/oracle_node/get_parameters')
+                            '--ros-args', '-r', f'__ns:={ros_namespace}/served', '-p', 'timeout:=0.5'],
+                           name='oracle_serve')
+    client = ros_probe.node.create_client(GetParameters, 'served/oracle_node/get_parameters')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     names = ['backend', 'world', 'timeout']
     answer = ros_probe.call(client, GetParameters.Request(names=names), 30.0)
     assert [parameter_value_to_python(v) for v in answer.values] == ['probe', 'pr2_cabinet', 0.5]
-    query = ros_probe.node.create_client(QueryLockingState, '/served' + SERVICE)
+    query = ros_probe.node.create_client(QueryLockingState, 'served/' + SERVICE)
     assert query.wait_for_service(timeout_sec=30.0)

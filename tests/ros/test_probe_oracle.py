@@ -16,7 +16,7 @@ from waits import publish_until
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 FAKE_PR2 = str(Path(get_package_prefix('jointdep_sim')) / 'lib' / 'jointdep_sim' / 'fake_pr2')
-SERVICE = '/jointdep/oracle/query'
+SERVICE = 'jointdep/oracle/query'
 
 
 def _start(processes, state_file: Path, *oracle_params: str):
@@ -38,9 +38,9 @@ def test_probe_oracle_agrees_with_the_truth_and_puts_the_furniture_back(processe
     state_file.write_text('{"drawer": 0.12, "key": 1.45}', encoding='utf-8')   # key in its window: drawer free
     _, oracle = _start(processes, state_file)
     states: list[JointState] = []
-    ros_probe.node.create_subscription(JointState, '/joint_states', states.append, 100)
+    ros_probe.node.create_subscription(JointState, 'joint_states', states.append, 100)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
-    truth = ros_probe.node.create_client(QueryLockingState, '/fake_pr2/locking_state')
+    truth = ros_probe.node.create_client(QueryLockingState, 'fake_pr2/locking_state')
     assert client.wait_for_service(timeout_sec=30.0) and truth.wait_for_service(timeout_sec=30.0), \
         processes.output(oracle)
     ros_probe.responses_reach(client, 30.0)
@@ -76,7 +76,7 @@ def test_probe_oracle_finds_the_drawer_locked_at_the_start(processes, ros_probe,
 def test_probe_oracle_without_a_motion_server_answers_failure_with_the_reason(processes, ros_probe) -> None:
     oracle = processes.start([ORACLE, '--ros-args', '-p', 'backend:=probe', '-p', 'world:=pr2_cabinet',
                               '-p', 'move_action:=/nobody/moves', '-p', 'timeout:=0.5'], name='oracle_probe')
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(oracle)
     ros_probe.responses_reach(client, 30.0)

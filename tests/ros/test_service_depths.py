@@ -19,7 +19,7 @@ def test_belief_node_answers_twenty_concurrent_resets(processes, ros_probe, tmp_
     log = tmp_path / 'obs.jsonl'
     proc = processes.start([BELIEF_NODE, '--ros-args', '-p', f'log:={log}', '-p', 'use_changepoints:=false'],
                            name='belief_node')
-    client = ros_probe.node.create_client(Trigger, '/jointdep/reset', qos_profile=service_qos())
+    client = ros_probe.node.create_client(Trigger, 'jointdep/reset', qos_profile=service_qos())
     assert client.wait_for_service(timeout_sec=TIMEOUT), processes.output(proc)
     first = ros_probe.call(client, Trigger.Request(), TIMEOUT)      # answers reach this client from here on
     assert first.success, first.message
@@ -35,7 +35,7 @@ def test_the_sim_oracle_answers_two_hundred_concurrent_queries_with_the_truth(pr
     sim = processes.start([FAKE_PR2, '--ros-args', '-p', 'world:=pr2_cabinet', '-p', 'rate:=4.0'], name='fake_pr2')
     oracle = processes.start([ORACLE, '--ros-args', '-p', 'world:=pr2_cabinet', '-p', 'timeout:=60.0'],
                              name='oracle_node')
-    client = ros_probe.node.create_client(QueryLockingState, '/jointdep/oracle/query', qos_profile=service_qos())
+    client = ros_probe.node.create_client(QueryLockingState, 'jointdep/oracle/query', qos_profile=service_qos())
     assert client.wait_for_service(timeout_sec=TIMEOUT), processes.output(sim) + processes.output(oracle)
     ros_probe.responses_reach(client, TIMEOUT)
     first = ros_probe.call(client, QueryLockingState.Request(joint='drawer'), TIMEOUT)
