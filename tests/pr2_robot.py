@@ -40,10 +40,10 @@ class Robot:
 
     def __init__(self, probe: Any) -> None:
         deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-        self.description = probe.node.create_publisher(String, '/robot_description', description_qos())
-        self.states = probe.node.create_publisher(JointState, '/joint_states', deep)
-        self.wrenches = probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
-        self.felt = probe.node.create_publisher(JointState, '/furniture/joint_states', deep)
+        self.description = probe.node.create_publisher(String, 'robot_description', description_qos())
+        self.states = probe.node.create_publisher(JointState, 'joint_states', deep)
+        self.wrenches = probe.node.create_publisher(WrenchStamped, 'ft/r_gripper_motor', deep)
+        self.felt = probe.node.create_publisher(JointState, 'furniture/joint_states', deep)
         self.positions = good_robot()
         self.t = 100.0
         self.stamps: list[float] = []       # of every good robot state published

@@ -34,9 +34,9 @@ def test_a_goal_is_planned_from_the_robot_state_at_rest_not_from_a_stale_felt_st
     log = LogWatch(processes, proc, ros_probe)
     robot = Robot(ros_probe)
     trajectories: list[JointTrajectory] = []
-    subscription = ros_probe.node.create_subscription(JointTrajectory, '/r_arm_controller/joint_trajectory',
+    subscription = ros_probe.node.create_subscription(JointTrajectory, 'r_arm_controller/joint_trajectory',
                                                       trajectories.append, 10)
-    client = ActionClient(ros_probe.node, MoveJoints, '/arm_mover/move_joints')
+    client = ActionClient(ros_probe.node, MoveJoints, 'arm_mover/move_joints')
     robot.description.publish(String(data=URDF))
     stale = [99.0]                          # felt states of robot states long gone: the key at 0.3 rad
 

@@ -52,8 +52,8 @@ class _Stream:
 
     def __init__(self, probe: Any) -> None:
         deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
-        self.states = probe.node.create_publisher(JointState, '/joint_states', deep)
-        self.wrenches = probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
+        self.states = probe.node.create_publisher(JointState, 'joint_states', deep)
+        self.wrenches = probe.node.create_publisher(WrenchStamped, 'ft/r_gripper_motor', deep)
         self.t = 100.0
         self.key = 0.6
         self.rng = np.random.default_rng(5)
@@ -87,7 +87,7 @@ def test_cpd_node_drops_every_bad_sample_and_learns_the_good_motions_also_after_
                            name='cpd_node')
     log = LogWatch(processes, proc, ros_probe)
     segments: dict[str, list[JointSegmentation]] = {}
-    ros_probe.node.create_subscription(JointSegmentation, '/jointdep/segments',
+    ros_probe.node.create_subscription(JointSegmentation, 'jointdep/segments',
                                        lambda m: segments.setdefault(m.joint, []).append(m), state_qos(64))
     stream = _Stream(ros_probe)
     assert ros_probe.spin_until(lambda: stream.states.get_subscription_count()
@@ -204,10 +204,10 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
                            name='belief_node')
     log = LogWatch(processes, proc, ros_probe)
     beliefs: list[DependencyBelief] = []
-    ros_probe.node.create_subscription(DependencyBelief, '/jointdep/belief', beliefs.append, state_qos())
-    observations = ros_probe.node.create_publisher(LockingObservation, '/jointdep/observations', observation_qos())
-    segments = ros_probe.node.create_publisher(JointSegmentation, '/jointdep/segments', state_qos(64))
-    state = ros_probe.node.create_client(GetBeliefState, '/jointdep/belief_state')
+    ros_probe.node.create_subscription(DependencyBelief, 'jointdep/belief', beliefs.append, state_qos())
+    observations = ros_probe.node.create_publisher(LockingObservation, 'jointdep/observations', observation_qos())
+    segments = ros_probe.node.create_publisher(JointSegmentation, 'jointdep/segments', state_qos(64))
+    state = ros_probe.node.create_client(GetBeliefState, 'jointdep/belief_state')
     assert state.wait_for_service(timeout_sec=TIMEOUT), log.text()
     assert ros_probe.spin_until(lambda: beliefs and observations.get_subscription_count()
                                 and segments.get_subscription_count(), TIMEOUT), log.text()
@@ -237,7 +237,7 @@ def test_belief_node_rejects_bad_observations_and_segmentations_without_touching
     assert held.revision == start.revision + 2 and len(held.observations) == 1
     assert [s.joint for s in held.segmentations] == ['key']
     assert read_observation_log(path).observations == (good,)
-    reset = ros_probe.node.create_client(Trigger, '/jointdep/reset')
+    reset = ros_probe.node.create_client(Trigger, 'jointdep/reset')
     assert reset.wait_for_service(timeout_sec=TIMEOUT)
     assert ros_probe.wait_future(reset.call_async(Trigger.Request()), TIMEOUT).success
     assert proc.poll() is None
@@ -247,8 +247,8 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
     proc = processes.start([MAXCE, '--ros-args', '-p', 'server_wait:=600.0', '-p', 'warn_period:=0.001'],
                            name='maxce_node')
     log = LogWatch(processes, proc, ros_probe)
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', 10)
-    beliefs = ros_probe.node.create_publisher(DependencyBelief, '/jointdep/belief', state_qos())
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
+    beliefs = ros_probe.node.create_publisher(DependencyBelief, 'jointdep/belief', state_qos())
     assert ros_probe.spin_until(lambda: states.get_subscription_count() and beliefs.get_subscription_count(),
                                 TIMEOUT), log.text()
     for label, msg, text in BAD_JOINT_STATES:
@@ -299,9 +299,9 @@ def test_oracle_and_fake_pr2_refuse_bad_requests_and_goals_and_answer_twenty_at_
     sim = processes.start([FAKE_PR2, '--ros-args', '-p', 'world:=pr2_cabinet', '-p', 'rate:=4.0'], name='fake_pr2')
     oracle = processes.start([ORACLE, '--ros-args', '-p', 'world:=pr2_cabinet', '-p', 'timeout:=30.0'],
                              name='oracle_node')
-    truth = ros_probe.node.create_client(QueryLockingState, '/fake_pr2/locking_state')
-    client = ros_probe.node.create_client(QueryLockingState, '/jointdep/oracle/query', qos_profile=service_qos())
-    mover = ActionClient(ros_probe.node, MoveJoints, '/fake_pr2/move_joints')
+    truth = ros_probe.node.create_client(QueryLockingState, 'fake_pr2/locking_state')
+    client = ros_probe.node.create_client(QueryLockingState, 'jointdep/oracle/query', qos_profile=service_qos())
+    mover = ActionClient(ros_probe.node, MoveJoints, 'fake_pr2/move_joints')
     assert truth.wait_for_service(timeout_sec=TIMEOUT) and client.wait_for_service(timeout_sec=TIMEOUT), \
         processes.output(sim) + processes.output(oracle)
     ros_probe.responses_reach(client, TIMEOUT)

@@ -61,7 +61,7 @@ def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after
     log = LogWatch(processes, proc, ros_probe)
     robot = Robot(ros_probe)
     felt: list[JointState] = []
-    ros_probe.node.create_subscription(JointState, '/furniture/joint_states', felt.append,
+    ros_probe.node.create_subscription(JointState, 'furniture/joint_states', felt.append,
                                        sensor_qos(JOINT_STATE_DEPTH))
     robot.description.publish(String(data=URDF))
     log.wait(r'robot description: ')

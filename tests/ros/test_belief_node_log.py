@@ -38,8 +38,8 @@ class _Peer:
         self.log = log
         self.beliefs: list[DependencyBelief] = []
         self.lines_when_published: list[tuple[int, int]] = []
-        self.pub = ros_probe.node.create_publisher(LockingObservation, '/jointdep/observations', observation_qos())
-        ros_probe.node.create_subscription(DependencyBelief, '/jointdep/belief', self._on_belief, state_qos())
+        self.pub = ros_probe.node.create_publisher(LockingObservation, 'jointdep/observations', observation_qos())
+        ros_probe.node.create_subscription(DependencyBelief, 'jointdep/belief', self._on_belief, state_qos())
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         lines = len(self.log.read_text().splitlines()) if self.log.exists() else 0
@@ -136,7 +136,7 @@ def test_reset_starts_a_new_log(processes, ros_probe, tmp_path) -> None:
     _start(processes, log)
     peer = _Peer(ros_probe, log)
     peer.send(observation_to_msg(OBSERVATIONS[0]), 1)
-    client = ros_probe.node.create_client(Trigger, '/jointdep/reset')
+    client = ros_probe.node.create_client(Trigger, 'jointdep/reset')
     assert client.wait_for_service(timeout_sec=10.0)
     peer.beliefs.clear()
     answer = ros_probe.wait_future(client.call_async(Trigger.Request()), 10.0)
@@ -164,10 +164,10 @@ def test_jointdep_belief_prints_the_published_belief_as_a_table(processes, ros_p
     assert float(drawer[2]) == pytest.approx(expected.posterior('drawer')['key'], abs=5e-4)
 
 
-def test_jointdep_belief_without_a_belief_node_says_so(ros_env) -> None:
+def test_jointdep_belief_without_a_belief_node_says_so(ros_namespace) -> None:
     done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
-    assert 'nothing on /jointdep/belief within 1 s' in done.stderr
+    assert f'nothing on {ros_namespace}/jointdep/belief within 1 s' in done.stderr
 
 
 def test_belief_node_writes_its_rejections_per_kind_at_exit(processes, ros_probe, tmp_path) -> None:

@@ -45,7 +45,7 @@ def _stream(rng: np.random.Generator):
 def _segments(ros_probe) -> dict[str, list[Segmentation]]:
     seen: dict[str, list[Segmentation]] = {}
     ros_probe.node.create_subscription(
-        JointSegmentation, '/jointdep/segments',
+        JointSegmentation, 'jointdep/segments',
         lambda m: seen.setdefault(m.joint, []).append(segmentation_from_msg(m)), state_qos(64))
     return seen
 
@@ -56,8 +56,8 @@ def _sum_mode_node(processes, ros_probe) -> tuple[Any, dict[str, list[Segmentati
                             '-p', 'catch_up_time:=20.0'], name='cpd_node')
     seen = _segments(ros_probe)
     deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
-    wrenches = ros_probe.node.create_publisher(WrenchStamped, '/ft/r_gripper_motor', deep)
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', deep)
+    wrenches = ros_probe.node.create_publisher(WrenchStamped, 'ft/r_gripper_motor', deep)
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', deep)
     assert ros_probe.spin_until(lambda: wrenches.get_subscription_count() and states.get_subscription_count(),
                                 30.0), processes.output(proc)
     return proc, seen, wrenches, states
@@ -171,9 +171,9 @@ def test_a_joint_moved_while_the_stream_was_broken_is_counted_as_a_lost_motion(p
     motion in them was never heard; its count must still go up, or a planner waiting for it waits for ever."""
     proc = processes.start([CPD, '--ros-args', '-p', 'force_mode:=effort'], name='cpd_node')
     counts: dict[str, list[int]] = {}
-    ros_probe.node.create_subscription(JointSegmentation, '/jointdep/segments',
+    ros_probe.node.create_subscription(JointSegmentation, 'jointdep/segments',
                                        lambda m: counts.setdefault(m.joint, []).append(int(m.motions)), state_qos(64))
-    states = ros_probe.node.create_publisher(JointState, '/joint_states', QoSProfile(depth=1000))
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', QoSProfile(depth=1000))
     assert ros_probe.spin_until(lambda: states.get_subscription_count() > 0, 30.0), processes.output(proc)
 
     def publish(t: float, key: float) -> None:
