@@ -19,6 +19,7 @@ from jointdep_node.context import PrivateNode
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
+from jointdep_ros.crowding import Crowding, crowded_message, owned_names
 from jointdep_ros.errors import ExploreError
 from jointdep_ros.robots import Robot, robot_nodes, wiring
 from jointdep_sim.ticks import QUIET_IDLE_RATE
@@ -93,13 +94,14 @@ class ExploreMonitor(PrivateNode):
     """A node in this process that records actions, observations and beliefs (all latched or deep).
 
     With an `exploration` id it keeps only that exploration's observations and beliefs, as belief_node
-    does, and counts the others in `foreign` (another graph on the same topics).
+    does, and counts the others in `foreign`, per topic in `foreign_topics` (another graph on the same topics).
     """
 
     def __init__(self, namespace: str, exploration: str = '') -> None:
         super().__init__('jointdep_explore_monitor', namespace=namespace)
         self.exploration = exploration
         self.foreign = 0
+        self.foreign_topics: dict[str, int] = {}
         self.actions: dict[int, ExplorationAction] = {}
         self.observations: list[LockingObservation] = []
         self.beliefs: dict[int, DependencyBelief] = {}
@@ -134,7 +136,7 @@ class ExploreMonitor(PrivateNode):
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         """Keep the first belief after each observation count (the one the next step saw) and the latest."""
-        if self._foreign(msg.exploration):
+        if self._foreign(msg.exploration, 'jointdep/belief'):
             return
         if self.first_epoch is None:
             self.first_epoch = msg.epoch
@@ -146,7 +148,7 @@ class ExploreMonitor(PrivateNode):
 
     def _on_observation(self, msg: LockingObservation) -> None:
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
-        if self._foreign(msg.exploration):
+        if self._foreign(msg.exploration, 'jointdep/observations'):
             return
         key = _key(msg)
         if key not in self._keys:
@@ -161,10 +163,11 @@ class ExploreMonitor(PrivateNode):
                 and node != self.node.get_name()):
             self.node_errors.append(f'{node}: {msg.msg}')
 
-    def _foreign(self, exploration: str) -> bool:
-        """True (and counted) for a message of another exploration than the monitored one."""
+    def _foreign(self, exploration: str, topic: str) -> bool:
+        """True (and counted, per `topic`) for a message of another exploration than the monitored one."""
         if self.exploration and exploration != self.exploration:
             self.foreign += 1
+            self.foreign_topics[topic] = self.foreign_topics.get(topic, 0) + 1
             return True
         return False
 
@@ -195,9 +198,9 @@ class Exploration:
         self.truth = world.truth_labels()
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: ExploreMonitor | None = None
+        self._crowding: Crowding | None = None
         self._printed = 0
         self._errors_printed = 0
-        self._foreign_warned = False
         self.restarts: list[dict[str, Any]] = []
         self._started = time.monotonic()
 
@@ -246,6 +249,8 @@ class Exploration:
         if journal.exists() and not (self.settings.log.exists() and self.settings.log.stat().st_size > 0):
             journal.unlink()            # the profile of an exploration whose log is gone: not this one's
         self._monitor = ExploreMonitor(self.settings.namespace, self.settings.exploration)
+        self._crowding = Crowding(self._monitor.node, owned_names(self.settings.robot,
+                                                                  use_changepoints=self.settings.use_changepoints))
         self._started = time.monotonic()
         try:
             maxce = self._start_graph()
@@ -254,7 +259,7 @@ class Exploration:
                 self._monitor.spin(0.1)
                 self._catch_up()
                 self._print_progress()
-                self._warn_foreign()
+                self._check_alone()
                 self._print_node_errors()
                 maxce = self._check_children(maxce)
                 if maxce.process.poll() is not None:
@@ -265,6 +270,7 @@ class Exploration:
             if maxce.process.returncode != 0:
                 raise ExploreError(f'maxce_node failed (exit status {maxce.process.returncode}):\n{maxce.tail()}')
             self._await_final_belief()
+            self._check_alone()
             self._print_progress()
             return self.record()
         finally:
@@ -325,17 +331,19 @@ class Exploration:
                        f'monitor: taken from {self.settings.log}\n')
         self.out.flush()
 
-    def _warn_foreign(self) -> None:
-        """Say once that messages of another exploration arrive (a second graph on these topics): they are ignored."""
+    def _check_alone(self) -> None:
+        """Stop the run (ExploreError) when another graph is on this one's names: a second owner of a topic or
+        action of this graph, or messages of another exploration (see jointdep_ros.crowding)."""
         monitor = self._monitor
-        if monitor is None or not monitor.foreign or self._foreign_warned:
+        if monitor is None:
             return
-        self._foreign_warned = True
-        topics = '/' + '/'.join(part for part in (self.settings.namespace.strip('/'), 'jointdep') if part)
-        self.out.write(f'warning    messages of another exploration than {self.settings.exploration!r} arrive on '
-                       f'{topics} (another graph on this domain?): ignored, counted in the record as '
-                       f'foreign_messages\n')
-        self.out.flush()
+        problems = self._crowding.problems() if self._crowding is not None else []
+        problems += [f'{count} message{"s" if count != 1 else ""} of another exploration than '
+                     f'{self.settings.exploration!r} on {monitor.node.resolve_topic_name(topic)}'
+                     for topic, count in monitor.foreign_topics.items()]
+        if problems:
+            raise ExploreError(crowded_message(problems, domain=monitor.context.get_domain_id(),
+                                               namespace=self.settings.namespace))
 
     def _print_node_errors(self) -> None:
         """Show on the console each error a node of the graph logged (otherwise only in its own log)."""
@@ -362,6 +370,8 @@ class Exploration:
                 raise ExploreError(f'{child.name} stopped (exit status {status}) during the exploration{budget}:\n'
                                    f'{child.tail()}')
             self._take_from_log(self._logged())     # the log, not what the monitor happened to receive by now
+            if self._crowding is not None:
+                self._crowding.forget(child.name)
             observations = len(self._monitor.observations) if self._monitor is not None else 0
             restarted = self.graph.restart(child)
             self.restarts.append({'node': child.name, 'exit_status': status, 'observations': observations,
@@ -445,8 +455,9 @@ class Exploration:
              'positions': dict(zip(o.names, o.positions))} for o in monitor.observations]
         last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
         return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,
-                'truth': dict(self.truth), 'restarts': list(self.restarts),
+                'exploration': self.settings.exploration, 'truth': dict(self.truth), 'restarts': list(self.restarts),
                 'node_errors': [] if monitor is None else list(monitor.node_errors),
+                'foreign_messages': 0 if monitor is None else monitor.foreign,
                 'observations': observations,
                 'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
                                                     'correct': count_correct(belief_from_msg(last), self.truth)}}
@@ -500,19 +511,19 @@ class Exploration:
         return {
             'world': self.world.name, 'robot': str(self.settings.robot), 'strategy': self.settings.strategy,
             'use_changepoints': self.settings.use_changepoints, 'seed': self.settings.seed,
-            'truth': dict(truth),
+            'exploration': self.settings.exploration, 'truth': dict(truth),
             'initial': {'belief': initial, 'entropy_sum': initial_msg.entropy_sum, 'swept': swept,
                         'moved_by_sweep': [o.joint for o in monitor.observations if o.source == SWEEP and not o.locked],
                         'correct': count_correct(initial, truth)},
             'steps': steps,
             'restarts': list(self.restarts),
             'node_errors': list(monitor.node_errors),
+            'foreign_messages': monitor.foreign,
             'borders': {joint: {'lower': m.lower, 'upper': m.upper, 'bin_width': m.bin_width, 'motions': m.motions,
                                 'border_probability': [float(b) for b in m.border_probability]}
                         for joint, m in sorted(monitor.segments.items())},
             'final': {'belief': final, 'entropy_sum': last_msg.entropy_sum, 'correct': count_correct(final, truth),
                       'joints': len(truth), 'observations': len(monitor.observations), 'learned': learned,
-                      'foreign_messages': monitor.foreign,
                       'skipped_steps': sorted(set(range(1, self.settings.actions + 1)) - observed),
                       'latency_s': {'mean': sum(latencies) / len(latencies) if latencies else None,
                                     'max': max(latencies) if latencies else None},

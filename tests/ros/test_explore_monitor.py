@@ -11,6 +11,8 @@ import io
 import re
 from pathlib import Path
 
+import pytest
+
 from jointdep_core.belief import Belief
 from jointdep_core.observation_log import append_observations
 from jointdep_core.observations import Observation
@@ -20,6 +22,7 @@ from jointdep_node.processes import find_executable
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg
 from jointdep_ros.explore_run import Exploration, ExploreMonitor, ExploreSettings
+from jointdep_ros.errors import ExploreError
 from support import RosProbe
 
 NAMESPACE = 'monitored'
@@ -161,9 +164,8 @@ def test_the_monitor_ignores_and_counts_observations_and_beliefs_of_another_expl
         assert monitor.latest.exploration == 'e1' and monitor.latest.observations == 0
         assert list(monitor.beliefs) == [0]
         assert monitor.foreign == 2
-        exploration._warn_foreign()
-        exploration._warn_foreign()           # said once
-        warnings = [line for line in out.getvalue().splitlines() if line.startswith('warning')]
-        assert len(warnings) == 1 and "another exploration than 'e1' arrive on /shared/jointdep" in warnings[0]
+        with pytest.raises(ExploreError, match=r"another graph is on the names of this one .*1 message of another "
+                                               r"exploration than 'e1' on \S*/shared/jointdep/belief"):
+            exploration._check_alone()       # a run that took them stops, never ends as completed
     finally:
         monitor.close()

@@ -172,7 +172,6 @@ def main(args: argparse.Namespace) -> int:
         return 130 if interrupted else 1
     exploration.stop()
     record['final']['wall_time_s'] = time.monotonic() - started
-    record['exploration'] = settings.exploration
     record['status'] = 'completed'
     record['error'] = None
     print(exploration.structure_table(record))

@@ -1,0 +1,92 @@
+"""Whether a graph has its names to itself: the one rule `jointdep explore` stops on when it does not.
+
+Two graphs on one ROS domain and namespace share every name: each maxce_node's goals reach both
+MoveJoints servers, each cpd_node hears both simulators, and a run learns from motions it did not
+make. A graph is not alone when a name one of its nodes owns (a topic it publishes, an action it
+serves) has more endpoints than that one node, or when messages of another exploration arrive. An
+action server is counted by the publishers of its `_action/status` topic, which every server has.
+
+A node that died leaves its endpoints in the ROS graph until its DDS lease runs out; `forget` takes
+the endpoints of a node that is known to be dead (by their ids) out of every later count, so a
+respawned node is not taken for a second graph.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from rclpy.node import Node
+
+from jointdep_ros.robots import ARM_ACTION, FELT, Robot
+
+__all__ = ['OwnedName', 'Crowding', 'crowded_message', 'owned_names']
+
+ACTION_STATUS = '/_action/status'   # the topic every action server publishes its goals' status on
+
+
+@dataclass(frozen=True)
+class OwnedName:
+    """A topic (or action) one node of the graph owns: at most one endpoint of it belongs to this graph."""
+
+    name: str        # relative to the graph's namespace
+    owner: str       # the node that publishes or serves it
+    what: str        # what the endpoints are, plural (`MoveJoints servers`)
+    action: bool = False
+
+    @property
+    def topic(self) -> str:
+        """The topic whose publishers are counted."""
+        return self.name + ACTION_STATUS if self.action else self.name
+
+
+def owned_names(robot: Robot, *, use_changepoints: bool) -> tuple[OwnedName, ...]:
+    """The names `jointdep explore` starts exactly one owner of, for `robot`."""
+    names = [OwnedName('joint_states', 'fake_pr2', 'joint state publishers'),
+             OwnedName('fake_pr2/move_joints', 'fake_pr2', 'MoveJoints servers', action=True),
+             OwnedName('jointdep/observations', 'maxce_node', 'observation publishers'),
+             OwnedName('jointdep/belief', 'belief_node', 'belief publishers')]
+    if Robot(robot) is Robot.PR2:
+        names += [OwnedName(FELT, 'proprioception_node', 'furniture joint state publishers'),
+                  OwnedName(ARM_ACTION, 'arm_mover', 'MoveJoints servers', action=True)]
+    if use_changepoints:
+        names.append(OwnedName('jointdep/segments', 'cpd_node', 'segmentation publishers'))
+    return tuple(names)
+
+
+class Crowding:
+    """Counts, on `node`'s view of the ROS graph, the endpoints of each owned name beyond its one owner."""
+
+    def __init__(self, node: Node, owned: Sequence[OwnedName]) -> None:
+        self.node = node
+        self.owned = tuple(owned)
+        self._dead: set[tuple[int, ...]] = set()
+
+    def _endpoints(self, owned: OwnedName) -> list[tuple[str, tuple[int, ...]]]:
+        """(node name, endpoint id) of every live publisher of `owned`'s topic."""
+        found = ((info.node_name, tuple(info.endpoint_gid)) for info in self.node.get_publishers_info_by_topic(
+            owned.topic))
+        return [(name, gid) for name, gid in found if gid not in self._dead]
+
+    def forget(self, node_name: str) -> None:
+        """`node_name` died: its endpoints still in the graph are its ghosts, not another graph's."""
+        for owned in self.owned:
+            self._dead.update(gid for name, gid in self._endpoints(owned) if name == node_name)
+
+    def problems(self) -> list[str]:
+        """`2 MoveJoints servers on /fake_pr2/move_joints` for every owned name with more than one endpoint."""
+        found = []
+        for owned in self.owned:
+            count = len(self._endpoints(owned))
+            if count > 1:
+                resolved = self.node.resolve_topic_name(owned.name)
+                found.append(f'{count} {owned.what} on {resolved}')
+        return found
+
+
+def crowded_message(problems: Sequence[str], *, domain: int, namespace: str) -> str:
+    """The error that stops a graph that is not alone: what was found, where, and the two ways out."""
+    where = f"namespace {namespace}" if namespace.strip('/') else 'the root namespace'
+    return (f'another graph is on the names of this one (ROS domain {domain}, {where}): {"; ".join(problems)}. '
+            'Its motions and observations would be mixed into this run, so the run stops here; start each graph '
+            'with a --namespace NAME of its own, or in another ROS_DOMAIN_ID')
