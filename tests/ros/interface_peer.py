@@ -21,7 +21,7 @@ from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, JointDepende
 from jointdep_msgs.srv import QueryLockingState
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-FEEDBACK = '/peer/move/_action/feedback'
+FEEDBACK = 'peer/move/_action/feedback'
 FEEDBACK_WAIT = 30.0     # [s] at most, for the client's feedback subscription to be seen
 
 
@@ -65,11 +65,11 @@ class InterfacePeer(Node):
         super().__init__('interface_peer')
         self._publishers = []
         for name, msg in samples().items():
-            pub = self.create_publisher(type(msg), f'/peer/{name}', LATCHED)
+            pub = self.create_publisher(type(msg), f'peer/{name}', LATCHED)
             pub.publish(msg)
             self._publishers.append(pub)
-        self.create_service(QueryLockingState, '/peer/query', self._query)
-        self._action = ActionServer(self, MoveJoints, '/peer/move', self._execute)
+        self.create_service(QueryLockingState, 'peer/query', self._query)
+        self._action = ActionServer(self, MoveJoints, 'peer/move', self._execute)
 
     def _query(self, request: QueryLockingState.Request,
                _response: QueryLockingState.Response) -> QueryLockingState.Response:

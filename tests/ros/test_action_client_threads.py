@@ -11,7 +11,7 @@ from rclpy.executors import MultiThreadedExecutor
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
-from support import first_answer, wait_until
+from support import first_answer, namespace_arguments, wait_until
 
 PEER = Path(__file__).with_name('interface_peer.py')
 GOALS = 200
@@ -26,13 +26,13 @@ def _wait(future, seconds: float):  # type: ignore[no-untyped-def]
     return future.result()
 
 
-def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, ros_env) -> None:
+def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, ros_namespace) -> None:
     """rclpy's own ActionClient loses a response in most runs of this test (ros2/rclpy#1123)."""
     processes.start([sys.executable, str(PEER)], name='peer')
     interval = sys.getswitchinterval()
     sys.setswitchinterval(1e-6)      # threads switch between any two bytecodes: the window of the race is hit
     context = rclpy.Context()
-    rclpy.init(context=context)
+    rclpy.init(context=context, args=namespace_arguments(ros_namespace))     # the peer's namespace
     node = rclpy.create_node('action_threads_probe', context=context)
     executor = MultiThreadedExecutor(num_threads=4, context=context)
     executor.add_node(node)
@@ -47,7 +47,7 @@ def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, r
     spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     try:
-        client = ThreadSafeActionClient(node, MoveJoints, '/peer/move')
+        client = ThreadSafeActionClient(node, MoveJoints, 'peer/move')
         assert client.wait_for_server(timeout_sec=30.0)
         # the first goal response a fresh client gets may be dropped (Fast DDS): one answered goal first
         first_answer(lambda: client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[0.0])), wait_until,

@@ -14,7 +14,6 @@ import pytest
 
 from support import wait_until
 
-NAMESPACE = '/ctrl_c'
 EXIT_WAIT = 30.0     # [s] at most, for everything to exit after the last SIGINT (only matters when it fails)
 # (package, executable, parameters): every node the way `jointdep explore` runs it, minus the others
 NODES = {
@@ -28,13 +27,14 @@ NODES = {
 @pytest.mark.parametrize('presses', [1, 2])
 @pytest.mark.parametrize('node', sorted(NODES))
 def test_ctrl_c_to_the_process_group_ends_jointdep_run_and_its_node_quietly(node: str, presses: int, processes,
-                                                                            ros_probe, tmp_path: Path) -> None:
+                                                                            ros_probe, ros_namespace: str,
+                                                                            tmp_path: Path) -> None:
     package, parameters = NODES[node]
-    args = ['jointdep', 'run', package, node, '--ros-args', '-r', f'__ns:={NAMESPACE}']
+    args = ['jointdep', 'run', package, node, '--ros-args']
     for name, value in parameters.items():
         args += ['-p', f'{name}:={value.format(tmp=tmp_path)}']
     proc = processes.start(args, name=node)     # a session and process group of its own, as a terminal's job
-    running = lambda: (node, NAMESPACE) in ros_probe.node.get_node_names_and_namespaces()  # noqa: E731
+    running = lambda: (node, ros_namespace) in ros_probe.node.get_node_names_and_namespaces()  # noqa: E731
     assert ros_probe.spin_until(running, 60.0), processes.output(proc)
     for _ in range(presses):
         os.killpg(proc.pid, signal.SIGINT)

@@ -22,11 +22,14 @@ def _state(drawer: float, key: float) -> JointState:
     return JointState(name=['drawer', 'key'], position=[drawer, key])
 
 
-def _setup(processes, ros_probe, *ros_args: str, namespace: str = ''):
-    """A human_mover that has reported receiving joint states (drawer 0, key 0), a publisher and a client."""
+def _setup(processes, ros_probe, *ros_args: str, prefix: str = ''):
+    """A human_mover that has reported receiving joint states (drawer 0, key 0), a publisher and a client.
+
+    `prefix` ('cabinet1/') is where the mover's names are, relative to the test's namespace.
+    """
     proc = processes.start([MOVER, '--ros-args', *ros_args], name='human_mover', stdin=subprocess.PIPE)
-    states = ros_probe.node.create_publisher(JointState, f'{namespace}/joint_states', 10)
-    client = ActionClient(ros_probe.node, MoveJoints, f'{namespace}/human_mover/move_joints')
+    states = ros_probe.node.create_publisher(JointState, f'{prefix}joint_states', 10)
+    client = ActionClient(ros_probe.node, MoveJoints, f'{prefix}human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
     ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
     publish_until(ros_probe, lambda: states.publish(_state(0.0, 0.0)),
@@ -120,7 +123,7 @@ def test_human_mover_rejects_goals_it_cannot_give_to_the_person(processes, ros_p
 
 def test_human_mover_needs_a_joint_state_before_it_takes_a_goal(processes, ros_probe) -> None:
     proc = processes.start([MOVER], name='human_mover', stdin=subprocess.PIPE)
-    client = ActionClient(ros_probe.node, MoveJoints, '/human_mover/move_joints')
+    client = ActionClient(ros_probe.node, MoveJoints, 'human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
     ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
     assert not _send(ros_probe, client, ['drawer'], [0.3]).accepted
@@ -139,9 +142,10 @@ def test_human_mover_rejects_bad_joint_states_and_keeps_the_last_good_one(proces
     assert list(ros_probe.wait_future(result_future, 10.0).result.achieved) == [0.0]
 
 
-def test_human_mover_names_are_relative_so_a_namespace_moves_it(processes, ros_probe) -> None:
-    proc, _, client = _setup(processes, ros_probe, '-r', '__ns:=/cabinet1', namespace='/cabinet1')
-    assert 'serving /cabinet1/human_mover/move_joints with joint states from /cabinet1/joint_states' \
+def test_human_mover_names_are_relative_so_a_namespace_moves_it(processes, ros_probe, ros_namespace) -> None:
+    cabinet = f'{ros_namespace}/cabinet1'
+    proc, _, client = _setup(processes, ros_probe, '-r', f'__ns:={cabinet}', prefix='cabinet1/')
+    assert f'serving {cabinet}/human_mover/move_joints with joint states from {cabinet}/joint_states' \
         in processes.output(proc)
     result_future = _send(ros_probe, client, ['drawer'], [0.0]).get_result_async()
     _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.0000")

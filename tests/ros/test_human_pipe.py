@@ -14,18 +14,17 @@ from support import wait_until
 from waits import publish_until
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
-NAMESPACE = '/human_pipe'
 END = 'the input ended (EOF)'
 STOPPING = f'{END}: no more questions can be answered; stopping (exit status 1)'
 
 
 def test_human_oracle_answers_from_a_pipe_in_order_then_stops_once_it_ended(processes, ros_probe) -> None:
-    proc = processes.start([ORACLE, '--ros-args', '-r', f'__ns:={NAMESPACE}', '-p', 'backend:=human'],
+    proc = processes.start([ORACLE, '--ros-args', '-p', 'backend:=human'],
                            name='oracle_human', stdin=subprocess.PIPE)
     proc.stdin.write(b'l\nmaybe\nu\n')      # every answer typed ahead, one of them garbage, then the end
     proc.stdin.close()
-    states = ros_probe.node.create_publisher(JointState, f'{NAMESPACE}/joint_states', 10)
-    client = ros_probe.node.create_client(QueryLockingState, f'{NAMESPACE}/jointdep/oracle/query')
+    states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
+    client = ros_probe.node.create_client(QueryLockingState, 'jointdep/oracle/query')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
     publish_until(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 1.5])),
@@ -45,7 +44,7 @@ def test_human_oracle_answers_from_a_pipe_in_order_then_stops_once_it_ended(proc
 def test_explore_with_answers_piped_in_uses_them_in_order_and_fails_when_they_end(ros_env, tmp_path: Path) -> None:
     log = tmp_path / 'observations.jsonl'
     done = subprocess.run(['jointdep', 'explore', '--world', 'pr2_cabinet', '--oracle', 'human', '--actions', '3',
-                           '--candidates', '300', '--namespace', NAMESPACE.strip('/'),
+                           '--candidates', '300',
                            '--run-dir', str(tmp_path / 'run'), '--log', str(log)],
                           input='l\nu\n', capture_output=True, text=True, timeout=600, env=ros_env)
     output = done.stdout + done.stderr

@@ -23,7 +23,7 @@ def test_every_message_type_crosses_processes_with_every_field(processes, ros_pr
     expected = interface_peer.samples()
     received: dict[str, object] = {}
     for name, msg in expected.items():
-        ros_probe.node.create_subscription(type(msg), f'/peer/{name}',
+        ros_probe.node.create_subscription(type(msg), f'peer/{name}',
                                            lambda m, n=name: received.__setitem__(n, m), LATCHED)
     assert ros_probe.spin_until(lambda: len(received) == len(expected), 20.0), sorted(received)
     for name, msg in expected.items():
@@ -32,7 +32,7 @@ def test_every_message_type_crosses_processes_with_every_field(processes, ros_pr
 
 def test_service_request_and_response_cross_processes(processes, ros_probe) -> None:
     processes.start([sys.executable, str(PEER)], name='peer')
-    client = ros_probe.node.create_client(QueryLockingState, '/peer/query')
+    client = ros_probe.node.create_client(QueryLockingState, 'peer/query')
     assert client.wait_for_service(timeout_sec=20.0)
     response = ros_probe.call(client, QueryLockingState.Request(joint='drawer'), 10.0)
     assert response == interface_peer.answer('drawer')
@@ -40,7 +40,7 @@ def test_service_request_and_response_cross_processes(processes, ros_probe) -> N
 
 def test_action_goal_feedback_and_result_cross_processes(processes, ros_probe) -> None:
     processes.start([sys.executable, str(PEER)], name='peer')
-    client = ActionClient(ros_probe.node, MoveJoints, '/peer/move')
+    client = ActionClient(ros_probe.node, MoveJoints, 'peer/move')
     assert client.wait_for_server(timeout_sec=20.0)
     goal = MoveJoints.Goal(names=['key', 'drawer'], positions=[1.5, 0.25], max_velocity=0.5)
     feedback: list[MoveJoints.Feedback] = []
