@@ -11,27 +11,28 @@ import pytest
 from support import wait_until
 from waits import wait_for_log
 
-NAMESPACE = 'belief_cli'
 TABLE = re.compile(r'^belief after (\d+) observations', re.M)
 
 
 @pytest.mark.parametrize('how', ['option', 'environment'])
 def test_belief_watch_follows_a_namespaced_exploration_and_says_once_that_it_finished(
-        how: str, processes, tmp_path: Path) -> None:
+        how: str, processes, ros_namespace: str, tmp_path: Path) -> None:
+    namespace = f'{ros_namespace}/belief_cli'
     env = dict(processes.env)
     args = ['jointdep', 'belief', '--watch', '--timeout', '120']
     if how == 'option':
-        args += ['--namespace', f'/{NAMESPACE}']
+        args += ['--namespace', namespace]
     else:
-        env['ROS_NAMESPACE'] = NAMESPACE
+        env['ROS_NAMESPACE'] = namespace.lstrip('/')
     watch = processes.start(args, name='belief_watch', env=env)
     log = tmp_path / 'observations.jsonl'
     explore = processes.start(['jointdep', 'explore', '--world', 'pr2_cabinet', '--actions', '3', '--candidates', '300',
-                               '--namespace', NAMESPACE, '--run-dir', str(tmp_path / 'run'), '--log', str(log)],
+                               '--namespace', namespace, '--run-dir', str(tmp_path / 'run'), '--log', str(log)],
                               name='explore')
     assert wait_until(lambda: explore.poll() is not None, 600.0), processes.output(explore)
     assert explore.returncode == 0, processes.output(explore)
-    wait_for_log(lambda: processes.output(watch), r'exploration finished: /belief_cli/maxce_node did all its 3 steps')
+    wait_for_log(lambda: processes.output(watch),
+                 rf'exploration finished: {re.escape(namespace)}/maxce_node did all its 3 steps')
     processes.stop(watch)
     output = processes.output(watch)
     assert watch.returncode == 0, output

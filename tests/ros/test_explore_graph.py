@@ -34,11 +34,12 @@ def _log(record: dict[str, Any]) -> list[Any]:
     return list(read_observation_log(record['final']['log']).observations)
 
 
-def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(processes, tmp_path: Path) -> None:
+def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(
+        processes, ros_namespace: str, tmp_path: Path) -> None:
     first = _explore(processes, tmp_path, 'cabinet', '--world', 'pr2_cabinet', '--actions', '8',
-                     '--namespace', 'cabinet')
+                     '--namespace', f'{ros_namespace}/cabinet')
     second = _explore(processes, tmp_path, 'cupboard', '--world', 'cupboard_with_lock', '--actions', '8',
-                      '--namespace', 'cupboard')
+                      '--namespace', f'{ros_namespace}/cupboard')
     records = {'cabinet': _finished(processes, first, tmp_path, 'cabinet'),
                'cupboard': _finished(processes, second, tmp_path, 'cupboard')}
     for name, record in records.items():
@@ -59,7 +60,7 @@ def test_a_reset_mid_exploration_starts_a_new_log_and_the_exploration_goes_on(pr
     log = tmp_path / 'reset' / 'observations.jsonl'
     proc = _explore(processes, tmp_path, 'reset', '--world', 'pr2_cabinet', '--actions', '10', '--log', str(log))
     assert wait_until(lambda: log.exists() and len(log.read_text().splitlines()) >= 5, 300.0), processes.output(proc)
-    client = ros_probe.node.create_client(Trigger, '/jointdep/reset')
+    client = ros_probe.node.create_client(Trigger, 'jointdep/reset')
     assert client.wait_for_service(timeout_sec=60.0)
     answer = ros_probe.wait_future(client.call_async(Trigger.Request()), 30.0)
     assert answer.success, answer.message
@@ -119,9 +120,9 @@ def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGro
         return MoveJoints.Result(outcome=MoveJoints.Result.CANCELLED, reached=False, achieved=[0.0] * len(names),
                                  message='cancelled (test)')
 
-    ActionServer(ros_probe.node, MoveJoints, '/test_mover/move_joints', execute,
+    ActionServer(ros_probe.node, MoveJoints, 'test_mover/move_joints', execute,
                  goal_callback=lambda _goal: GoalResponse.ACCEPT, cancel_callback=on_cancel)
-    cancel = ros_probe.node.create_client(CancelGoal, '/test_mover/move_joints/_action/cancel_goal')
+    cancel = ros_probe.node.create_client(CancelGoal, 'test_mover/move_joints/_action/cancel_goal')
     log = tmp_path / 'obs.jsonl'
     processes.start([str(find_executable('jointdep_sim', 'fake_pr2')), '--ros-args', '-p', 'rate:=10.0'],
                     name='fake_pr2')
@@ -129,7 +130,7 @@ def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGro
                      '-p', 'use_changepoints:=false'], name='belief_node')
     processes.start([str(find_executable('jointdep_ros', 'oracle_node')), '--ros-args'], name='oracle_node')
     maxce = processes.start([str(find_executable('jointdep_ros', 'maxce_node')), '--ros-args',
-                             '-p', 'move_action:=/test_mover/move_joints', '-p', 'max_actions:=4',
+                             '-p', 'move_action:=test_mover/move_joints', '-p', 'max_actions:=4',
                              '-p', 'use_sim_time:=true'], name='maxce_node')
     while maxce.poll() is None:
         assert ros_probe.spin_until(lambda: maxce.poll() is not None or answers[-1:] == ['waiting'], 300.0), \

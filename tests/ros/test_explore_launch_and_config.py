@@ -173,7 +173,7 @@ def test_a_node_started_with_its_config_file_takes_its_values(processes, ros_pro
     processes.start([str(find_executable('jointdep_ros', 'maxce_node')), '--ros-args',
                      '--params-file', str(CONFIG / 'maxce_node.yaml'), '-p', 'seed:=7', '-p', 'server_wait:=60.0'],
                     name='maxce_node')
-    client = ros_probe.node.create_client(GetParameters, '/maxce_node/get_parameters')
+    client = ros_probe.node.create_client(GetParameters, 'maxce_node/get_parameters')
     assert client.wait_for_service(timeout_sec=30.0)
     names = sorted(values)
     answer = ros_probe.call(client, GetParameters.Request(names=names), 30.0)

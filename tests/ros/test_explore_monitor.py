@@ -33,11 +33,12 @@ def _observation(step: int, locked: bool) -> Observation:
                        source='sim', exploration='e1')
 
 
-def test_observations_the_monitor_never_received_are_taken_from_the_log_in_its_order(ros_probe: RosProbe) -> None:
+def test_observations_the_monitor_never_received_are_taken_from_the_log_in_its_order(
+        ros_probe: RosProbe, ros_namespace: str) -> None:
     logged = [_observation(1, True), _observation(2, False), _observation(3, True)]
-    monitor = ExploreMonitor(NAMESPACE)
+    monitor = ExploreMonitor(f'{ros_namespace}/{NAMESPACE}')
     try:
-        publisher = ros_probe.node.create_publisher(LockingObservation, f'/{NAMESPACE}/jointdep/observations',
+        publisher = ros_probe.node.create_publisher(LockingObservation, f'{NAMESPACE}/jointdep/observations',
                                                     observation_qos())
         received = [logged[0], logged[2]]           # step 2 reached belief_node only
         assert ros_probe.spin_until(lambda: publisher.get_subscription_count() > 0, 30.0)
@@ -62,19 +63,19 @@ def test_observations_the_monitor_never_received_are_taken_from_the_log_in_its_o
 
 
 def test_steps_published_before_the_monitor_matched_are_taken_from_the_log_and_printed_with_their_belief(
-        ros_probe: RosProbe, tmp_path: Path) -> None:
+        ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
     world = load_world('pr2_cabinet')
     logged = [_observation(1, True), _observation(2, False), _observation(3, True)]
     log = tmp_path / 'obs.jsonl'
     append_observations(log, logged)
     settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=3, seed=0,
                                candidates=10, oracle='sim', log=log, run_dir=tmp_path, timeout=60.0,
-                               namespace='late')
+                               namespace=f'{ros_namespace}/late')
     out = io.StringIO()
     exploration = Exploration(world, settings, out=out)
-    monitor = exploration._monitor = ExploreMonitor('late')
+    monitor = exploration._monitor = ExploreMonitor(f'{ros_namespace}/late')
     try:
-        publisher = ros_probe.node.create_publisher(DependencyBelief, '/late/jointdep/belief',
+        publisher = ros_probe.node.create_publisher(DependencyBelief, 'late/jointdep/belief',
                                                     state_qos(BELIEF_HISTORY))
         belief = Belief(world)
         publisher.publish(belief_to_msg(belief))
@@ -110,12 +111,12 @@ def test_maxce_node_waits_for_as_many_observation_subscribers_as_it_is_told(proc
     def says(pattern: str, after: int = 0) -> bool:
         return re.search(pattern, processes.output(proc)[after:]) is not None
 
-    ros_probe.node.create_subscription(LockingObservation, '/jointdep/observations', lambda _: None,
+    ros_probe.node.create_subscription(LockingObservation, 'jointdep/observations', lambda _: None,
                                        observation_qos())
-    assert ros_probe.spin_until(lambda: says(r'waiting for .*2 subscribers of /jointdep/observations \(has 1\)'),
+    assert ros_probe.spin_until(lambda: says(r'waiting for .*2 subscribers of \S*/jointdep/observations \(has 1\)'),
                                 60.0), processes.output(proc)
     mark = len(processes.output(proc))
-    ros_probe.node.create_subscription(LockingObservation, '/jointdep/observations', lambda _: None,
+    ros_probe.node.create_subscription(LockingObservation, 'jointdep/observations', lambda _: None,
                                        observation_qos())
     # a later note (every 5 s) waits only for the rest of the graph
     assert ros_probe.spin_until(lambda: says(r'waiting for (?:(?!subscribers of)[^\n])*\n', mark), 60.0), \
@@ -124,19 +125,19 @@ def test_maxce_node_waits_for_as_many_observation_subscribers_as_it_is_told(proc
 
 
 def test_the_monitor_ignores_and_counts_observations_and_beliefs_of_another_exploration(
-        ros_probe: RosProbe, tmp_path: Path) -> None:
+        ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
     """A second graph on the same topics (another exploration id) must not become steps of this run's record."""
     world = load_world('pr2_cabinet')
     settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=2, seed=0,
                                candidates=10, oracle='sim', log=tmp_path / 'obs.jsonl', run_dir=tmp_path,
-                               timeout=60.0, namespace='shared', exploration='e1')
+                               timeout=60.0, namespace=f'{ros_namespace}/shared', exploration='e1')
     out = io.StringIO()
     exploration = Exploration(world, settings, out=out)
-    monitor = exploration._monitor = ExploreMonitor('shared', 'e1')
+    monitor = exploration._monitor = ExploreMonitor(f'{ros_namespace}/shared', 'e1')
     try:
-        observations = ros_probe.node.create_publisher(LockingObservation, '/shared/jointdep/observations',
+        observations = ros_probe.node.create_publisher(LockingObservation, 'shared/jointdep/observations',
                                                        observation_qos())
-        beliefs = ros_probe.node.create_publisher(DependencyBelief, '/shared/jointdep/belief',
+        beliefs = ros_probe.node.create_publisher(DependencyBelief, 'shared/jointdep/belief',
                                                   state_qos(BELIEF_HISTORY))
         assert ros_probe.spin_until(lambda: observations.get_subscription_count() > 0, 30.0)
         other = Observation(step=1, joint='key', locked=False, positions={'drawer': 0.0, 'key': 0.2},

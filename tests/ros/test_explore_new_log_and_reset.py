@@ -107,35 +107,40 @@ def test_two_runs_in_one_run_folder_each_explore_anew_and_say_the_real_time_fact
     assert records[0]['exploration'] != records[1]['exploration']
 
 
-def test_jointdep_reset_starts_a_running_graph_in_its_namespace_over(processes: ProcessGroup, tmp_path: Path) -> None:
+def test_jointdep_reset_starts_a_running_graph_in_its_namespace_over(processes: ProcessGroup, ros_namespace: str,
+                                                                     tmp_path: Path) -> None:
     """500 actions cannot end before the reset; the run is stopped once it went on after it."""
     log = tmp_path / 'obs.jsonl'
-    proc = _explore(processes, 'explore', '--actions', '500', '--rate', '5', '--namespace', 'resetting',
+    resetting = f'{ros_namespace}/resetting'
+    proc = _explore(processes, 'explore', '--actions', '500', '--rate', '5', '--namespace', resetting,
                     '--log', str(log), '--run-dir', str(tmp_path / 'run'))
     assert wait_until(lambda: log.exists() and len(read_observation_log(log).observations) >= 4, 300.0), \
         processes.output(proc)
     done = subprocess.run(['jointdep', 'reset', '--timeout', '30'], capture_output=True, text=True, timeout=90,
-                          env=processes.env | {'ROS_NAMESPACE': 'resetting'})
+                          env=processes.env | {'ROS_NAMESPACE': resetting})
     assert done.returncode == 0, done.stdout + done.stderr + processes.output(proc)
-    assert re.match(rf'reset /resetting/jointdep/reset: \d+ observations cleared(; new log {re.escape(str(log))} '
-                    r'\(epoch 1\)|; the belief on /resetting/jointdep/belief is at epoch 1)', done.stdout), done.stdout
+    assert re.match(rf'reset {resetting}/jointdep/reset: \d+ observations cleared(; new log {re.escape(str(log))} '
+                    rf'\(epoch 1\)|; the belief on {resetting}/jointdep/belief is at epoch 1)', done.stdout), \
+        done.stdout
     archived = read_observation_log(tmp_path / 'obs.1.jsonl').observations
     assert len(archived) >= 4
     # the exploration goes on from the prior, in the new log
     last = max(a.step for a in archived)
     assert wait_until(lambda: any(o.step > last for o in read_observation_log(log).observations), 300.0), \
         processes.output(proc)
-    elsewhere = subprocess.run(['jointdep', 'reset', '--namespace', '/elsewhere', '--timeout', '3'],
+    elsewhere = subprocess.run(['jointdep', 'reset', '--namespace', f'{ros_namespace}/elsewhere', '--timeout', '3'],
                                capture_output=True, text=True, timeout=60, env=processes.env)
-    assert elsewhere.returncode == 1 and '/elsewhere/jointdep/reset not available after 3 s' in elsewhere.stderr
+    assert elsewhere.returncode == 1 and f'{ros_namespace}/elsewhere/jointdep/reset not available after 3 s' \
+        in elsewhere.stderr
     assert read_observation_log(tmp_path / 'obs.1.jsonl').observations == archived
 
 
-def test_reset_without_a_graph_says_where_it_looked(ros_env: dict[str, str]) -> None:
+def test_reset_without_a_graph_says_where_it_looked(ros_env: dict[str, str], ros_namespace: str) -> None:
     done = subprocess.run(['jointdep', 'reset', '--timeout', '1'], capture_output=True, text=True, timeout=60,
-                          env={k: v for k, v in ros_env.items() if k != 'ROS_NAMESPACE'})
+                          env=ros_env)
     assert done.returncode == 1
-    assert done.stderr.startswith('jointdep reset: /jointdep/reset not available after 1 s'), done.stderr
+    assert done.stderr.startswith(f'jointdep reset: {ros_namespace}/jointdep/reset not available after 1 s'), \
+        done.stderr
 
 
 @pytest.mark.parametrize('verb', [['explore', '--world', 'pr2_cabinet'], ['oracle', 'query', 'drawer'], ['reset']])

@@ -22,7 +22,7 @@ from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, RosProbe
 
-MOVER = '/test_mover/move_joints'
+MOVER = 'test_mover/move_joints'
 EXIT_WAIT = 120.0     # [s] at most, for maxce_node's one step (2 s of motion timeout, 10 s of cancel wait)
 
 
@@ -57,8 +57,8 @@ def test_the_answer_after_a_timed_out_motion_is_logged_where_the_furniture_stopp
 
     ActionServer(node, MoveJoints, MOVER, execute, cancel_callback=on_cancel,
                  goal_callback=lambda goal: GoalResponse.ACCEPT if goal.names else GoalResponse.REJECT)
-    node.create_service(QueryLockingState, '/jointdep/oracle/query', locking_state)
-    states = node.create_publisher(JointState, '/joint_states', 10)
+    node.create_service(QueryLockingState, 'jointdep/oracle/query', locking_state)
+    states = node.create_publisher(JointState, 'joint_states', 10)
     node.create_timer(0.05, lambda: states.publish(JointState(name=list(stands), position=list(stands.values()))))
     log = tmp_path / 'obs.jsonl'
     processes.start([str(find_executable('jointdep_ros', 'belief_node')), '--ros-args', '-p', f'log:={log}',
