@@ -24,7 +24,7 @@ def _exe(package: str, name: str) -> str:
 def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'
     beliefs: list[DependencyBelief] = []
-    ros_probe.node.create_subscription(DependencyBelief, '/jointdep/belief', beliefs.append, state_qos())
+    ros_probe.node.create_subscription(DependencyBelief, 'jointdep/belief', beliefs.append, state_qos())
     sim_time = ['-p', 'use_sim_time:=true']
     belief_args = [_exe('jointdep_ros', 'belief_node'), '--ros-args', '-p', f'log:={log}',
                    '-p', 'use_changepoints:=false', *sim_time]

@@ -23,8 +23,8 @@ from support import ProcessGroup, RosProbe
 
 RESULT = MoveJoints.Result
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-TRUTH = '/ground_truth/furniture_joint_states'
-FELT = '/furniture/joint_states'
+TRUTH = 'ground_truth/furniture_joint_states'
+FELT = 'furniture/joint_states'
 GRAPH = {'fake_pr2', 'proprioception_node', 'arm_mover', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node'}
 EXPLORE_RATE = 5        # x real time asked of fake_pr2 (a pull on the locked drawer is stopped by its controller)
 PULL_FORCE = 150.0      # N: most felt on the locked drawer (the controller's path tolerance trips at about 110 N)
@@ -57,16 +57,16 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     wrenches: list[WrenchStamped] = []
     description: list[str] = []
     node = probe.node
-    keep = [node.create_subscription(JointState, '/joint_states', lambda m: robot.append(m) if len(robot) < 50
+    keep = [node.create_subscription(JointState, 'joint_states', lambda m: robot.append(m) if len(robot) < 50
                                      else None, 1000),
             node.create_subscription(JointState, FELT, felt.append, sensor_qos(JOINT_STATE_DEPTH)),
             node.create_subscription(JointState, TRUTH, lambda m: truth.__setitem__(
                 round(_seconds(m.header.stamp), 4), dict(zip(m.name, m.position))), sensor_qos(JOINT_STATE_DEPTH)),
-            node.create_subscription(WrenchStamped, '/ft/r_gripper_motor',
+            node.create_subscription(WrenchStamped, 'ft/r_gripper_motor',
                                      lambda m: wrenches.append(m) if len(wrenches) < 500 else None,
                                      sensor_qos(WRENCH_DEPTH)),
-            node.create_subscription(String, '/robot_description', lambda m: description.append(m.data), LATCHED)]
-    client = ActionClient(node, MoveJoints, '/arm_mover/move_joints')
+            node.create_subscription(String, 'robot_description', lambda m: description.append(m.data), LATCHED)]
+    client = ActionClient(node, MoveJoints, 'arm_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
     probe.goal_responses_reach(client, 30.0)       # an empty goal moves nothing
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'
@@ -145,7 +145,7 @@ def test_explore_with_the_whole_pr2_finds_the_key_locks_the_drawer_and_never_rea
     checked = [0]       # graph queries made while the whole graph and the truth's publisher were discovered
 
     def finished() -> bool:
-        names = {name for name, _ in node.get_node_names_and_namespaces()}
+        names = {name for name, space in node.get_node_names_and_namespaces() if space == ros_probe.namespace}
         seen.update(names)
         readers = {info.node_name for info in node.get_subscriptions_info_by_topic(TRUTH)}
         assert not readers, readers             # nobody in the graph (nor this probe) reads the ground truth

@@ -50,11 +50,11 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
     wrenches: list[WrenchStamped] = []
     clocks: list[float] = []
     # queues as deep as the publishers': a Python reader falling behind on a busy machine must not lose samples
-    streams = [probe.node.create_subscription(JointState, '/joint_states', states.append,
+    streams = [probe.node.create_subscription(JointState, 'joint_states', states.append,
                                               sensor_qos(JOINT_STATE_DEPTH)),
-               probe.node.create_subscription(WrenchStamped, '/ft/r_gripper_motor', wrenches.append,
+               probe.node.create_subscription(WrenchStamped, 'ft/r_gripper_motor', wrenches.append,
                                               sensor_qos(WRENCH_DEPTH)),
-               probe.node.create_subscription(Clock, '/clock', lambda m: clocks.append(_seconds(m.clock)),
+               probe.node.create_subscription(Clock, 'clock', lambda m: clocks.append(_seconds(m.clock)),
                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))]
     assert probe.spin_until(lambda: len(states) > 50 and len(wrenches) > 500 and len(clocks) > 2, 120.0), \
         processes.output(proc)
@@ -73,8 +73,8 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
         probe.node.destroy_subscription(subscription)
 
     world = load_world('pr2_cabinet')
-    mover = ActionClient(probe.node, MoveJoints, '/fake_pr2/move_joints')
-    truth = probe.node.create_client(QueryLockingState, '/fake_pr2/locking_state')
+    mover = ActionClient(probe.node, MoveJoints, 'fake_pr2/move_joints')
+    truth = probe.node.create_client(QueryLockingState, 'fake_pr2/locking_state')
     assert mover.wait_for_server(timeout_sec=10.0) and truth.wait_for_service(timeout_sec=10.0)
     probe.goal_responses_reach(mover, 30.0)        # an empty goal moves nothing
 
