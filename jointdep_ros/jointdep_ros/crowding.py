@@ -2,8 +2,11 @@
 
 Two graphs on one ROS domain and namespace share every name: each maxce_node's goals reach both
 MoveJoints servers, each cpd_node hears both simulators, and a run learns from motions it did not
-make. A graph is not alone when a name one of its nodes owns (a topic it publishes, an action it
-serves) has more endpoints than that one node, or when messages of another exploration arrive. An
+make. A graph is not alone when a topic one of its nodes owns has a second publisher of that node's
+name (a copy of the node: another graph's, or a second fake_pr2), when its MoveJoints action has a
+second server of any name, or when messages of another exploration arrive. A stranger's messages on
+these topics are not counted here: every node checks its input and refuses what is malformed, while
+a copy of a node sends valid messages of another run, which no check of one message can refuse. An
 action server is counted by the publishers of its `_action/status` topic, which every server has.
 
 A node that died leaves its endpoints in the ROS graph until its DDS lease runs out; `forget` takes
@@ -27,7 +30,7 @@ ACTION_STATUS = '/_action/status'   # the topic every action server publishes it
 
 @dataclass(frozen=True)
 class OwnedName:
-    """A topic (or action) one node of the graph owns: at most one endpoint of it belongs to this graph."""
+    """A topic (or action) one node of the graph owns: one publisher of the owner's name (one server) at most."""
 
     name: str        # relative to the graph's namespace
     owner: str       # the node that publishes or serves it
@@ -74,10 +77,10 @@ class Crowding:
             self._dead.update(gid for name, gid in self._endpoints(owned) if name == node_name)
 
     def problems(self) -> list[str]:
-        """`2 MoveJoints servers on /fake_pr2/move_joints` for every owned name with more than one endpoint."""
+        """`2 MoveJoints servers on /fake_pr2/move_joints` for every owned name with more than one owner."""
         found = []
         for owned in self.owned:
-            count = len(self._endpoints(owned))
+            count = sum(1 for name, _ in self._endpoints(owned) if owned.action or name == owned.owner)
             if count > 1:
                 resolved = self.node.resolve_topic_name(owned.name)
                 found.append(f'{count} {owned.what} on {resolved}')
