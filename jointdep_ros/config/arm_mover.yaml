@@ -28,4 +28,4 @@ arm_mover:
     rest_time: 0.05                                 # [s] the arm still this long (robot time) before a motion is planned
     rest_wait: 5.0                                  # [s] at most this long (robot time); then planned from where it is
     warn_period: 5.0                                # [s] between warnings about dropped messages of one topic
-    stamp_horizon: 600.0                            # [s] a stamp this far after the last one is dropped (3 in a row: a new stream)
+    stamp_horizon: 600.0                            # [s] a stream leaping further ahead starts a new one (a lone stray: dropped)

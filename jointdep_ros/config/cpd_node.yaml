@@ -10,5 +10,5 @@ cpd_node:
     min_samples: 20                    # joint-state samples (100 Hz)
     catch_up_time: 2.0                 # [s] force_mode sum: joint states held back for late wrench samples
     warn_period: 5.0                   # [s]
-    stamp_horizon: 600.0               # [s] a sample further ahead is dropped; several in a row start a new stream
+    stamp_horizon: 600.0               # [s] a stream leaping further ahead starts a new one (a lone stray: dropped)
     journal: ""                        # motion journal relearned at start ("" none; jointdep explore: next to the log)

@@ -13,4 +13,4 @@ proprioception_node:
     calibration: ""                                 # furniture at the first robot state, "key=1.4, ..." ("": lower limits)
     catch_up_time: 3.0                              # [s, wall] a state waits this long for its wrench samples
     warn_period: 5.0                                # [s] between warnings about dropped messages of one kind
-    stamp_horizon: 600.0                            # [s] a stamp this far after the last one is dropped (3 in a row: a new stream)
+    stamp_horizon: 600.0                            # [s] a stream leaping further ahead starts a new one (a lone stray: dropped)

@@ -61,8 +61,9 @@ PARAMETERS: dict[str, Spec] = {
     'catch_up_time': Spec(2.0, 'force_mode sum: seconds of joint states held back for wrench samples on their way',
                           positive),
     'warn_period': Spec(5.0, 'seconds between warnings about dropped samples', at_least(0.001)),
-    'stamp_horizon': Spec(600.0, 'a sample stamped more than this many seconds after the last one is dropped '
-                          '(several such samples in a row start a new stream)', positive, read_only=True),
+    'stamp_horizon': Spec(600.0, 'a stream that leaps further ahead than this [s] starts a new stream; a single '
+                          "sample far ahead of the stream's recent stamps is dropped at any distance", positive,
+                          read_only=True),
     'journal': Spec('', 'motion journal (JSON lines): finished motions are written to it and relearned from it '
                     'at start, so a restarted node keeps its profiles ("": none)', read_only=True),
 }

@@ -6,15 +6,16 @@ input the same way. A node counts the rejections per kind (`RejectionCounts`) an
 throttled warning; nothing here logs, and nothing looks at an element of a message before its
 length has been checked against a bound, so an oversized message costs as much as a small one.
 
-`StreamClock` orders the samples of one sensor stream by their stamps: it drops a single sample
-stamped far in the future or slightly in the past, and starts a new stream when the clock has
-really jumped (a simulator restart, a looping bag), instead of dropping every later sample.
+`StreamClock` orders the samples of one sensor stream by their stamps, judging each against the
+stream's recent ones: it drops a single sample stamped far ahead of them or slightly in the past,
+and starts a new stream when the clock has really jumped (a simulator restart, a looping bag),
+instead of dropping every later sample.
 """
 
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -27,7 +28,7 @@ from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation, SegmentationError, bin_count
 from jointdep_core.world_types import World
 
-__all__ = ['DEFAULT_MAX_BINS', 'DEFAULT_MAX_NAMES', 'DEFAULT_MAX_WRENCH', 'DEFAULT_POSITION_BOUND',
+__all__ = ['DEFAULT_LEAP', 'DEFAULT_MAX_BINS', 'DEFAULT_MAX_NAMES', 'DEFAULT_MAX_WRENCH', 'DEFAULT_POSITION_BOUND',
            'DEFAULT_VALUE_BOUND', 'JointRules', 'JointStateSample', 'NearLimits', 'Rejection', 'RejectionCounts',
            'RejectionKind', 'StampVerdict', 'StreamClock', 'UnknownNames', 'WrenchSample', 'stamp_seconds',
            'validate_joint_name', 'validate_joint_state', 'validate_observation', 'validate_segmentation',
@@ -47,6 +48,13 @@ DEFAULT_MAX_WRENCH = 1.0e6
 DEFAULT_LIMIT_TOLERANCE = 0.05
 # Longest joint name taken; a longer one is malformed.
 MAX_NAME_LENGTH = 256
+# A stamp more than this [s] after the last one of its stream is taken only once the stream goes on from it
+# (StreamClock): a single stamp far ahead is an outlier, not the new clock.
+DEFAULT_LEAP = 1.0
+# ... unless the stream's own recent gaps are longer: then this many times the longest of them.
+LEAP_FACTOR = 10.0
+# How many of the stream's last gaps between accepted samples judge its leap.
+GAP_HISTORY = 100
 
 
 class RejectionKind(Enum):
@@ -69,6 +77,9 @@ class RejectionKind(Enum):
     OUT_OF_ORDER = 'out_of_order'          # a sample stamped before the last one of its stream
     OTHER_EXPLORATION = 'other_exploration'  # an observation of another exploration than the node's
     CLEARED = 'cleared'                    # an observation a reset of the log has cleared
+
+
+_KIND_VALUES = frozenset(kind.value for kind in RejectionKind)
 
 
 @dataclass(frozen=True)
@@ -106,6 +117,16 @@ class RejectionCounts:
     def summary(self) -> str:
         """`kind n, kind n` in the enum's order, kinds never seen left out."""
         return ', '.join(f'{kind.value} {self._counts[kind]}' for kind in RejectionKind if self._counts[kind])
+
+    @staticmethod
+    def read_summary(text: str) -> dict[str, int]:
+        """kind -> count of a `summary()` line (a node's log at exit); parts that are not `kind n` are left out."""
+        counts: dict[str, int] = {}
+        for part in text.split(','):
+            kind, _, number = part.strip().rpartition(' ')
+            if kind in _KIND_VALUES and number.isdigit():
+                counts[kind] = int(number)
+        return counts
 
 
 class UnknownNames(Enum):
@@ -430,38 +451,49 @@ class StampVerdict(Enum):
 
 
 class StreamClock:
-    """Orders one stream's samples by stamp, surviving a stray stamp and a real clock jump.
+    """Orders one stream's samples by stamp, judging each stamp against the stream's recent ones.
 
-    A sample is accepted when its stamp is after the last accepted one (or equal, with
-    `allow_equal`) and at most `horizon` seconds ahead of it. Other samples are dropped (FUTURE_STAMP,
-    OUT_OF_ORDER) unless `confirm` of them in a row form a stream of their own (increasing, each
-    within `horizon` of the previous): then the clock has jumped (restart, looping bag, a first
-    sample that was the stray one) and the last of them starts a new stream.
+    A sample is accepted at once when its stamp is after the last accepted one (or equal, with
+    `allow_equal`) by at most the stream's leap: `leap` seconds, or LEAP_FACTOR times the longest of
+    the last GAP_HISTORY gaps between accepted samples if that is more (a slow stream may have long
+    gaps). Any other sample is dropped (FUTURE_STAMP, OUT_OF_ORDER) unless `confirm` of them in a row
+    form a stream of their own (increasing, each within `horizon` of the previous). So a single
+    sample stamped far ahead is an outlier and the stream it left goes on; a stream that really
+    leaps ahead (a publisher paused) is followed after `confirm` samples, in the same stream if the
+    leap is at most `horizon`, else as a new one; and a clock that jumps back (restart, looping bag,
+    a first sample that was the stray one) starts a new stream with the last of them.
     """
 
     def __init__(self, *, horizon: float = 5.0, confirm: int = 3, allow_equal: bool = False,
-                 topic_field: str = 'header.stamp') -> None:
+                 leap: float = DEFAULT_LEAP, topic_field: str = 'header.stamp') -> None:
         if not math.isfinite(horizon) or horizon <= 0.0:
             raise ValueError(f'horizon: expected a positive number of seconds, got {horizon!r}')
+        if not math.isfinite(leap) or leap <= 0.0:
+            raise ValueError(f'leap: expected a positive number of seconds, got {leap!r}')
         if isinstance(confirm, bool) or not isinstance(confirm, int) or confirm < 1:
             raise ValueError(f'confirm: expected an integer >= 1, got {confirm!r}')
         self.horizon = float(horizon)
+        self.leap = float(leap)
         self.confirm = confirm
         self.allow_equal = allow_equal
         self.topic_field = topic_field
         self.last: float | None = None
         self.streams = 0
         self._candidate: list[float] = []
+        self._gaps: deque[float] = deque(maxlen=GAP_HISTORY)
 
     def reset(self) -> None:
         """Forget the stream: the next sample starts a new one."""
         self.last = None
         self._candidate.clear()
+        self._gaps.clear()
 
-    def _follows(self, previous: float, stamp: float) -> bool:
-        """Whether `stamp` may come after `previous` in one stream."""
-        later = stamp >= previous if self.allow_equal else stamp > previous
-        return later and stamp - previous <= self.horizon
+    def stream_leap(self) -> float:
+        """How far [s] a stamp may lie after the last one and be taken at once: judged by the stream's own gaps."""
+        return max(self.leap, LEAP_FACTOR * max(self._gaps, default=0.0))
+
+    def _later(self, previous: float, stamp: float) -> bool:
+        return stamp >= previous if self.allow_equal else stamp > previous
 
     def check(self, stamp: float) -> StampVerdict | Rejection:
         """ACCEPTED, NEW_STREAM, or the Rejection of a dropped sample (FUTURE_STAMP, OUT_OF_ORDER, BAD_STAMP)."""
@@ -469,26 +501,41 @@ class StreamClock:
             return Rejection(RejectionKind.BAD_STAMP, f'{self.topic_field} {stamp} is not a time')
         if self.last is None:
             return self._start(stamp)
-        if self._follows(self.last, stamp):
+        leap = self.stream_leap()
+        if self._later(self.last, stamp) and stamp - self.last <= leap:
+            self._gaps.append(stamp - self.last)
             self.last = stamp
             self._candidate.clear()
             return StampVerdict.ACCEPTED
-        if self._candidate and self._follows(self._candidate[-1], stamp):
+        previous = self._candidate[-1] if self._candidate else None
+        if previous is not None and self._later(previous, stamp) and stamp - previous <= self.horizon:
             self._candidate.append(stamp)
         else:
             self._candidate = [stamp]
         if len(self._candidate) >= self.confirm:
-            return self._start(stamp)
+            return self._confirmed(self.last)
         if stamp > self.last:
             return Rejection(RejectionKind.FUTURE_STAMP,
                              f'{self.topic_field} {stamp:.6f} is {stamp - self.last:.3f} s after the last sample '
-                             f'({self.last:.6f}), more than the horizon {self.horizon:g} s')
+                             f'({self.last:.6f}), more than the stream\'s leap {leap:g} s')
         return Rejection(RejectionKind.OUT_OF_ORDER,
                          f'{self.topic_field} {stamp:.6f} is not after the last sample ({self.last:.6f})')
+
+    def _confirmed(self, last: float) -> StampVerdict:
+        """`confirm` samples after `last` continue one another: the stream leapt ahead (within the horizon: the
+        same stream, its gaps kept), or its clock jumped and a new stream starts."""
+        candidates = list(self._candidate)
+        if not (self._later(last, candidates[0]) and candidates[-1] - last <= self.horizon):
+            return self._start(candidates[-1])
+        self._gaps.extend(b - a for a, b in zip(candidates, candidates[1:]))
+        self.last = candidates[-1]
+        self._candidate.clear()
+        return StampVerdict.ACCEPTED
 
     def _start(self, stamp: float) -> StampVerdict:
         self.last = stamp
         self._candidate.clear()
+        self._gaps.clear()
         self.streams += 1
         return StampVerdict.ACCEPTED if self.streams == 1 else StampVerdict.NEW_STREAM
 
