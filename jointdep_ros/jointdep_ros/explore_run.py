@@ -18,13 +18,15 @@ from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmenta
 from jointdep_node.context import PrivateNode
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_node.spinning import REJECTIONS_AT_EXIT
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
 from jointdep_ros.crowding import Crowding, crowded_message, owned_names
 from jointdep_ros.errors import ExploreError
 from jointdep_ros.robots import Robot, robot_nodes, wiring
+from jointdep_ros.validation import RejectionCounts
 from jointdep_sim.ticks import QUIET_IDLE_RATE
 
-__all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps']
+__all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps', 'rejections_at_exit']
 
 SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
@@ -84,6 +86,19 @@ def _seconds(stamp: Any) -> float:
 def _key(observation: LockingObservation | Observation) -> tuple[int, str, str, bool]:
     """What tells one observation of an exploration from another (a republished one has the same key)."""
     return observation.step, observation.joint, observation.source, observation.locked
+
+
+def rejections_at_exit(children: Sequence[Child]) -> dict[str, dict[str, int]]:
+    """node -> kind -> inputs refused, summed over the logs of `children` (every run of a respawned node)."""
+    found: dict[str, dict[str, int]] = {}
+    for child in children:
+        for line in child.output().splitlines():
+            _, marker, summary = line.partition(REJECTIONS_AT_EXIT)
+            if marker:
+                counts = found.setdefault(child.name, {})
+                for kind, count in RejectionCounts.read_summary(summary).items():
+                    counts[kind] = counts.get(kind, 0) + count
+    return found
 
 
 def _top(belief: dict[str, float]) -> tuple[str, float]:
@@ -202,6 +217,7 @@ class Exploration:
         self._printed = 0
         self._errors_printed = 0
         self.restarts: list[dict[str, Any]] = []
+        self._ended: list[Child] = []       # runs of respawned nodes: their logs hold their rejection counts
         self._started = time.monotonic()
 
     # --- running -------------------------------------------------------------------------------
@@ -272,6 +288,7 @@ class Exploration:
             self._await_final_belief()
             self._check_alone()
             self._print_progress()
+            self.graph.stop_all(timeout=10.0)     # the nodes write their rejection counts as they exit
             return self.record()
         finally:
             self.graph.stop_all(timeout=10.0)
@@ -374,6 +391,7 @@ class Exploration:
                 self._crowding.forget(child.name)
             observations = len(self._monitor.observations) if self._monitor is not None else 0
             restarted = self.graph.restart(child)
+            self._ended.append(child)
             self.restarts.append({'node': child.name, 'exit_status': status, 'observations': observations,
                                   'after_s': round(time.monotonic() - self._started, 3),
                                   'log': str(restarted.log) if restarted.log is not None else None})
@@ -458,6 +476,7 @@ class Exploration:
                 'exploration': self.settings.exploration, 'truth': dict(self.truth), 'restarts': list(self.restarts),
                 'node_errors': [] if monitor is None else list(monitor.node_errors),
                 'foreign_messages': 0 if monitor is None else monitor.foreign,
+                'rejections': self.rejections(),
                 'observations': observations,
                 'final': None if last is None else {'belief': belief_from_msg(last), 'observations': last.observations,
                                                     'correct': count_correct(belief_from_msg(last), self.truth)}}
@@ -519,6 +538,7 @@ class Exploration:
             'restarts': list(self.restarts),
             'node_errors': list(monitor.node_errors),
             'foreign_messages': monitor.foreign,
+            'rejections': self.rejections(),
             'borders': {joint: {'lower': m.lower, 'upper': m.upper, 'bin_width': m.bin_width, 'motions': m.motions,
                                 'border_probability': [float(b) for b in m.border_probability]}
                         for joint, m in sorted(monitor.segments.items())},
@@ -529,6 +549,10 @@ class Exploration:
                                     'max': max(latencies) if latencies else None},
                       'log': str(self.settings.log), 'real_time_factor': self._real_time_factor()},
         }
+
+    def rejections(self) -> dict[str, dict[str, int]]:
+        """The inputs each node refused, per kind, as written in its log at exit ({} while the graph runs)."""
+        return rejections_at_exit([*self._ended, *self.graph.children])
 
     def _real_time_factor(self) -> float | None:
         """Simulated seconds per wall second from the first to the last observation (stamps vs arrivals)."""
