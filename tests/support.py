@@ -143,12 +143,12 @@ def first_answer(send: Any, wait: Callable[[Callable[[], bool], float], bool], t
 class RosProbe(PrivateNode):
     """A node in the test process on the test's domain and in its namespace, with a private context and executor.
 
-    Names a test gives it relative (`jointdep/oracle/query`) resolve in the test's namespace, where the
-    test's nodes are; its /clock is the namespace's, as theirs is.
+    Names a test gives it relative (`jointdep/oracle/query`, `clock`) resolve in the test's namespace,
+    where the test's nodes are; absolute ones stay where they are.
     """
 
     def __init__(self, name: str, namespace: str = '', **node_options: Any) -> None:
-        super().__init__(name, args=namespace_arguments(namespace), **node_options)
+        super().__init__(name, namespace=namespace or None, **node_options)
         self.namespace = namespace
 
     def first_answer(self, send: Any, timeout: float, what: str = 'answer') -> tuple[Any, list[Any]]:

@@ -11,7 +11,7 @@ from rclpy.executors import MultiThreadedExecutor
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
-from support import first_answer, namespace_arguments, wait_until
+from support import first_answer, wait_until
 
 PEER = Path(__file__).with_name('interface_peer.py')
 GOALS = 200
@@ -32,8 +32,8 @@ def test_every_goal_and_result_sent_from_another_thread_is_answered(processes, r
     interval = sys.getswitchinterval()
     sys.setswitchinterval(1e-6)      # threads switch between any two bytecodes: the window of the race is hit
     context = rclpy.Context()
-    rclpy.init(context=context, args=namespace_arguments(ros_namespace))     # the peer's namespace
-    node = rclpy.create_node('action_threads_probe', context=context)
+    rclpy.init(context=context)
+    node = rclpy.create_node('action_threads_probe', context=context, namespace=ros_namespace)   # the peer's
     executor = MultiThreadedExecutor(num_threads=4, context=context)
     executor.add_node(node)
     stop = threading.Event()

@@ -24,21 +24,21 @@ from support import wait_until
 RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
 # Deep enough for a burst: a keep-last-1 writer or reader drops what the other side has not taken yet.
 LATCHED = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-TOPICS = {  # topic -> (message class, QoS of the publisher in the test)
-    '/chatter': (String, RELIABLE),
-    '/jointdep/observations': (LockingObservation, RELIABLE),
-    '/jointdep/belief': (DependencyBelief, LATCHED),
+TOPICS = {  # topic, relative to the test's namespace -> (message class, QoS of the publisher in the test)
+    'chatter': (String, RELIABLE),
+    'jointdep/observations': (LockingObservation, RELIABLE),
+    'jointdep/belief': (DependencyBelief, LATCHED),
 }
-TYPE_NAMES = {'/chatter': 'std_msgs/msg/String', '/jointdep/observations': 'jointdep_msgs/msg/LockingObservation',
-              '/jointdep/belief': 'jointdep_msgs/msg/DependencyBelief'}
+TYPE_NAMES = {'chatter': 'std_msgs/msg/String', 'jointdep/observations': 'jointdep_msgs/msg/LockingObservation',
+              'jointdep/belief': 'jointdep_msgs/msg/DependencyBelief'}
 
 
 def _message(topic: str, index: int) -> Any:
     header = Header(frame_id=f'frame{index}')
     header.stamp.sec = index
-    if topic == '/chatter':
+    if topic == 'chatter':
         return String(data=f'hello {index} ' + 'x' * (index % 7))
-    if topic == '/jointdep/observations':
+    if topic == 'jointdep/observations':
         return LockingObservation(header=header, step=index, joint='drawer', locked=index % 3 == 0,
                                   names=['drawer', 'key'], positions=[0.01 * index, 1.5], source='sim')
     joint = JointDependency(joint='drawer', candidates=['key', 'independent'],
@@ -58,8 +58,8 @@ def _play_and_collect(processes: Any, probe: Any, bag: Path) -> list[tuple[str, 
         processes.output(player)
     publishers = {t: probe.node.get_publishers_info_by_topic(t) for t in TOPICS}
     durability = {t: {i.qos_profile.durability for i in infos} for t, infos in publishers.items()}
-    assert durability['/jointdep/belief'] == {DurabilityPolicy.TRANSIENT_LOCAL}, durability
-    assert durability['/chatter'] == {DurabilityPolicy.VOLATILE}, durability
+    assert durability['jointdep/belief'] == {DurabilityPolicy.TRANSIENT_LOCAL}, durability
+    assert durability['chatter'] == {DurabilityPolicy.VOLATILE}, durability
     received: list[tuple[str, bytes, int]] = []
     subscriptions = [probe.node.create_subscription(
         cls, topic, lambda data, info, t=topic: received.append((t, data, info['source_timestamp'])), qos, raw=True)
@@ -75,18 +75,20 @@ def _play_and_collect(processes: Any, probe: Any, bag: Path) -> list[tuple[str, 
 
 
 def test_record_then_play_returns_every_message_byte_identical_and_in_order(
-        processes: Any, ros_probe: Any, tmp_path: Path) -> None:
+        processes: Any, ros_probe: Any, ros_namespace: str, tmp_path: Path) -> None:
     node = ros_probe.node
+    prefix = f'{ros_namespace}/'                # the recorder takes and stores the topics' full names
     publishers = {topic: node.create_publisher(cls, topic, qos) for topic, (cls, qos) in TOPICS.items()}
     # A latched belief published before the recorder exists: a transient-local subscription still gets it.
-    sent = [('/jointdep/belief', serialize_message(_message('/jointdep/belief', 0)))]
-    publishers['/jointdep/belief'].publish(sent[0][1])
+    sent = [('jointdep/belief', serialize_message(_message('jointdep/belief', 0)))]
+    publishers['jointdep/belief'].publish(sent[0][1])
 
     bag = tmp_path / 'roundtrip'
-    recorder = processes.start(['jointdep', 'bag', 'record', str(bag), '--topics', *TOPICS], name='record')
+    recorder = processes.start(['jointdep', 'bag', 'record', str(bag), '--topics', *(prefix + t for t in TOPICS)],
+                               name='record')
     assert wait_until(lambda: all(p.get_subscription_count() >= 1 for p in publishers.values()), 30.0), \
         processes.output(recorder)
-    assert publishers['/jointdep/belief'].wait_for_all_acked(Duration(seconds=10))  # the recorder has it first
+    assert publishers['jointdep/belief'].wait_for_all_acked(Duration(seconds=10))  # the recorder has it first
 
     names = list(TOPICS)
     for index in range(1, 81):  # a burst over the three topics
@@ -105,15 +107,15 @@ def test_record_then_play_returns_every_message_byte_identical_and_in_order(
     assert metadata['version'] == 9 and metadata['storage_identifier'] == 'mcap'
     qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
            for t in metadata['topics_with_message_count']}
-    assert [p['durability'] for p in qos['/jointdep/belief']] == ['transient_local']
-    assert [p['reliability'] for p in qos['/chatter']] == ['reliable']
+    assert [p['durability'] for p in qos[prefix + 'jointdep/belief']] == ['transient_local']
+    assert [p['reliability'] for p in qos[prefix + 'chatter']] == ['reliable']
     with Reader(bag) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
-        definitions = {c.topic: c.msgdef.data for c in reader.connections}
-        recorded = [(c.topic, bytes(data), stamp) for c, stamp, data in reader.messages()]
-    assert types == TYPE_NAMES
-    assert 'MSG: jointdep_msgs/JointDependency' in definitions['/jointdep/belief']
-    assert 'float64[] positions' in definitions['/jointdep/observations']
+        definitions = {c.topic.removeprefix(prefix): c.msgdef.data for c in reader.connections}
+        recorded = [(c.topic.removeprefix(prefix), bytes(data), stamp) for c, stamp, data in reader.messages()]
+    assert types == {prefix + topic: name for topic, name in TYPE_NAMES.items()}
+    assert 'MSG: jointdep_msgs/JointDependency' in definitions['jointdep/belief']
+    assert 'float64[] positions' in definitions['jointdep/observations']
     # DDS delivers the CDR payload padded to a multiple of 4 bytes; the bag keeps exactly what arrived, per
     # topic in the order sent (across topics, the order is the recorder's order of arrival).
     for topic, (cls, _) in TOPICS.items():
@@ -132,9 +134,10 @@ def test_record_then_play_returns_every_message_byte_identical_and_in_order(
         assert [d for t, d, _ in played if t == topic] == [d for t, d, _ in recorded if t == topic], topic
 
 
-def test_sigterm_during_recording_leaves_a_complete_readable_bag(processes: Any, ros_probe: Any,
+def test_sigterm_during_recording_leaves_a_complete_readable_bag(processes: Any, ros_probe: Any, ros_namespace: str,
                                                                   tmp_path: Path) -> None:
-    publisher = ros_probe.node.create_publisher(String, '/chatter', RELIABLE)
+    """`--all` records any graph on the domain, so only this test's namespace is looked at."""
+    publisher = ros_probe.node.create_publisher(String, 'chatter', RELIABLE)
     bag = tmp_path / 'terminated'
     recorder = processes.start(['jointdep', 'bag', 'record', str(bag), '--all'], name='record')
     assert wait_until(lambda: publisher.get_subscription_count() >= 1, 30.0), processes.output(recorder)
@@ -146,7 +149,10 @@ def test_sigterm_during_recording_leaves_a_complete_readable_bag(processes: Any,
     assert publisher.wait_for_all_acked(Duration(seconds=10))  # all 60 reached the recorder, which drains on stop
     recorder.send_signal(signal.SIGTERM)
     assert recorder.wait(10) == 0, processes.output(recorder)
+    chatter = f'{ros_namespace}/chatter'
     with Reader(bag) as reader:
-        assert {c.topic for c in reader.connections} == {'/chatter'}  # --all leaves /rosout, /parameter_events out
-        assert [bytes(data) for _, _, data in reader.messages()] == sent
-    assert f'wrote {bag}: 60 messages (/chatter: 60)' in processes.output(recorder)
+        topics = {c.topic for c in reader.connections}
+        assert {t for t in topics if t.startswith(f'{ros_namespace}/')} == {chatter}
+        assert not topics & {'/rosout', '/parameter_events'}           # --all leaves them out
+        assert [bytes(data) for c, _, data in reader.messages() if c.topic == chatter] == sent
+    assert f'{chatter}: 60' in processes.output(recorder)

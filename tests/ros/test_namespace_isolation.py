@@ -53,13 +53,12 @@ def test_a_foreign_graph_on_the_same_domain_without_namespace_does_not_answer_th
     answer = ros_probe.call(client, QueryLockingState.Request(joint='drawer'), 30.0)
     assert answer.success and answer.locked, answer.message
 
-    # the probe has matched the foreign oracle (it answered above) and still finds one server of its own name
+    # once the probe has discovered the foreign oracle, it still finds one server of the name it uses
     assert ros_probe.node.resolve_service_name(SERVICE) == f'{ros_namespace}/{SERVICE}'
-    assert ros_probe.node.count_services(f'/{SERVICE}') == 1
+    assert ros_probe.spin_until(lambda: ros_probe.node.count_services(f'/{SERVICE}') == 1, 30.0)
     assert ros_probe.node.count_services(SERVICE) == 1
-    nodes = ros_probe.node.get_node_names_and_namespaces()
-    assert {('oracle_node', ros_namespace), ('oracle_node', '/'), ('fake_pr2', ros_namespace), ('fake_pr2', '/')} \
-        <= set(nodes)
+    both = {('oracle_node', ros_namespace), ('oracle_node', '/'), ('fake_pr2', ros_namespace), ('fake_pr2', '/')}
+    assert ros_probe.spin_until(lambda: both <= set(ros_probe.node.get_node_names_and_namespaces()), 30.0)
 
 
 def test_a_node_the_tests_start_takes_the_namespace_and_keeps_one_it_is_given(ros_namespace: str) -> None:
