@@ -135,8 +135,8 @@ def test_replay_rejects_a_rate_that_is_not_positive(tmp_path: Path) -> None:
 
 def test_recorder_writes_zstd_chunks_and_custom_data(tmp_path: Path, ros_probe: RosProbe) -> None:
     node = ros_probe.node
-    publisher = node.create_publisher(String, '/chatter', QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
-    recorder = BagRecorder(node, tmp_path / 'bag', topics=['/chatter'], compress=True,
+    publisher = node.create_publisher(String, 'chatter', QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+    recorder = BagRecorder(node, tmp_path / 'bag', topics=[f'{ros_probe.namespace}/chatter'], compress=True,
                            custom_data={'jointdep.note': 'multi\nline: text'})
     assert ros_probe.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
     for index in range(20):
