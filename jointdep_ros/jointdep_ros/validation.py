@@ -517,7 +517,8 @@ class StreamClock:
         if stamp > self.last:
             return Rejection(RejectionKind.FUTURE_STAMP,
                              f'{self.topic_field} {stamp:.6f} is {stamp - self.last:.3f} s after the last sample '
-                             f'({self.last:.6f}), more than the stream\'s leap {leap:g} s')
+                             f'({self.last:.6f}), more than the horizon of its stream ({leap:g} s, from its recent '
+                             'gaps)')
         return Rejection(RejectionKind.OUT_OF_ORDER,
                          f'{self.topic_field} {stamp:.6f} is not after the last sample ({self.last:.6f})')
 

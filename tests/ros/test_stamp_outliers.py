@@ -39,7 +39,7 @@ def test_a_single_stamp_far_ahead_within_the_horizon_is_dropped_and_the_stream_g
     results = clock.run([*stream[:5], stream[4] + STRAY, *stream[5:]])
     assert _kinds(results) == ['accepted'] * 5 + ['future_stamp'] + ['accepted'] * 5
     assert isinstance(results[5], Rejection) and results[5].kind is RejectionKind.FUTURE_STAMP
-    assert "more than the stream's leap 1 s" in results[5].reason
+    assert 'more than the horizon of its stream (1 s, from its recent gaps)' in results[5].reason
     assert clock.streams == 1 and clock.last == stream[-1]
 
 
