@@ -1,7 +1,8 @@
 """Playing a bag back onto topics with its recorded timing and QoS, without deserializing anything.
 
 `BagPlayer` is the library behind `jointdep bag play` and `jointdep replay`: a topic filter, topic
-remaps, a rate, a start offset, optional /clock, and a callback after every published message. Each
+remaps, a namespace for everything played, a rate, a start offset, optional /clock, and a callback
+after every published message. Each
 message is published at `start + (stamp - first) / rate` on the monotonic clock (sleep until that
 instant, never accumulated sleeps), so timing errors do not add up over a long bag.
 """
@@ -17,6 +18,7 @@ from typing import Any
 
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -27,7 +29,7 @@ from .qos import playback_profile
 from .reader import BagMessage, BagReader, absolute_topic
 from .types import TypeResolver
 
-__all__ = ['BagPlayer', 'PlayStats', 'PlayedMessage', 'parse_remap']
+__all__ = ['BagPlayer', 'PlayStats', 'PlayedMessage', 'in_namespace', 'parse_remap']
 
 _NS_PER_S = 1_000_000_000
 _MAX_SLEEP = 0.05  # s; the longest sleep between checks of should_stop and /clock ticks
@@ -40,6 +42,22 @@ def parse_remap(text: str) -> tuple[str, str]:
     if not sep or not source or not target:
         raise BagError(f"remap {text!r}: expected FROM:=TO, e.g. /joint_states:=/recorded/joint_states")
     return source, target
+
+
+def in_namespace(namespace: str, topic: str) -> str:
+    """`topic` (absolute or relative) moved under `namespace` (`/cabinet1`, `cabinet1/`; '' is the root)."""
+    prefix = namespace.strip('/')
+    name = absolute_topic(topic)
+    return f'/{prefix}{name}' if prefix else name
+
+
+def _publisher(node: Node, cls: type[Any], output: str, profile: QoSProfile, what: str) -> Publisher:
+    """A publisher of `cls` on `output`; a name ROS refuses is a BagError naming `what` was to be played there."""
+    try:
+        return node.create_publisher(cls, output, profile)
+    except InvalidTopicNameException as exc:
+        reason = str(exc).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
+        raise BagError(f'play: {what} cannot be played on {output!r}: {reason}') from None
 
 
 @dataclass(frozen=True)
@@ -70,15 +88,17 @@ class BagPlayer:
     """Publishes a bag's messages through `node` (see the module docstring for the timing rule).
 
     `topics` selects recorded topics (all when empty); `remaps` maps recorded topic -> output topic;
+    `namespace` then moves every output topic and /clock under it, absolute names included (a bag
+    stores full names: `/chatter` in `/cabinet1` is played on `/cabinet1/chatter`);
     `start_offset` (s) skips the beginning of the bag; `clock_hz` > 0 also publishes the playback
     time on /clock (rosgraph_msgs/Clock) at that rate and before every message; `qos_overrides`
-    maps output topic -> profile, replacing the recorded QoS. Topic names may be given as the bag
+    maps output topic (after the namespace) -> profile, replacing the recorded QoS. Topic names may be given as the bag
     stores them or with/without the leading slash. `now` and `sleep` are the monotonic clock the
     schedule runs on (a test passes a simulated one, so it checks the schedule without wall time).
     """
 
     def __init__(self, node: Node, bag: BagReader | Path | str, *, rate: float = 1.0, loop: bool = False,
-                 topics: Collection[str] = (), remaps: Mapping[str, str] | None = None,
+                 topics: Collection[str] = (), remaps: Mapping[str, str] | None = None, namespace: str = '',
                  start_offset: float = 0.0, clock_hz: float = 0.0,
                  qos_overrides: Mapping[str, QoSProfile] | None = None,
                  now: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> None:
@@ -91,14 +111,15 @@ class BagPlayer:
         self._now, self._sleep = now, sleep
         self.bag = bag if isinstance(bag, BagReader) else BagReader(bag)
         try:
-            self._setup(node, rate, loop, topics, dict(remaps or {}), start_offset, clock_hz, qos_overrides or {})
+            self._setup(node, rate, loop, topics, dict(remaps or {}), namespace, start_offset, clock_hz,
+                        qos_overrides or {})
         except BaseException:
             if not isinstance(bag, BagReader):
                 self.bag.close()
             raise
 
     def _setup(self, node: Node, rate: float, loop: bool, topics: Collection[str], remaps: dict[str, str],
-               start_offset: float, clock_hz: float, overrides: Mapping[str, QoSProfile]) -> None:
+               namespace: str, start_offset: float, clock_hz: float, overrides: Mapping[str, QoSProfile]) -> None:
         self._node = node
         self._rate = rate
         self._loop = loop
@@ -108,7 +129,8 @@ class BagPlayer:
         targets = dict(zip(self.bag.select(list(remaps), 'remaps'), remaps.values()))
         self._selected = [t for t in self.bag.topics if not chosen or t in chosen]
         # Output names are absolute: a topic stored as `AAA` is `/AAA` for a player in `/`, as in ros2 bag play.
-        self.outputs = {topic: absolute_topic(targets.get(topic, topic)) for topic in self._selected}
+        self.outputs = {topic: in_namespace(namespace, targets.get(topic, topic)) for topic in self._selected}
+        self.clock_topic = in_namespace(namespace, '/clock')
         resolver = TypeResolver()
         classes: dict[str, type[Any]] = {}
         for topic in self._selected:
@@ -121,13 +143,13 @@ class BagPlayer:
         for topic in self._selected:
             output = self.outputs[topic]
             profile = overrides.get(output) or playback_profile(self.bag.topics[topic].offered_qos)
-            self.publishers[topic] = node.create_publisher(classes[topic], output, profile)
+            self.publishers[topic] = _publisher(node, classes[topic], output, profile, f'topic {topic}')
         self._clock: Publisher | None = None
         self._tick = 1
         self._on_clock: Callable[[int], None] | None = None
         if clock_hz > 0:
-            self._clock = node.create_publisher(Clock, '/clock', QoSProfile(
-                depth=1, reliability=ReliabilityPolicy.RELIABLE))
+            self._clock = _publisher(node, Clock, self.clock_topic, QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE), '/clock')
 
     @property
     def start_ns(self) -> int:

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from jointdep_ros.bag.errors import BagError
+from jointdep_ros.cli.namespace import add_namespace_argument
 
 # [s] how long `play` waits, before it exits, for reliable subscribers to acknowledge what it played
 ACK_TIMEOUT = 10.0
@@ -45,7 +46,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     play.add_argument('--loop', action='store_true', help='play again and again until interrupted')
     play.add_argument('--topics', nargs='+', default=[], metavar='T',
                       help='play only these recorded topics (as the bag stores them, with or without the leading /)')
-    play.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO', help='publish topic FROM on TO')
+    play.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO',
+                      help='publish recorded topic FROM on TO (then under --namespace, if given)')
+    # Not ROS_NAMESPACE: a bag stores full names, so a graph's own bag would land in NS/NS/...
+    add_namespace_argument(play, 'every played topic and /clock (/chatter is played on NS/chatter)',
+                           from_environment=False)
     play.add_argument('--start-offset', type=float, default=0.0, metavar='S',
                       help='start S seconds after the first stored message')
     play.add_argument('--clock', type=float, nargs='?', const=40.0, default=0.0, metavar='HZ',
@@ -127,17 +132,18 @@ def _play(args: argparse.Namespace) -> int:
     node = own.node
     try:
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop, topics=args.topics, remaps=remaps,
-                           start_offset=args.start_offset, clock_hz=args.clock)
+                           namespace=args.namespace, start_offset=args.start_offset, clock_hz=args.clock)
         try:
             for disagreement in player.bag.disagreements:
                 print(f'jointdep bag play: warning: {args.bag}: {disagreement}; playing what is stored',
                       file=sys.stderr, flush=True)
             if args.wait_subscribers > 0 and not player.wait_for_subscribers(timeout=args.wait_subscribers,
                                                                               should_stop=stop.is_set):
-                missing = [t for t, p in player.publishers.items() if p.get_subscription_count() == 0]
+                missing = [player.outputs[t] for t, p in player.publishers.items() if p.get_subscription_count() == 0]
                 print(f'jointdep bag play: no subscriber after {args.wait_subscribers} s on '
                       f'{", ".join(missing)}; playing anyway', file=sys.stderr, flush=True)
-            print(f'playing {args.bag} ({player.bag.message_count} messages) at rate {args.rate}', flush=True)
+            where = f' in namespace {args.namespace}' if args.namespace else ''
+            print(f'playing {args.bag} ({player.bag.message_count} messages) at rate {args.rate}{where}', flush=True)
             played = 0
             progress = PlayProgress(player.start_ns, player.bag.end_ns, lambda line: print(line, flush=True))
 

@@ -42,8 +42,14 @@ def _checked(environment: str | None) -> Callable[[str], str]:
     return check
 
 
-def add_namespace_argument(parser: argparse.ArgumentParser, what: str) -> None:
-    """Add `--namespace NS` (`what` it is the namespace of), defaulting to ROS_NAMESPACE, checked as it is parsed."""
+def add_namespace_argument(parser: argparse.ArgumentParser, what: str, *, from_environment: bool = True) -> None:
+    """Add `--namespace NS` (`what` it is the namespace of), checked as it is parsed; its default is
+    ROS_NAMESPACE, or with `from_environment=False` the root namespace."""
+    if not from_environment:
+        parser.add_argument('--namespace', type=_checked(None), default='', metavar='NS',
+                            help=f'ROS namespace of {what}, e.g. /cabinet1 (default: the root namespace; '
+                                 f'${ENVIRONMENT} is not read)')
+        return
     environment = os.environ.get(ENVIRONMENT)
     parser.add_argument('--namespace', type=_checked(environment), default=environment or '', metavar='NS',
                         help=f'ROS namespace of {what}, e.g. /cabinet1 (default: ${ENVIRONMENT}, else the root '
