@@ -1,4 +1,9 @@
-"""Bags written by other tools or damaged: info, old sqlite3 formats, truncation, missing pieces, settings."""
+"""Bags written by other tools or damaged: info, old sqlite3 formats, truncation, missing pieces, settings.
+
+The bags store root names (/chatter, /latched); they are played under the test's namespace
+(`--namespace`), where the probe subscribes by relative name, so no other graph on the domain hears
+them or is heard.
+"""
 
 from __future__ import annotations
 
@@ -68,6 +73,7 @@ def _jointdep(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def _collect(probe: Any, subscriptions: dict[str, Any]) -> list[tuple[str, bytes]]:
+    """The probe subscribed raw (topic relative to its namespace -> (class, QoS)); (topic, bytes) as they arrive."""
     received: list[tuple[str, bytes]] = []
     for topic, (cls, qos) in subscriptions.items():
         probe.node.create_subscription(cls, topic, lambda data, t=topic: received.append((t, data)), qos, raw=True)
@@ -75,12 +81,14 @@ def _collect(probe: Any, subscriptions: dict[str, Any]) -> list[tuple[str, bytes
 
 
 def _play(processes: Any, probe: Any, args: list[str], received: list[Any]) -> tuple[int, str]:
-    """Run `jointdep bag play` until it exits, then wait until `received` holds every message it says it played.
+    """Run `jointdep bag play` in the probe's namespace until it exits, then wait until `received` holds every
+    message it says it played.
 
     The player waits for the reliable subscribers' acknowledgements before it exits, so what it
     played is on its way here; nothing is waited for by the clock.
     """
-    player = processes.start(['jointdep', 'bag', 'play', *args, '--wait-subscribers', '15'], name='play')
+    player = processes.start(['jointdep', 'bag', 'play', *args, '--namespace', probe.namespace,
+                              '--wait-subscribers', '15'], name='play')
     assert probe.spin_until(lambda: player.poll() is not None, 60.0), processes.output(player)
     output = processes.output(player)
     played = re.search(r'played (?:the )?(\d+) messages', output)
@@ -159,7 +167,7 @@ def test_playing_a_truncated_bag_publishes_what_precedes_the_damage_then_fails(
     _write(bag, messages)
     mcap = bag / 'cut.mcap'
     os.truncate(mcap, int(mcap.stat().st_size * 0.3))  # inside the one chunk, past the channel records
-    received = _collect(ros_probe, {'/chatter': (String, RELIABLE)})
+    received = _collect(ros_probe, {'chatter': (String, RELIABLE)})
     code, output = _play(processes, ros_probe, [str(bag)], received)
     assert code == 1, output
     assert f'jointdep bag play: {mcap}: truncated' in output
@@ -192,8 +200,9 @@ def test_unknown_message_type_is_an_error_naming_bag_topic_and_type(ros_probe: A
     result = _jointdep('bag', 'play', str(bag))
     assert result.returncode == 1
     assert f"{bag}: topic /bar: message type 'foo_msgs/msg/Bar' is not installed here" in result.stderr
-    player = BagPlayer(ros_probe.node, bag, topics=['/chatter'])  # the other topics still play
+    player = BagPlayer(ros_probe.node, bag, topics=['/chatter'], namespace=ros_probe.namespace)  # the others play
     assert list(player.publishers) == ['/chatter']
+    assert player.outputs == {'/chatter': f'{ros_probe.namespace}/chatter'}
     player.close()
 
 
@@ -214,11 +223,11 @@ def test_sqlite3_bag_in_older_metadata_versions_plays_with_recorded_qos(
             topic['topic_metadata'].pop('type_description_hash')
         metapath.write_text(yaml.safe_dump(metadata))
     assert BagReader(bag).version == version
-    received = _collect(ros_probe, {'/chatter': (String, RELIABLE), '/latched': (String, LATCHED)})
+    received = _collect(ros_probe, {'chatter': (String, RELIABLE), 'latched': (String, LATCHED)})
     code, output = _play(processes, ros_probe, [str(bag)], received)
     assert code == 0, output
-    assert sorted(received) == sorted((t, d + bytes(-len(d) % 4)) for t, _, _, d in messages)
-    assert [d for t, d in received if t == '/chatter'] == [d + bytes(-len(d) % 4) for *_, d in messages[:20]]
+    assert sorted(received) == sorted((t.lstrip('/'), d + bytes(-len(d) % 4)) for t, _, _, d in messages)
+    assert [d for t, d in received if t == 'chatter'] == [d + bytes(-len(d) % 4) for *_, d in messages[:20]]
 
 
 def test_player_offers_recorded_qos_and_honours_topics_remaps_offset_and_clock(
@@ -226,15 +235,15 @@ def test_player_offers_recorded_qos_and_honours_topics_remaps_offset_and_clock(
     bag = tmp_path / 'select'
     messages = _chatter(20, period_ns=50_000_000) + [('/latched', 'std_msgs/msg/String', T0, _string('s'))]
     _write(bag, sorted(messages, key=lambda m: m[2]), latched=('/latched',))
-    received = _collect(ros_probe, {'/renamed': (String, RELIABLE), '/latched': (String, LATCHED)})
-    clock: list[int] = []
-    ros_probe.node.create_subscription(Clock, '/clock', lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
+    received = _collect(ros_probe, {'renamed': (String, RELIABLE), 'latched': (String, LATCHED)})
+    clock: list[int] = []  # the remapped topic and /clock are played under the namespace too
+    ros_probe.node.create_subscription(Clock, 'clock', lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
                                        QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     code, output = _play(processes, ros_probe, [str(bag), '--topics', '/chatter', '--remap', '/chatter:=/renamed',
                                                 '--start-offset', '0.5', '--clock', '100'], received)
     assert code == 0, output
     assert [d for _, d in received] == [d + bytes(-len(d) % 4) for *_, d in messages[10:20]]
-    assert {t for t, _ in received} == {'/renamed'}
+    assert {t for t, _ in received} == {'renamed'}
     # /clock is best effort here, so which ticks arrive is not asserted; the schedule is, below
     assert clock and clock == sorted(clock) and T0 + 500_000_000 <= clock[0] and clock[-1] <= T0 + 950_000_000
 
@@ -246,8 +255,8 @@ def test_clock_ticks_at_its_rate_in_bag_time_and_once_per_message(ros_probe: Any
     time = SimulatedTime()
     ticks: list[int] = []
     played: list[tuple[int, float]] = []
-    player = BagPlayer(ros_probe.node, bag, start_offset=0.5, clock_hz=100.0, rate=2.0, now=time.monotonic,
-                       sleep=time.sleep)
+    player = BagPlayer(ros_probe.node, bag, namespace=ros_probe.namespace, start_offset=0.5, clock_hz=100.0,
+                       rate=2.0, now=time.monotonic, sleep=time.sleep)
     try:
         stats = player.play(on_clock=ticks.append, on_message=lambda m: played.append((m.timestamp, time.now)))
     finally:
@@ -265,8 +274,9 @@ def test_loop_plays_the_bag_again_until_interrupted(processes: Any, ros_probe: A
     bag = tmp_path / 'loop'
     messages = _chatter(5, period_ns=20_000_000)
     _write(bag, messages)
-    received = _collect(ros_probe, {'/chatter': (String, RELIABLE)})
-    player = processes.start(['jointdep', 'bag', 'play', str(bag), '--loop', '--wait-subscribers', '15'], name='loop')
+    received = _collect(ros_probe, {'chatter': (String, RELIABLE)})
+    player = processes.start(['jointdep', 'bag', 'play', str(bag), '--loop', '--namespace', ros_probe.namespace,
+                              '--wait-subscribers', '15'], name='loop')
     assert ros_probe.spin_until(lambda: len(received) >= 12, 30.0), processes.output(player)
     assert processes.stop(player) == 0
     once = [d + bytes(-len(d) % 4) for *_, d in messages]

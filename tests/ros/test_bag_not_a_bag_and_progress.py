@@ -48,7 +48,7 @@ def test_a_file_that_is_not_a_bag_is_an_error_naming_it(ros_env: dict[str, str],
 
 
 def test_bag_play_says_each_tenth_of_the_bag_it_played(ros_env: dict[str, str]) -> None:
-    done = _jointdep('bag', 'play', str(SWEEP), '--rate', '20')
+    done = _jointdep('bag', 'play', str(SWEEP), '--rate', '20', '--namespace', ros_env['ROS_NAMESPACE'])
     assert done.returncode == 0, done.stdout + done.stderr
     lines = [line for line in done.stdout.splitlines() if line.startswith('played ') and '% of the bag' in line]
     assert [line.split(': ')[1].split(' (')[0] for line in lines] == TENTHS, done.stdout

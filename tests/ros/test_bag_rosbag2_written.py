@@ -4,6 +4,7 @@ Two cases from rosbag2's own test bags, made with rosbags' Writer and metadata w
 a Foxy one-file bag (metadata version 4) whose offered-QoS text differs from its storage's, as
 sqlite3 and as MCAP; and a bag split into five MCAP files, topic names without the leading slash,
 whose metadata starting_time lies after its first messages.
+Played bags go under the test's namespace (`--namespace`), where the probe subscribes by relative name.
 """
 
 from __future__ import annotations
@@ -142,12 +143,14 @@ def _padded(data: bytes) -> bytes:
 
 def _play(processes: Any, probe: Any, args: list[str],
           topics: dict[str, Any]) -> tuple[int, str, list[tuple[str, bytes]]]:
-    """`jointdep bag play` with raw subscribers (topic -> class); waits for its exit, then for all it says it played."""
+    """`jointdep bag play` in the probe's namespace with raw subscribers (topic relative to it -> class); waits
+    for its exit, then for all it says it played."""
     received: list[tuple[str, bytes]] = []
     for topic, cls in topics.items():
         probe.node.create_subscription(cls, topic, lambda data, t=topic: received.append((t, data)), RELIABLE,
                                        raw=True)
-    player = processes.start(['jointdep', 'bag', 'play', *args, '--wait-subscribers', '15'], name='play')
+    player = processes.start(['jointdep', 'bag', 'play', *args, '--namespace', probe.namespace,
+                              '--wait-subscribers', '15'], name='play')
     assert probe.spin_until(lambda: player.poll() is not None, 60.0), processes.output(player)
     output = processes.output(player)
     played = re.search(r'played (\d+) messages', output)
@@ -187,11 +190,11 @@ def test_foxy_bag_whose_qos_text_differs_is_read_from_its_storage(tmp_path: Path
 def test_foxy_bag_plays_every_message(processes: Any, ros_probe: Any, tmp_path: Path, storage: StoragePlugin) -> None:
     bag, messages = _foxy_bag(tmp_path, storage)
     code, output, received = _play(processes, ros_probe, [str(bag), '--rate', '5', '--topics', '/topic', 'rosout'],
-                                   {'/topic': String, '/rosout': Log})
+                                   {'topic': String, 'rosout': Log})
     assert code == 0, output
     assert 'played 20 messages in 1 pass(es)' in output
-    for topic in ('/topic', '/rosout'):
-        assert [d for t, d in received if t == topic] == [_padded(d) for t, _, _, d in messages if t == topic]
+    for topic in ('topic', 'rosout'):
+        assert [d for t, d in received if t == topic] == [_padded(d) for t, _, _, d in messages if t == f'/{topic}']
     assert output.count('warning:') == 3  # the QoS text of each topic, once
 
 
@@ -220,21 +223,21 @@ def test_split_bag_starting_before_its_metadata_is_counted_from_the_first_stored
 def test_split_bag_plays_every_message_and_takes_topic_names_in_either_form(
         processes: Any, ros_probe: Any, tmp_path: Path) -> None:
     bag, messages = _split_bag(tmp_path)
-    code, output, received = _play(processes, ros_probe, [str(bag)], {f'/{t}': String for t in SPLIT_TOPICS})
+    code, output, received = _play(processes, ros_probe, [str(bag)], {t: String for t in SPLIT_TOPICS})
     assert code == 0, output
     assert 'played 120 messages' in output
     for topic in SPLIT_TOPICS:  # each topic complete and in order (topics may interleave differently on arrival)
-        assert [d for t, d in received if t == f'/{topic}'] == [_padded(d) for t, _, _, d in messages if t == topic]
+        assert [d for t, d in received if t == topic] == [_padded(d) for t, _, _, d in messages if t == topic]
     assert output.count('warning:') == 1 and 'warning: ' + str(bag) + ': starting_time:' in output
 
     # --topics and --remap with the stored name and with the slash; --start-offset from the first stored message
     code, output, received = _play(processes, ros_probe, [str(bag), '--topics', 'AAA', '/BBB', '--remap',
                                                           'AAA:=/renamed', '--start-offset', '0.3'],
-                                   {'/renamed': String, '/BBB': String})
+                                   {'renamed': String, 'BBB': String})
     assert code == 0, output
     later = [m for m in messages if m[2] >= messages[0][2] + 300 * MS]
-    assert [d for t, d in received if t == '/renamed'] == [_padded(d) for t, _, _, d in later if t == 'AAA']
-    assert [d for t, d in received if t == '/BBB'] == [_padded(d) for t, _, _, d in later if t == 'BBB']
+    assert [d for t, d in received if t == 'renamed'] == [_padded(d) for t, _, _, d in later if t == 'AAA']
+    assert [d for t, d in received if t == 'BBB'] == [_padded(d) for t, _, _, d in later if t == 'BBB']
     assert f'played {sum(1 for m in later if m[0] in ("AAA", "BBB"))} messages' in output
 
 
