@@ -1,7 +1,7 @@
 """Bad messages every node must refuse, and a watch on a node's log to publish them until it says so.
 
 Shared by the bad-input tests of every node (tests/ros/test_bad_input.py, test_bad_input_pr2.py): each
-entry is (label, message, the text of the node's warning after `<topic>: dropped: `).
+entry is (label, message, the text of the node's warning after `<topic>: rejected: `).
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def state_msg(names: list[str], positions: list[float], velocity: list[float] | 
 
 
 # Bad joint states: every one names the key with a good position, so a node that took any part of one would
-# know the key. (label, message, the warning's text after `<topic>: dropped: `).
+# know the key. (label, message, the warning's text after `<topic>: rejected: `).
 BAD_JOINT_STATES: list[tuple[str, JointState, str]] = [
     ('nan position', state_msg(['drawer', 'key'], [NAN, 1.0]), 'position[0] (drawer) is nan, not a finite number'),
     ('inf position', state_msg(['drawer', 'key'], [-INF, 1.0]), 'position[0] (drawer) is -inf, not a finite number'),

@@ -10,7 +10,6 @@ import time
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Protocol, runtime_checkable
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
@@ -19,8 +18,9 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from jointdep_core.errors import JointdepError
+from jointdep_node.rejections import Rejections
 
-__all__ = ['REJECTIONS_AT_EXIT', 'STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node', 'stop_when_answered']
+__all__ = ['STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node', 'stop_when_answered']
 
 SPIN_END_WAIT = 5.0          # [s] the longest wait, after the context is down, for the spin thread to end
 EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take to exit before it is ended
@@ -29,27 +29,16 @@ ANSWER_WAIT = 5.0            # [s] the longest stop_when_answered waits for the 
 ANSWER_GRACE = 1.0           # [s] after they returned, for the executor to send their answers (a loaded machine)
 # What stops a node cleanly: Ctrl-C (the terminal sends it to the whole foreground process group) and SIGTERM.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-# What starts the log line of a node's rejected inputs at exit (`jointdep explore` reads it into its record).
-REJECTIONS_AT_EXIT = 'rejected inputs at exit: '
 # The spin of this process's node (spin_node runs one node per process): what stop_when_answered stops.
 _RUNNING: list[_SpinThread] = []
 
 
-@runtime_checkable
-class _Counts(Protocol):
-    """What a node that refuses bad input counts (jointdep_ros.validation.RejectionCounts)."""
-
-    @property
-    def total(self) -> int: ...
-
-    def summary(self) -> str: ...
-
-
 def _log_rejections(name: str, node: Node) -> None:
     """Write, at exit, how many inputs of each kind the node refused (`node.rejections`), if it refused any."""
-    counts = getattr(node, 'rejections', None)
-    if isinstance(counts, _Counts) and counts.total:
-        rclpy.logging.get_logger(name).info(REJECTIONS_AT_EXIT + counts.summary())
+    rejections = getattr(node, 'rejections', None)
+    line = rejections.exit_line() if isinstance(rejections, Rejections) else None
+    if line is not None:
+        rclpy.logging.get_logger(name).info(line)
 
 
 class StopNode(Exception):

@@ -76,10 +76,11 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
+from jointdep_node.rejections import Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
-from jointdep_ros.validation import (JointRules, NearLimits, Rejection, RejectionCounts, StampVerdict, StreamClock,
+from jointdep_ros.validation import (JointRules, NearLimits, Rejection, RejectionKind, StampVerdict, StreamClock,
                                      validate_joint_state)
 
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
@@ -174,7 +175,7 @@ class ArmMover(Node):
                                       limits={name: self._chain.limits(name) for name in self._chain.names},
                                       near_limits=NearLimits.KEEP)
         self._in_flight = InFlight()
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self._robot_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._felt_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._feedback_period = float(params['feedback_period'])
@@ -197,16 +198,11 @@ class ArmMover(Node):
     def _param(self, name: str) -> float:
         return float(self.get_parameter(name).value)
 
-    def _reject(self, topic: str, rejection: Rejection) -> None:
-        """Count a dropped message; a throttled warning naming the topic, the field and the counts so far."""
-        self.get_logger().warning(f'{topic}: dropped: {self.rejections.add(rejection)}',
-                                  throttle_duration_sec=self._param('warn_period'))
-
     def _take(self, clock: StreamClock, topic: str, stamp: float) -> StampVerdict | None:
         """The verdict on a sample's stamp, or None (dropped and counted) for a stray one."""
         verdict = clock.check(stamp)
         if isinstance(verdict, Rejection):
-            self._reject(topic, verdict)
+            self.rejections.reject(topic, verdict)
             return None
         if verdict is StampVerdict.NEW_STREAM:
             self.get_logger().warning(f'{topic}: header.stamp jumped to {stamp:.3f} s: starting a new stream '
@@ -231,7 +227,7 @@ class ArmMover(Node):
         received = info['received_timestamp'] or time.time_ns()    # an rmw that gives none: when it is taken
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
-            self._reject(self._robot_topic, sample)
+            self.rejections.reject(self._robot_topic, sample)
             return
         with self._lock:
             if self._sense is None:
@@ -247,8 +243,7 @@ class ArmMover(Node):
                 if not self._sense.calibrated:
                     self._sense.calibrate(robot, self._start)
             except KinematicsError as exc:
-                self.get_logger().warning(f'{self._robot_topic}: robot joint state not usable: {exc}',
-                                          throttle_duration_sec=self._param('warn_period'))
+                self.rejections.reject(self._robot_topic, Rejection(RejectionKind.UNUSABLE, str(exc)))
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
             self._note_ready()
@@ -263,7 +258,7 @@ class ArmMover(Node):
         """The held furniture as proprioception_node feels it: the motion's watch sees each state."""
         sample = validate_joint_state(message, self._felt_rules)
         if isinstance(sample, Rejection):
-            self._reject(self._felt_topic, sample)
+            self.rejections.reject(self._felt_topic, sample)
             return
         if self._take(self._felt_clock, self._felt_topic, float(sample.stamp)) is None:
             return

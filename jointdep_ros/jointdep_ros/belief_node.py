@@ -19,11 +19,11 @@ from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObserv
 from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
+from jointdep_node.rejections import Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
-from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_observation,
-                                     validate_segmentation)
+from jointdep_ros.validation import JointRules, Rejection, RejectionKind, validate_observation, validate_segmentation
 
 __all__ = ['PARAMETERS', 'BeliefNode', 'main']
 
@@ -66,7 +66,7 @@ class BeliefNode(Node):
                           'max_masters': int(params['max_masters'])}
         self.log_path = Path(params['log']).expanduser().resolve()
         self.exploration = str(params['exploration'])
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self._rules = JointRules.from_world(self.world)
         self._observation_topic = OBSERVATIONS
         self._segments_topic = str(params['segments_topic'])
@@ -120,39 +120,28 @@ class BeliefNode(Node):
             return str(exc)
         return None
 
-    def _reject(self, topic: str, rejection: Rejection) -> None:
-        """Count a refused message; one throttled warning naming the topic, the field and the counts so far."""
-        line = self.rejections.add(rejection)
-        self.get_logger().warning(f'{topic}: rejected: {line}',
-                                  throttle_duration_sec=float(self.get_parameter('warn_period').value))
-
-    @property
-    def rejected(self) -> int:
-        """How many messages were refused so far."""
-        return self.rejections.total
-
     def _on_observation(self, msg: LockingObservation) -> None:
         observation = validate_observation(msg, self._rules)
         if isinstance(observation, Rejection):
-            self._reject(self._observation_topic, observation)
+            self.rejections.reject(self._observation_topic, observation)
             return
         if self.exploration and observation.exploration != self.exploration:
-            self._reject(self._observation_topic, Rejection(
+            self.rejections.reject(self._observation_topic, Rejection(
                 RejectionKind.OTHER_EXPLORATION, f'exploration: observation of step {observation.step} belongs to '
-                f'exploration {observation.exploration!r}, not {self.exploration!r}: ignored'))
+                f'exploration {observation.exploration!r}, not {self.exploration!r}'))
             return
         if observation_identity(observation) in self._seen:
             self.get_logger().debug(f'observation of step {observation.step} is already in the log')
             return
         if observation_key(observation) in self._cleared:
-            self._reject(self._observation_topic, Rejection(
+            self.rejections.reject(self._observation_topic, Rejection(
                 RejectionKind.CLEARED, f'observation of step {observation.step} was cleared by a reset: '
                 'not used again'))
             return
         problem = self._problem(observation)
         if problem is not None:
-            self._reject(self._observation_topic, Rejection(RejectionKind.OUT_OF_RANGE,
-                                                            f'observation of step {observation.step}: {problem}'))
+            self.rejections.reject(self._observation_topic, Rejection(
+                RejectionKind.OUT_OF_RANGE, f'observation of step {observation.step}: {problem}'))
             return
         try:
             append_observations(self.log_path, [observation])
@@ -171,7 +160,7 @@ class BeliefNode(Node):
             return
         segmentation = validate_segmentation(msg, self._bins)
         if isinstance(segmentation, Rejection):
-            self._reject(self._segments_topic, segmentation)
+            self.rejections.reject(self._segments_topic, segmentation)
             return
         if (same_segmentation(self._segmentations.get(segmentation.joint), segmentation)
                 and self._motions.get(segmentation.joint) == msg.motions):

@@ -28,13 +28,13 @@ from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJou
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation
-from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
-                                      topic_name)
+from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import segmentation_to_msg
-from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, StampVerdict, StreamClock,
-                                     validate_joint_state, validate_wrench)
+from jointdep_ros.validation import (JointRules, Rejection, StampVerdict, StreamClock, validate_joint_state,
+                                     validate_wrench)
 
 __all__ = ['PARAMETERS', 'CpdNode', 'main']
 
@@ -60,7 +60,7 @@ PARAMETERS: dict[str, Spec] = {
                         integer_at_least(2), read_only=True),
     'catch_up_time': Spec(2.0, 'force_mode sum: seconds of joint states held back for wrench samples on their way',
                           positive),
-    'warn_period': Spec(5.0, 'seconds between warnings about dropped samples', at_least(0.001)),
+    'warn_period': WARN_PERIOD,
     'stamp_horizon': Spec(600.0, 'a stream that leaps further ahead than this [s] starts a new stream; a single '
                           "sample far ahead of the stream's recent stamps is dropped at any distance", positive,
                           read_only=True),
@@ -82,7 +82,7 @@ class CpdNode(Node):
                                         settle_time=float(params['settle_time']))
         self._index = {name: k for k, name in enumerate(self.world.names)}
         self._rules = JointRules.from_world(self.world)
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self.streams = 0
         self._state_topic = str(params['joint_states_topic'])
         self._wrench_topic = str(params['wrench_topic'])
@@ -110,20 +110,14 @@ class CpdNode(Node):
                                f"{params['joint_states_topic']} (force {self._mode})")
 
     # --- input ---------------------------------------------------------------------------------
-    def _reject(self, topic: str, rejection: Rejection) -> None:
-        """Count a dropped message; one throttled warning naming the topic, the field and the counts so far."""
-        line = self.rejections.add(rejection)
-        self.get_logger().warning(f'{topic}: dropped: {line}',
-                                  throttle_duration_sec=float(self.get_parameter('warn_period').value))
-
     def _on_wrench(self, msg: WrenchStamped) -> None:
         sample = validate_wrench(msg)
         if isinstance(sample, Rejection):
-            self._reject(self._wrench_topic, sample)
+            self.rejections.reject(self._wrench_topic, sample)
             return
         verdict = self._wrench_clock.check(sample.stamp)
         if isinstance(verdict, Rejection):
-            self._reject(self._wrench_topic, verdict)
+            self.rejections.reject(self._wrench_topic, verdict)
             return
         if verdict is StampVerdict.NEW_STREAM:
             self.get_logger().warning(f'{self._wrench_topic}: header.stamp jumped to {sample.stamp:.3f} s: '
@@ -135,11 +129,11 @@ class CpdNode(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            self._reject(self._state_topic, sample)
+            self.rejections.reject(self._state_topic, sample)
             return
         verdict = self._state_clock.check(sample.stamp)
         if isinstance(verdict, Rejection):
-            self._reject(self._state_topic, verdict)
+            self.rejections.reject(self._state_topic, verdict)
             return
         before: dict[str, float] | None = None
         if verdict is StampVerdict.NEW_STREAM:

@@ -18,12 +18,11 @@ from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmenta
 from jointdep_node.context import PrivateNode
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
-from jointdep_node.spinning import REJECTIONS_AT_EXIT
+from jointdep_node.rejections import read_exit_line
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
 from jointdep_ros.crowding import Crowding, crowded_message, owned_names
 from jointdep_ros.errors import ExploreError
 from jointdep_ros.robots import Robot, robot_nodes, wiring
-from jointdep_ros.validation import RejectionCounts
 from jointdep_sim.ticks import QUIET_IDLE_RATE
 
 __all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps', 'rejections_at_exit']
@@ -93,10 +92,10 @@ def rejections_at_exit(children: Sequence[Child]) -> dict[str, dict[str, int]]:
     found: dict[str, dict[str, int]] = {}
     for child in children:
         for line in child.output().splitlines():
-            _, marker, summary = line.partition(REJECTIONS_AT_EXIT)
-            if marker:
+            read = read_exit_line(line)
+            if read is not None:
                 counts = found.setdefault(child.name, {})
-                for kind, count in RejectionCounts.read_summary(summary).items():
+                for kind, count in read.items():
                     counts[kind] = counts.get(kind, 0) + count
     return found
 

@@ -24,9 +24,10 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, stop_at_end_of_input
-from jointdep_ros.validation import JointRules, Rejection, RejectionCounts, validate_joint_name, validate_joint_state
+from jointdep_ros.validation import JointRules, Rejection, validate_joint_name, validate_joint_state
 
 __all__ = ['PARAMETERS', 'HumanMover', 'main', 'parse_confirmation']
 
@@ -51,7 +52,7 @@ PARAMETERS: dict[str, Spec] = {
                           "('' = any joint the joint states name)", read_only=True),
         'limit_tolerance': Spec(0.05, 'a joint state this far outside the limits [rad or m] is clipped, '
                                       'farther is rejected', at_least(0.0), read_only=True),
-        'warn_period': Spec(5.0, 'seconds between warnings about rejected joint states', positive),
+        'warn_period': WARN_PERIOD,
 }
 
 class HumanMover(Node):
@@ -64,7 +65,7 @@ class HumanMover(Node):
         tolerance = float(params['limit_tolerance'])
         self._rules = (JointRules.from_world(world, tolerance=tolerance) if world is not None
                        else JointRules(tolerance=tolerance))
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         group = ReentrantCallbackGroup()
         self._lock = threading.Lock()
@@ -85,8 +86,7 @@ class HumanMover(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            self.get_logger().warning(f'{self._states_topic}: rejected: {self.rejections.add(sample)}',
-                                      throttle_duration_sec=float(self.get_parameter('warn_period').value))
+            self.rejections.reject(self._states_topic, sample)
             return
         with self._lock:
             first = not self._state

@@ -50,9 +50,10 @@ from jointdep_node.handshake import Handshake
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import observation_to_msg
-from jointdep_ros.validation import (JointRules, Rejection, RejectionCounts, RejectionKind, validate_joint_state,
+from jointdep_ros.validation import (JointRules, Rejection, RejectionKind, validate_joint_state,
                                      validate_observation, validate_segmentation)
 
 __all__ = ['PARAMETERS', 'MaxceNode', 'main']
@@ -109,7 +110,7 @@ PARAMETERS: dict[str, Spec] = {
                           read_only=True),
     'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty, read_only=True),
     'tick': Spec(0.01, 'period of the state-machine timer [s, wall]', positive, read_only=True),
-    'warn_period': Spec(5.0, 'seconds between warnings about ignored messages', at_least(0.001)),
+    'warn_period': WARN_PERIOD,
 }
 
 
@@ -149,7 +150,7 @@ class MaxceNode(Node):
             exploration=str(params['exploration']))
         self.explorer = Explorer(self.world, self.settings)
         self._rules = JointRules.from_world(self.world)
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self._config: dict[str, float] = {}
         # two joint states this close in every joint: the furniture stands still (half a belief bin)
         self._still = {joint.name: 0.5 * default_bin_width(joint) for joint in self.world.joints}
@@ -190,11 +191,6 @@ class MaxceNode(Node):
     def _param(self, name: str) -> Any:
         return self.get_parameter(name).value
 
-    def _reject(self, topic: str, rejection: Rejection) -> None:
-        """Count a refused message; one throttled warning naming the topic, the field and the counts so far."""
-        line = self.rejections.add(rejection)
-        self.get_logger().warning(f'{topic}: ignored: {line}', throttle_duration_sec=float(self._param('warn_period')))
-
     def _listen_to_joint_states(self) -> None:
         """Take the configuration from joint states: at the start, and after a motion whose end is unknown."""
         self._previous, self._standing = None, False
@@ -210,7 +206,7 @@ class MaxceNode(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            self._reject(self._joint_states.topic_name, sample)
+            self.rejections.reject(self._joint_states.topic_name, sample)
             return
         positions = sample.as_dict()
         previous = self._previous
@@ -223,13 +219,13 @@ class MaxceNode(Node):
     def _on_belief(self, msg: DependencyBelief) -> None:
         exploration = str(msg.exploration)
         if self.settings.exploration and exploration and exploration != self.settings.exploration:
-            self._reject(BELIEF, Rejection(RejectionKind.OTHER_EXPLORATION,
-                                           f'exploration is {exploration!r}, not {self.settings.exploration!r}'))
+            self.rejections.reject(BELIEF, Rejection(
+                RejectionKind.OTHER_EXPLORATION, f'exploration is {exploration!r}, not {self.settings.exploration!r}'))
             return
         names = [joint.joint for joint in msg.joints]
         if len(names) > len(self.world.names) or any(name not in self.world.names for name in names):
-            self._reject(BELIEF, Rejection(RejectionKind.UNKNOWN_NAME,
-                                           f'joints names {len(names)} joints, not those of {self.world.name}'))
+            self.rejections.reject(BELIEF, Rejection(
+                RejectionKind.UNKNOWN_NAME, f'joints names {len(names)} joints, not those of {self.world.name}'))
             return
         self._revision_seen = int(msg.revision)
 
@@ -262,7 +258,7 @@ class MaxceNode(Node):
         for msg in state.segmentations:
             segmentation = validate_segmentation(msg)
             if isinstance(segmentation, Rejection):
-                self._reject(STATE, segmentation)
+                self.rejections.reject(STATE, segmentation)
                 continue
             segmentations[segmentation.joint] = segmentation
         belief = Belief(self.world, segmentations=segmentations, use_changepoints=state.use_changepoints,
@@ -281,7 +277,7 @@ class MaxceNode(Node):
         for msg in state.observations:
             observation = validate_observation(msg, self._rules)
             if isinstance(observation, Rejection):
-                self._reject(STATE, observation)
+                self.rejections.reject(STATE, observation)
                 continue
             held.append(observation)
         return held

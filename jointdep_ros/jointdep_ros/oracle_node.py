@@ -36,11 +36,11 @@ from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_query
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos, service_qos
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, parse_locking_answer, stop_at_end_of_input
-from jointdep_ros.validation import (JointRules, JointStateSample, Rejection, RejectionCounts, validate_joint_name,
-                                     validate_joint_state)
+from jointdep_ros.validation import JointRules, JointStateSample, Rejection, validate_joint_name, validate_joint_state
 
 __all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'SERVICE', 'OracleNode', 'main']
 
@@ -94,7 +94,7 @@ PARAMETERS: dict[str, Spec] = {
                           "limits ('' = the joints the joint states or the simulator name)", read_only=True),
         'limit_tolerance': Spec(0.05, 'a joint state this far outside the limits [rad or m] is clipped, '
                                       'farther is rejected', at_least(0.0), read_only=True),
-        'warn_period': Spec(5.0, 'seconds between warnings about rejected joint states', positive),
+        'warn_period': WARN_PERIOD,
 }
 
 
@@ -118,7 +118,7 @@ class OracleNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._state_lock = threading.Lock()
         self._state: dict[str, float] = {}
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         self._stopping = threading.Event()
         self._terminal: Terminal | None = None
@@ -157,9 +157,7 @@ class OracleNode(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         sample = validate_joint_state(msg, self._rules)
         if isinstance(sample, Rejection):
-            line = self.rejections.add(sample)
-            self.get_logger().warning(f'{self._states_topic}: rejected: {line}',
-                                      throttle_duration_sec=float(self.get_parameter('warn_period').value))
+            self.rejections.reject(self._states_topic, sample)
             return
         self._remember(sample)
 

@@ -43,10 +43,11 @@ from jointdep_core.kinematics.proprioception import HandFrames, WrenchProjector
 from jointdep_core.world import World, load_world
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
+from jointdep_node.rejections import Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_ros.cpd_node import PARAMETERS as CPD_PARAMETERS
 from jointdep_ros.validation import (
-    DEFAULT_MAX_WRENCH, Rejection, RejectionCounts, StampVerdict, StreamClock, validate_joint_state, validate_wrench,
+    DEFAULT_MAX_WRENCH, Rejection, RejectionKind, StampVerdict, StreamClock, validate_joint_state, validate_wrench,
 )
 
 __all__ = ['PARAMETERS', 'FeltState', 'FeltStream', 'ProprioceptionNode', 'description_qos', 'main',
@@ -271,7 +272,7 @@ class ProprioceptionNode(Node):
         self._warned: dict[tuple[str, str], float] = {}
         self._state_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._wrench_clock = StreamClock(horizon=float(params['stamp_horizon']))
-        self.rejections = RejectionCounts()
+        self.rejections = Rejections.of(self)
         self.published = 0
         self._pub = self.create_publisher(JointState, params['furniture_joint_states_topic'], JOINT_STATE_DEPTH)
         self._description_topic = self.create_subscription(
@@ -293,15 +294,11 @@ class ProprioceptionNode(Node):
             self._warned[(topic, about)] = now
             self.get_logger().warning(f'{topic}: {text}')
 
-    def _reject(self, topic: str, rejection: Rejection) -> None:
-        """Count a dropped message and warn (throttled per kind) naming the topic, the field and the counts."""
-        self._warn(topic, f'dropped: {self.rejections.add(rejection)}', rejection.kind.value)
-
     def _stamped(self, clock: StreamClock, topic: str, stamp: float) -> bool:
         """Whether a sample stamped `stamp` is taken; a clock that jumped restarts the pairing of both streams."""
         verdict = clock.check(stamp)
         if isinstance(verdict, Rejection):
-            self._reject(topic, verdict)
+            self.rejections.reject(topic, verdict)
             return False
         if verdict is StampVerdict.NEW_STREAM and self._stream is not None:
             dropped = self._stream.restart()
@@ -349,7 +346,7 @@ class ProprioceptionNode(Node):
         if parsed is None:
             sample = validate_wrench(deserialize_message(data, WrenchStamped))
             if isinstance(sample, Rejection):
-                self._reject(self._wrench_topic, sample)
+                self.rejections.reject(self._wrench_topic, sample)
                 return
             parsed = sample.stamp, (*sample.force.tolist(), *sample.torque.tolist())
         stamp, values = parsed
@@ -365,7 +362,7 @@ class ProprioceptionNode(Node):
             return
         sample = validate_joint_state(message)
         if isinstance(sample, Rejection):
-            self._reject(self._state_topic, sample)
+            self.rejections.reject(self._state_topic, sample)
             return
         robot = sample.as_dict()
         calibrated = stream.sense.calibrated
@@ -375,7 +372,7 @@ class ProprioceptionNode(Node):
                 return
             residual = stream.add_state(float(sample.stamp), message.header, robot, time.monotonic())
         except KinematicsError as exc:
-            self._warn(self._state_topic, f'robot joint state not usable: {exc}', 'unusable')
+            self.rejections.reject(self._state_topic, Rejection(RejectionKind.UNUSABLE, str(exc)))
             return
         if not calibrated:
             self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')

@@ -2,9 +2,10 @@
 
 Every function here is pure: it reads a message (and fixed rules built once from the world) and
 keeps no node state, so cpd_node, belief_node, maxce_node, oracle_node and human_mover check their
-input the same way. A node counts the rejections per kind (`RejectionCounts`) and logs one
-throttled warning; nothing here logs, and nothing looks at an element of a message before its
-length has been checked against a bound, so an oversized message costs as much as a small one.
+input the same way. A node hands each Rejection to its `jointdep_node.rejections.Rejections`, which
+counts it and logs one throttled warning; nothing here logs, and nothing looks at an element of a
+message before its length has been checked against a bound, so an oversized message costs as much
+as a small one.
 
 `StreamClock` orders the samples of one sensor stream by their stamps, judging each against the
 stream's recent ones: it drops a single sample stamped far ahead of them or slightly in the past,
@@ -15,7 +16,7 @@ instead of dropping every later sample.
 from __future__ import annotations
 
 import math
-from collections import Counter, deque
+from collections import deque
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -27,10 +28,11 @@ from numpy.typing import NDArray
 from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation, SegmentationError, bin_count
 from jointdep_core.world_types import World
+from jointdep_node.rejections import Rejection, RejectionKind
 
 __all__ = ['DEFAULT_LEAP', 'DEFAULT_MAX_BINS', 'DEFAULT_MAX_NAMES', 'DEFAULT_MAX_WRENCH', 'DEFAULT_POSITION_BOUND',
-           'DEFAULT_VALUE_BOUND', 'JointRules', 'JointStateSample', 'NearLimits', 'Rejection', 'RejectionCounts',
-           'RejectionKind', 'StampVerdict', 'StreamClock', 'UnknownNames', 'WrenchSample', 'stamp_seconds',
+           'DEFAULT_VALUE_BOUND', 'JointRules', 'JointStateSample', 'NearLimits', 'Rejection', 'RejectionKind',
+           'StampVerdict', 'StreamClock', 'UnknownNames', 'WrenchSample', 'stamp_seconds',
            'validate_joint_name', 'validate_joint_state', 'validate_observation', 'validate_segmentation',
            'validate_wrench']
 
@@ -55,78 +57,6 @@ DEFAULT_LEAP = 1.0
 LEAP_FACTOR = 10.0
 # How many of the stream's last gaps between accepted samples judge its leap.
 GAP_HISTORY = 100
-
-
-class RejectionKind(Enum):
-    """Why a message was refused; nodes count rejections per kind."""
-
-    OVERSIZED = 'oversized'                # more elements than any sane message has
-    EMPTY = 'empty'                        # no names, no positions, no bins
-    LENGTH_MISMATCH = 'length_mismatch'    # names, positions, velocities, efforts differ in length
-    MALFORMED_NAME = 'malformed_name'      # empty, blank or over-long joint name
-    DUPLICATE_NAME = 'duplicate_name'      # a joint named twice
-    UNKNOWN_NAME = 'unknown_name'          # a joint the world does not have
-    MISSING_NAME = 'missing_name'          # a joint of the world without a position
-    NON_FINITE = 'non_finite'              # NaN or infinity
-    OUT_OF_RANGE = 'out_of_range'          # |value| beyond a sane bound (an overflow, a corrupt value)
-    OUTSIDE_LIMITS = 'outside_limits'      # a position beyond the joint's limits by more than the tolerance
-    WRONG_BINS = 'wrong_bins'              # a segmentation whose grid is not the world's for that joint
-    BAD_PROBABILITY = 'bad_probability'    # a probability outside [0, 1] (or [0, 0.5) for p_wrong)
-    BAD_STAMP = 'bad_stamp'                # a stamp that is not a time (negative, nanosec >= 1e9)
-    FUTURE_STAMP = 'future_stamp'          # a sample stamped far ahead of its stream
-    OUT_OF_ORDER = 'out_of_order'          # a sample stamped before the last one of its stream
-    OTHER_EXPLORATION = 'other_exploration'  # an observation of another exploration than the node's
-    CLEARED = 'cleared'                    # an observation a reset of the log has cleared
-
-
-_KIND_VALUES = frozenset(kind.value for kind in RejectionKind)
-
-
-@dataclass(frozen=True)
-class Rejection:
-    """A refused message: the kind (for counting) and a one-line reason naming the field."""
-
-    kind: RejectionKind
-    reason: str
-
-    def __str__(self) -> str:
-        """`kind: reason`, the text of a warning."""
-        return f'{self.kind.value}: {self.reason}'
-
-
-class RejectionCounts:
-    """Rejections per kind, for one throttled warning that says how many of each so far."""
-
-    def __init__(self) -> None:
-        self._counts: Counter[RejectionKind] = Counter()
-
-    def add(self, rejection: Rejection) -> str:
-        """Count `rejection`; returns the warning line `<reason>; so far: <kind> <n>, ...`."""
-        self._counts[rejection.kind] += 1
-        return f'{rejection.reason}; so far: {self.summary()}'
-
-    def __getitem__(self, kind: RejectionKind) -> int:
-        """How many rejections of `kind` so far."""
-        return self._counts[kind]
-
-    @property
-    def total(self) -> int:
-        """How many rejections of any kind so far."""
-        return sum(self._counts.values())
-
-    def summary(self) -> str:
-        """`kind n, kind n` in the enum's order, kinds never seen left out."""
-        return ', '.join(f'{kind.value} {self._counts[kind]}' for kind in RejectionKind if self._counts[kind])
-
-    @staticmethod
-    def read_summary(text: str) -> dict[str, int]:
-        """kind -> count of a `summary()` line (a node's log at exit); parts that are not `kind n` are left out."""
-        counts: dict[str, int] = {}
-        for part in text.split(','):
-            kind, _, number = part.strip().rpartition(' ')
-            if kind in _KIND_VALUES and number.isdigit():
-                counts[kind] = int(number)
-        return counts
 
 
 class UnknownNames(Enum):

@@ -45,6 +45,7 @@ from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_goal
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, service_qos
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
 from jointdep_sim.pr2_parameters import PR2_PARAMETERS
@@ -99,6 +100,7 @@ PARAMETERS: dict[str, Spec] = {
     'torque_noise': Spec(0.002, 'standard deviation of each torque component [N m]', at_least(0.0)),
     'force_bias': Spec([0.0, 0.0, 0.0], 'constant offset of the force [N]', _triple),
     'torque_bias': Spec([0.0, 0.0, 0.0], 'constant offset of the torque [N m]', _triple),
+    'warn_period': WARN_PERIOD,
     **PR2_PARAMETERS,    # robot: gripper | pr2 (the whole PR2, see pr2_fake.py) and the PR2's own topics
 }
 _NOISE = ('force_noise', 'torque_noise', 'force_bias', 'torque_bias')
@@ -111,6 +113,7 @@ class FakePr2(Node):
         super().__init__('fake_pr2')
         values = declare_all(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._on_set)
+        self.rejections = Rejections.of(self)
         world = load_world(values['world'])
         self._state_file = Path(values['state_file']).expanduser() if values['state_file'] else None
         start = self._restored(world.names)
@@ -118,7 +121,7 @@ class FakePr2(Node):
         self._pr2: Pr2Fake | None = None
         if values['robot'] == 'pr2':
             from jointdep_sim.pr2_fake import Pr2Fake   # the whole PR2 (pybullet's PR2, scipy): only when asked for
-            self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, start)
+            self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, self.rejections, start)
         if self._pr2 is not None:
             self._sim, self._ticker = self._pr2.simulation, self._pr2.ticker   # type: ignore[assignment]
         else:

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from jointdep_core.world_types import World
 from jointdep_node.qos import JOINT_STATE_DEPTH
+from jointdep_node.rejections import Rejection, RejectionKind, Rejections
 from numpy.typing import NDArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -90,14 +91,15 @@ class Pr2Topics:
     """
 
     def __init__(self, node: Node, simulation: Pr2World, lock: threading.Lock,
-                 stamp: Callable[[Any, float], None], *, trajectory_topic: str = PR2_TOPICS['trajectory_topic'][0],
+                 stamp: Callable[[Any, float], None], rejections: Rejections, *,
+                 trajectory_topic: str = PR2_TOPICS['trajectory_topic'][0],
                  robot_description_topic: str = PR2_TOPICS['robot_description_topic'][0],
                  ground_truth_topic: str = GROUND_TRUTH) -> None:
         self.node = node
         self.simulation = simulation
         self.lock = lock
         self.stamp = stamp
-        self.rejected = 0
+        self.rejections = rejections
         self._description = node.create_publisher(String, robot_description_topic, description_qos())
         self._description.publish(String(data=simulation.robot_description))
         self._truth = node.create_publisher(JointState, ground_truth_topic, JOINT_STATE_DEPTH)
@@ -108,15 +110,19 @@ class Pr2Topics:
         names = list(message.joint_names)
         times = [point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec for point in message.points]
         positions = [list(point.positions) for point in message.points]
-        try:
-            if any(len(row) != len(names) or not all(math.isfinite(v) for v in row) for row in positions):
-                raise SimulationError(f'trajectory: every point needs {len(names)} finite positions')
-            with self.lock:
-                self.simulation.follow(names, times, positions)
-        except SimulationError as exc:
-            self.rejected += 1
-            self.node.get_logger().warning(f'{self._trajectories.topic_name}: trajectory ignored: {exc}',
-                                           throttle_duration_sec=5.0)
+        rejection = None
+        if any(len(row) != len(names) for row in positions):
+            rejection = Rejection(RejectionKind.LENGTH_MISMATCH, f'every point needs {len(names)} positions')
+        elif not all(math.isfinite(v) for row in positions for v in row):
+            rejection = Rejection(RejectionKind.NON_FINITE, 'points[].positions holds NaN or infinity')
+        else:
+            try:
+                with self.lock:
+                    self.simulation.follow(names, times, positions)
+            except SimulationError as exc:
+                rejection = Rejection(RejectionKind.UNUSABLE, str(exc))
+        if rejection is not None:
+            self.rejections.reject(self._trajectories.topic_name, rejection)
 
     def publish_truth(self, sim_time: float) -> None:
         """The furniture's true configuration at `sim_time` (call under the lock or right after a tick)."""
@@ -132,7 +138,8 @@ class Pr2Fake:
     """Everything fake_pr2 needs for `robot: pr2`: the simulation, its ticker and the PR2's topics on `node`."""
 
     def __init__(self, node: Node, world: World, values: dict[str, Any], lock: threading.Lock,
-                 stamp: Callable[[Any, float], None], configuration: dict[str, float] | None = None) -> None:
+                 stamp: Callable[[Any, float], None], rejections: Rejections,
+                 configuration: dict[str, float] | None = None) -> None:
         self.simulation = Pr2World(world, seed=int(values['seed']), force_noise=float(values['force_noise']),
                                    torque_noise=float(values['torque_noise']), force_bias=values['force_bias'],
                                    torque_bias=values['torque_bias'], configuration=configuration,
@@ -140,7 +147,8 @@ class Pr2Fake:
                                                    for joint in ARM_JOINTS},
                                    on_abort=lambda abort: _log_abort(node, abort))
         self.ticker = Pr2Ticker(self.simulation)
-        self.topics = Pr2Topics(node, self.simulation, lock, stamp, trajectory_topic=values['trajectory_topic'],
+        self.topics = Pr2Topics(node, self.simulation, lock, stamp, rejections,
+                                trajectory_topic=values['trajectory_topic'],
                                 robot_description_topic=values['robot_description_topic'],
                                 ground_truth_topic=values['ground_truth_topic'])
 

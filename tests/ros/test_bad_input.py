@@ -101,17 +101,17 @@ def test_cpd_node_drops_every_bad_sample_and_learns_the_good_motions_also_after_
     last = stream.t - 0.011           # the stamp of the last accepted joint state (and wrench)
     for label, msg, text in BAD_JOINT_STATES:
         bad = set_stamp(msg, stream.t) if label != 'negative stamp' else msg
-        log.publish_until(lambda: stream.states.publish(bad), 'joint_states: dropped: ' + re.escape(text))
+        log.publish_until(lambda: stream.states.publish(bad), 'joint_states: rejected: ' + re.escape(text))
     for stamp, pattern in ((last + 1e6, r'is \d+\.\d+ s after the last sample .* more than the horizon'),
                            (last - 1.0, r'is not after the last sample')):
-        stamped = r': dropped: header\.stamp [\d.]+ ' + pattern
+        stamped = r': rejected: header\.stamp [\d.]+ ' + pattern
         bad = state_msg(['drawer', 'key'], [0.0, 1.0], t=stamp)
         log.publish_until(lambda: stream.states.publish(bad), 'joint_states' + stamped)
         wrench = wrench_msg(stamp)
         log.publish_until(lambda: stream.wrenches.publish(wrench), 'ft/r_gripper_motor' + stamped)
     for _label, msg, text in BAD_WRENCHES:
         bad = set_stamp(msg, stream.t)
-        log.publish_until(lambda: stream.wrenches.publish(bad), 'ft/r_gripper_motor: dropped: ' + re.escape(text))
+        log.publish_until(lambda: stream.wrenches.publish(bad), 'ft/r_gripper_motor: rejected: ' + re.escape(text))
     assert segments['drawer'][-1].motions == 0 and segments['key'][-1].motions == 0
 
     # the good motion after all of that is learned from its own samples only (100,000 names cost nothing later)
@@ -254,13 +254,13 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
     for label, msg, text in BAD_JOINT_STATES:
         if label == 'negative stamp':    # maxce_node takes the configuration, not a stream: stamps are not read
             continue
-        log.publish_until(lambda: states.publish(msg), 'joint_states: ignored: ' + re.escape(text))
+        log.publish_until(lambda: states.publish(msg), 'joint_states: rejected: ' + re.escape(text))
     foreign = DependencyBelief(revision=7, joints=[JointDependency(joint='door', candidates=['independent'],
                                                                    probability=[1.0])])
-    log.publish_until(lambda: beliefs.publish(foreign), r'jointdep/belief: ignored: joints names 1 joints, '
+    log.publish_until(lambda: beliefs.publish(foreign), r'jointdep/belief: rejected: joints names 1 joints, '
                                                         'not those of pr2_cabinet')
     crowded = DependencyBelief(revision=8, joints=[JointDependency(joint='key')] * 10_000)
-    log.publish_until(lambda: beliefs.publish(crowded), r'jointdep/belief: ignored: joints names 10000 joints')
+    log.publish_until(lambda: beliefs.publish(crowded), r'jointdep/belief: rejected: joints names 10000 joints')
     # every bad state named the key with a good position: none was taken, so the key is still missing
     drawer_only = JointState(name=['drawer', 'r_elbow_flex_joint'], position=[0.1, 0.3])
     log.publish_until(lambda: states.publish(drawer_only), r'waiting for .*joint states of key[;(\s]')

@@ -28,7 +28,7 @@ ARM_MOVER = str(find_executable('jointdep_ros', 'arm_mover'))
 # Bad furniture states that a robot state passes validation with (no names are known for the robot's
 # joints), and that proprioception then finds unusable: they lack the joints that carry the hand.
 UNUSABLE = {'only unknown names', 'outside the limits'}
-CARRIERS = r'robot joint state not usable: 8 of the joints that carry r_gripper_tool_frame and r_wrist_roll_link'
+CARRIERS = r'rejected: 8 of the joints that carry r_gripper_tool_frame and r_wrist_roll_link'
 JUMPED = r'header\.stamp jumped to 5\.\d+ s: starting a new stream'
 
 
@@ -40,10 +40,10 @@ def _robot_rejections() -> list[tuple[str, JointState, str]]:
     """(label, message, warning pattern) of every bad robot joint state, and an elbow bent 1 rad past its limit."""
     cases = []
     for label, msg, text in BAD_JOINT_STATES:
-        cases.append((label, msg, CARRIERS if label in UNUSABLE else 'dropped: ' + re.escape(text)))
+        cases.append((label, msg, CARRIERS if label in UNUSABLE else 'rejected: ' + re.escape(text)))
     bent = dict(good_robot(), r_elbow_flex_joint=1.0)
     cases.append(('carrier outside its limits', state_msg(list(bent), list(bent.values())),
-                  r'robot joint state not usable: r_elbow_flex_joint is at 1, outside its limits \[-2\.\d+, 0\] '
+                  r'rejected: r_elbow_flex_joint is at 1, outside its limits \[-2\.\d+, 0\] '
                   r'by more than 0\.05'))
     return cases
 
@@ -52,7 +52,7 @@ def _stray_stamps(log: LogWatch, publish_at: Any, last: float, topic: str) -> No
     """A sample stamped 1e6 s ahead and one 1 s back, each published until its warning names it."""
     for stamp, pattern in ((last + 1e6, r'is \d+\.\d+ s after the last sample .* more than the horizon'),
                            (last - 1.0, r'is not after the last sample')):
-        log.publish_until(lambda: publish_at(stamp), re.escape(topic) + r': dropped: header\.stamp [\d.]+ ' + pattern)
+        log.publish_until(lambda: publish_at(stamp), re.escape(topic) + r': rejected: header\.stamp [\d.]+ ' + pattern)
 
 
 def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after_a_clock_jump(
@@ -75,7 +75,7 @@ def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after
     _stray_stamps(log, lambda t: robot.states.publish(robot.state(t)), robot.t - 0.01, '/joint_states')
     for _label, msg, text in BAD_WRENCHES:
         bad = set_stamp(msg, robot.t)
-        log.publish_until(lambda: robot.wrenches.publish(bad), '/ft/r_gripper_motor: dropped: ' + re.escape(text))
+        log.publish_until(lambda: robot.wrenches.publish(bad), '/ft/r_gripper_motor: rejected: ' + re.escape(text))
     _stray_stamps(log, lambda t: robot.wrenches.publish(wrench_msg(t)), robot.t - 0.01 + 5e-4,
                   '/ft/r_gripper_motor')
 
@@ -121,7 +121,7 @@ def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_goo
         log.publish_until(lambda: robot.states.publish(bad), '/joint_states: ' + pattern)
     for label, msg, text in BAD_JOINT_STATES:
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
-        log.publish_until(lambda: robot.felt.publish(bad), '/furniture/joint_states: dropped: ' + re.escape(text))
+        log.publish_until(lambda: robot.felt.publish(bad), '/furniture/joint_states: rejected: ' + re.escape(text))
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'
     assert ready not in log.text()
 

@@ -127,7 +127,7 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     assert f'non_finite {nan}' in last, last
     # the arm joint next to the furniture's is left out, not a reason to drop the state
     assert 'unknown_name' not in last, last
-    assert 'ft/r_gripper_motor: dropped: wrench.force.x is nan' in output
+    assert 'ft/r_gripper_motor: rejected: wrench.force.x is nan' in output
     # nothing of the stream was lost: every joint state of the motion (while moving, then until it settled) reached
     # the tracker (the wrench samples are averaged per joint-state interval)
     moving_states = sum(1 for _t, kind, payload in _stream(np.random.default_rng(3))

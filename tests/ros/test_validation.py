@@ -15,7 +15,7 @@ from jointdep_core.observations import Observation
 from jointdep_core.world import load_world
 from jointdep_msgs.msg import JointSegmentation, LockingObservation
 from jointdep_ros.validation import (
-    JointRules, JointStateSample, NearLimits, Rejection, RejectionCounts, RejectionKind, StampVerdict, StreamClock,
+    JointRules, JointStateSample, NearLimits, Rejection, RejectionKind, StampVerdict, StreamClock,
     UnknownNames,
     WrenchSample, stamp_seconds, validate_joint_name, validate_joint_state, validate_observation,
     validate_segmentation, validate_wrench,
@@ -295,16 +295,6 @@ def test_joint_names_are_checked_for_shape_and_membership() -> None:
     _rejected(validate_joint_name('x' * 300, None), RejectionKind.MALFORMED_NAME, "'xxxx")
     _rejected(validate_joint_name(3, None), RejectionKind.MALFORMED_NAME, 'joint 3 is not a joint name')
     _rejected(validate_joint_name('key\n', None), RejectionKind.MALFORMED_NAME)
-
-
-def test_rejection_counts_say_how_many_of_each_kind() -> None:
-    counts = RejectionCounts()
-    counts.add(Rejection(RejectionKind.NON_FINITE, 'a'))
-    counts.add(Rejection(RejectionKind.OVERSIZED, 'b'))
-    line = counts.add(Rejection(RejectionKind.NON_FINITE, 'wrench.force.x is nan'))
-    assert line == 'wrench.force.x is nan; so far: oversized 1, non_finite 2'
-    assert counts[RejectionKind.NON_FINITE] == 2 and counts[RejectionKind.EMPTY] == 0 and counts.total == 3
-    assert str(Rejection(RejectionKind.EMPTY, 'name is empty')) == 'empty: name is empty'
 
 
 # --- StreamClock -------------------------------------------------------------------------------
