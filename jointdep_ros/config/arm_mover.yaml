@@ -27,5 +27,5 @@ arm_mover:
     feedback_period: 0.1                            # [s, wall] between feedback messages
     rest_time: 0.05                                 # [s] the arm still this long (robot time) before a motion is planned
     rest_wait: 5.0                                  # [s] at most this long (robot time); then planned from where it is
-    warn_period: 5.0                                # [s] between warnings about dropped messages of one topic
+    warn_period: 5.0                                # [s] between warnings about rejected inputs of one kind on one topic
     stamp_horizon: 600.0                            # [s] a stream leaping further ahead starts a new one (a lone stray: dropped)

@@ -7,4 +7,4 @@ human_mover:
     feedback_period: 0.5               # [s]
     world: ''                          # world name or file to check goals and joint states against ('' = any)
     limit_tolerance: 0.05              # [rad or m] joint states this far outside the limits are clipped
-    warn_period: 5.0                   # [s] between warnings about rejected joint states
+    warn_period: 5.0                   # [s] between warnings about rejected inputs of one kind on one topic

@@ -22,4 +22,4 @@ maxce_node:
     initial_sweep: true                # sweep every joint (upper limit, lower limit, back) before the first action
     source: sim                        # written into every observation
     tick: 0.01                         # [s] state-machine timer (wall clock)
-    warn_period: 5.0                   # [s] between warnings about ignored messages
+    warn_period: 5.0                   # [s] between warnings about rejected inputs of one kind on one topic

@@ -7,7 +7,7 @@ oracle_node:
     joint_states_topic: joint_states   # configuration shown to the person (human backend)
     world: ''                          # world name or file to check requests against ('' = any joint)
     limit_tolerance: 0.05              # [rad or m] joint states this far outside the limits are clipped
-    warn_period: 5.0                   # [s] between warnings about rejected joint states
+    warn_period: 5.0                   # [s] between warnings about rejected inputs of one kind on one topic
     human_p_wrong: 0.02                # probability that a person's answer is wrong (told to the belief)
     move_action: fake_pr2/move_joints  # probe: the MoveJoints server it pushes with
     # probe: calibrated on the Tab. II objects and pr2_cabinet (docs/extensions.md "A probing oracle")

@@ -12,5 +12,5 @@ proprioception_node:
     hand_joint: r_wrist_roll_joint                  # everything beyond this joint is the hand the sensor carries
     calibration: ""                                 # furniture at the first robot state, "key=1.4, ..." ("": lower limits)
     catch_up_time: 3.0                              # [s, wall] a state waits this long for its wrench samples
-    warn_period: 5.0                                # [s] between warnings about dropped messages of one kind
+    warn_period: 5.0                                # [s] between warnings about rejected inputs of one kind on one topic
     stamp_horizon: 600.0                            # [s] a stream leaping further ahead starts a new one (a lone stray: dropped)

@@ -21,6 +21,7 @@ fake_pr2:
     torque_noise: 0.002                 # std of each torque component [N m]
     force_bias: [0.0, 0.0, 0.0]         # [N]
     torque_bias: [0.0, 0.0, 0.0]        # [N m]
+    warn_period: 5.0                    # [s] between warnings about rejected inputs of one kind on one topic
     # robot: pr2 only: the arm controller's path tolerances [rad], as ros2_control's constraints.<joint>.trajectory;
     # a joint further than this off its path aborts the running trajectory and the arm holds
     constraints:
