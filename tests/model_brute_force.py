@@ -13,7 +13,8 @@ from jointdep_core.observations import Observation
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import Joint
 
-ALPHA = (0.1, 0.1)
+ALPHA = (0.003, 0.003)              # a master set's segment cells (unlocked, locked)
+INDEPENDENT_ALPHA = (1.0, 0.001)    # the single cell of independence
 WIDTH = 0.1
 PENALTY = 0.25
 NAMES = ('j0', 'j1', 'j2', 'j3')
@@ -41,12 +42,13 @@ class RandomCase:
 
 
 def random_case(rng: np.random.Generator, count: int, *, max_masters: int = 1, joints: int = 3,
-                p_wrong: float = 0.0) -> RandomCase:
-    """Random border probabilities and `count` random observations (each wrong with `p_wrong`), in a Belief."""
+                p_wrong: float = 0.0, **model: tuple[float, float]) -> RandomCase:
+    """Random border probabilities and `count` random observations (each wrong with `p_wrong`), in a Belief
+    (`model`: its alpha and independent_alpha, if not the defaults)."""
     members = small_joints(joints)
     segmentations = random_segmentations(rng, joints)
     observations = random_observations(rng, count, joints=joints, p_wrong=p_wrong)
-    belief = Belief(members, segmentations=segmentations, max_masters=max_masters)
+    belief = Belief(members, segmentations=segmentations, max_masters=max_masters, **model)
     belief.extend(observations)
     return RandomCase(members, observations, {name: list(seg.border_probability)
                                               for name, seg in segmentations.items()}, belief)
@@ -105,11 +107,12 @@ def brute_likelihood(joint: str, masters: tuple[str, ...], observations: list[Ob
                      borders: dict[str, list[float]]) -> float:
     """Sequential Dirichlet-multinomial; an answer wrong with p counts as soft observation (the Belief's rule)."""
     mine = [o for o in observations if o.joint == joint]
+    alpha = ALPHA if masters else INDEPENDENT_ALPHA
     likelihood = 1.0
     locked_share: list[float] = []
     for m, now in enumerate(mine):
-        locked = ALPHA[1]
-        total = sum(ALPHA)
+        locked = alpha[1]
+        total = sum(alpha)
         for before, share in zip(mine[:m], locked_share):
             weight = pair_weight(masters, borders, before, now)
             total += weight
@@ -126,12 +129,13 @@ def brute_exact_likelihood(joint: str, masters: tuple[str, ...], observations: l
                            borders: dict[str, list[float]]) -> float:
     """P(answers | D^j = masters) summed over all 2^M true locking states behind the answers."""
     mine = [o for o in observations if o.joint == joint]
+    alpha = ALPHA if masters else INDEPENDENT_ALPHA
     likelihood = 0.0
     for states in itertools.product((False, True), repeat=len(mine)):
         term = 1.0
         for m, (now, state) in enumerate(zip(mine, states)):
-            same = ALPHA[int(state)]
-            total = sum(ALPHA)
+            same = alpha[int(state)]
+            total = sum(alpha)
             for before, earlier in zip(mine[:m], states[:m]):
                 weight = pair_weight(masters, borders, before, now)
                 total += weight

@@ -17,14 +17,19 @@ from jointdep_core.prior import EXTRA_MASTER_PENALTY, INDEPENDENT_PRIOR, master_
 from jointdep_core.segments import Segmentation
 from jointdep_core.world_types import Joint, World
 
-__all__ = ['BASELINE_BORDER_PROBABILITY', 'DEFAULT_ALPHA', 'DEFAULT_MAX_MASTERS', 'INDEPENDENT', 'PRISMATIC_BIN_WIDTH',
+__all__ = ['BASELINE_BORDER_PROBABILITY', 'DEFAULT_ALPHA', 'DEFAULT_INDEPENDENT_ALPHA', 'DEFAULT_MAX_MASTERS', 'INDEPENDENT', 'PRISMATIC_BIN_WIDTH',
            'REVOLUTE_BIN_WIDTH', 'Belief', 'BeliefError', 'classification_correct', 'entropy_rows']
 
 DEFAULT_MAX_MASTERS = MAX_MASTERS
 REVOLUTE_BIN_WIDTH = math.radians(1.0)
 PRISMATIC_BIN_WIDTH = 0.005
 BASELINE_BORDER_PROBABILITY = 0.05
-DEFAULT_ALPHA = (0.1, 0.1)
+# Dirichlet parameters (unlocked, locked) of a master set's segment cells: locks are deterministic, so a
+# segment is almost surely locked or almost surely free; unreliable answers are modelled by p_wrong.
+DEFAULT_ALPHA = (0.003, 0.003)
+# ... and of the single cell under independence: a joint with no master is free (one that never moves
+# is no joint to explore), so an independent joint seen locked is all but ruled out.
+DEFAULT_INDEPENDENT_ALPHA = (1.0, 0.001)
 _MAX_BORDER = 1.0 - 1e-12        # a certain border still leaves a weight of 1e-12, keeping logs finite
 _CHUNK = 1 << 20                 # elements of the per-candidate pair-weight block computed at once
 
@@ -66,6 +71,7 @@ class Belief:
                  segmentations: Mapping[str, Segmentation] | None = None,
                  use_changepoints: bool = True,
                  alpha: tuple[float, float] = DEFAULT_ALPHA,
+                 independent_alpha: tuple[float, float] = DEFAULT_INDEPENDENT_ALPHA,
                  max_masters: int = DEFAULT_MAX_MASTERS,
                  extra_master_penalty: float = EXTRA_MASTER_PENALTY,
                  revolute_bin_width: float = REVOLUTE_BIN_WIDTH,
@@ -84,8 +90,9 @@ class Belief:
         names = tuple(joint.name for joint in joints)
         if len(set(names)) != len(names):
             raise BeliefError(f'joints: names must be unique, got {", ".join(names)}')
-        if len(alpha) != 2 or not all(math.isfinite(a) and a > 0.0 for a in alpha):
-            raise BeliefError(f'alpha: need two positive finite Dirichlet parameters, got {alpha!r}')
+        for label, pair in (('alpha', alpha), ('independent_alpha', independent_alpha)):
+            if len(pair) != 2 or not all(math.isfinite(a) and a > 0.0 for a in pair):
+                raise BeliefError(f'{label}: need two positive finite Dirichlet parameters, got {pair!r}')
         for label, width in (('revolute_bin_width', revolute_bin_width),
                              ('prismatic_bin_width', prismatic_bin_width)):
             if not (math.isfinite(width) and width > 0.0):
@@ -102,6 +109,9 @@ class Belief:
         self._names = names
         self._index = {name: index for index, name in enumerate(names)}
         self._alpha = np.array(alpha, dtype=np.float64)
+        self._independent_alpha = np.array(independent_alpha, dtype=np.float64)
+        # (2, N + 1): the Dirichlet parameters of every single-master column, then of independence
+        self._single_alpha = np.column_stack([np.tile(self._alpha[:, None], len(names)), self._independent_alpha])
         self._use_changepoints = bool(use_changepoints)
         count = len(names)
         self._prior = master_set_prior(np.array([joint.position for joint in joints]), self._hypotheses.pairs,
@@ -151,6 +161,11 @@ class Belief:
     def alpha(self) -> tuple[float, float]:
         """Dirichlet parameters (unlocked, locked)."""
         return (float(self._alpha[0]), float(self._alpha[1]))
+
+    @property
+    def independent_alpha(self) -> tuple[float, float]:
+        """Dirichlet parameters (unlocked, locked) of the locking state under independence."""
+        return (float(self._independent_alpha[0]), float(self._independent_alpha[1]))
 
     @property
     def max_masters(self) -> int:
@@ -273,8 +288,8 @@ class Belief:
         unlocked, locked = self._weights.reshape(2, -1)[:, cell]
         singles = np.empty((count, rows.size, rows.size + 1))
         singles[:, :, :-1] = (self._alpha[1] + locked) / (self._alpha.sum() + locked + unlocked)
-        singles[:, :, -1] = ((self._alpha[1] + self._counts[:, 1])
-                             / (self._alpha.sum() + self._counts[:, 1] + self._counts[:, 0]))[None, :]
+        singles[:, :, -1] = ((self._independent_alpha[1] + self._counts[:, 1])
+                             / (self._independent_alpha.sum() + self._counts[:, 1] + self._counts[:, 0]))[None, :]
         if self._hypotheses.pairs.shape[0] == 0:
             return singles
         pair_locked = np.full((count, rows.size, self._hypotheses.pairs.shape[0]), self._alpha[1] / self._alpha.sum())
@@ -372,12 +387,12 @@ class Belief:
             same = np.append(self._weights[state, joint, rows, bins], self._counts[joint, state])
             total = np.append(self._weights[:, joint, rows, bins].sum(axis=0), self._counts[joint].sum())
             self._log_likelihood[joint, self._single_columns] += np.log(
-                (self._alpha[state] + same) / (self._alpha.sum() + total))
+                (self._single_alpha[state] + same) / (self._single_alpha.sum(axis=0) + total))
             self._weights[state, joint] += near
             self._counts[joint, state] += 1.0
         else:
             counts = np.concatenate([self._weights[:, joint, rows, bins], self._counts[joint][:, None]], axis=1)
-            predictive = (self._alpha[:, None] + counts) / (self._alpha.sum() + counts.sum(axis=0))
+            predictive = (self._single_alpha + counts) / (self._single_alpha.sum(axis=0) + counts.sum(axis=0))
             evidence, share = _noisy_answer(predictive[1], state, p_wrong)
             self._log_likelihood[joint, self._single_columns] += np.log(evidence)
             self._weights[1, joint] += share[:-1, None] * near

@@ -4,8 +4,8 @@ belief_node:
     world: pr2_cabinet                 # built-in world name or world YAML file
     log: ~/.ros/jointdep_observations.jsonl  # observation log (JSON lines), reloaded at start
     use_changepoints: true             # take jointdep/segments (false: constant border probability)
-    alpha_unlocked: 0.1                # Dirichlet parameters (maxce_node reads them from belief_state)
-    alpha_locked: 0.1
+    alpha_unlocked: 0.003              # Dirichlet parameters of a segment (maxce_node reads them from belief_state)
+    alpha_locked: 0.003
     marker_frame: world                # frame of /jointdep/belief_markers
     marker_threshold: 0.1              # draw master arrows of at least this probability
     warn_period: 5.0                   # seconds between warnings about rejected messages

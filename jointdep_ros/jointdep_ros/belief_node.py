@@ -8,7 +8,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from jointdep_core.belief import Belief, BeliefError
+from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
 from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
                                            observation_identity, observation_key, open_log, read_resets,
                                            reset_log)
@@ -42,8 +42,10 @@ PARAMETERS: dict[str, Spec] = {
         'log': Spec('~/.ros/jointdep_observations.jsonl', 'observation log (JSON lines); reloaded at start',
                     non_empty, read_only=True),
         'use_changepoints': Spec(True, 'use /jointdep/segments (else the constant baseline)', read_only=True),
-        'alpha_unlocked': Spec(0.1, 'Dirichlet parameter of the unlocked state', positive, read_only=True),
-        'alpha_locked': Spec(0.1, 'Dirichlet parameter of the locked state', positive, read_only=True),
+        'alpha_unlocked': Spec(DEFAULT_ALPHA[0], 'Dirichlet parameter of the unlocked state of a master set\'s '
+                               'segment', positive, read_only=True),
+        'alpha_locked': Spec(DEFAULT_ALPHA[1], 'Dirichlet parameter of the locked state of a master set\'s segment',
+                             positive, read_only=True),
         'max_masters': Spec(2, 'largest master set a hypothesis names: 1 = the paper\'s model, 2 = pairs too',
                             integer_at_least(1), read_only=True),
         'marker_frame': Spec('world', 'frame of the belief markers', non_empty),

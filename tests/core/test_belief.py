@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from jointdep_core.belief import Belief, BeliefError, classification_correct
+from jointdep_core.belief import DEFAULT_ALPHA, DEFAULT_INDEPENDENT_ALPHA, Belief, BeliefError, classification_correct
 from jointdep_core.observations import Observation
 from jointdep_core.prior import PriorError, dependency_prior
 from jointdep_core.segments import Segmentation
@@ -118,11 +118,26 @@ def test_set_segmentation_is_ignored_by_the_baseline_belief() -> None:
 
 
 def test_observations_all_in_one_master_segment_leave_the_posterior_at_the_prior() -> None:
+    """With the same Dirichlet parameters under independence as in a segment, one segment explains nothing more."""
     world = load_world('pr2_cabinet')
-    belief = Belief(world, segmentations={'key': key_borders(0.0, 0.95)})
+    belief = Belief(world, segmentations={'key': key_borders(0.0, 0.95)}, independent_alpha=DEFAULT_ALPHA)
     for step, (angle, locked) in enumerate([(0.1, True), (0.5, True), (1.2, False), (0.9, True)]):
         belief.add(Observation(step, 'drawer', locked, {'key': angle, 'drawer': 0.0}, 'test'))
     assert belief.posterior('drawer') == pytest.approx({'key': 0.3, 'independent': 0.7}, abs=1e-12)
+
+
+def test_a_joint_seen_locked_is_all_but_ruled_out_as_independent() -> None:
+    """Independent joints are free (DEFAULT_INDEPENDENT_ALPHA): one locked answer moves the mass to the masters,
+    free answers keep it on independence."""
+    world = load_world('pr2_cabinet')
+    belief = Belief(world, segmentations={'key': key_borders(0.0, 0.95)})
+    belief.add(Observation(0, 'drawer', True, {'key': 0.1, 'drawer': 0.0}, 'test'))
+    belief.add(Observation(1, 'key', False, {'key': 0.1, 'drawer': 0.0}, 'test'))
+    alpha_free, alpha_locked = DEFAULT_INDEPENDENT_ALPHA
+    independent = 0.7 * alpha_locked / (alpha_free + alpha_locked)
+    assert belief.posterior('drawer')['independent'] == pytest.approx(independent / (independent + 0.3 * 0.5))
+    assert belief.posterior('drawer')['independent'] < 0.01
+    assert belief.posterior('key')['independent'] > 0.7
 
 
 def test_contradicting_observations_in_two_master_segments_move_mass_to_the_master() -> None:
@@ -134,7 +149,7 @@ def test_contradicting_observations_in_two_master_segments_move_mass_to_the_mast
     assert first > 0.6
     belief.add(Observation(2, 'drawer', True, {'key': 2.5, 'drawer': 0.0}, 'test'))
     belief.add(Observation(3, 'drawer', False, {'key': 1.45, 'drawer': 0.1}, 'test'))
-    assert belief.posterior('drawer')['key'] > first + 0.05
+    assert belief.posterior('drawer')['key'] > 0.8
     assert belief.posterior('key') == pytest.approx({'drawer': 0.3, 'independent': 0.7}, abs=1e-12)
 
 

@@ -144,7 +144,7 @@ def test_master_set_prior_rejects_bad_pairs_and_penalty() -> None:
 
 def test_max_masters_one_reproduces_the_single_master_model_bit_for_bit() -> None:
     rng = np.random.default_rng(0)
-    case = random_case(rng, 12, max_masters=1)
+    case = random_case(rng, 12, max_masters=1, alpha=(0.1, 0.1), independent_alpha=(0.1, 0.1))
     assert [float(value).hex() for value in case.belief.posterior_matrix().ravel()] == PAPER_POSTERIOR
     configs = rng.uniform(0.0, 1.0, (20, 3))
     scores = score_candidates(case.belief, configs, objective='kl')
@@ -283,7 +283,8 @@ def test_an_unreliable_contradiction_moves_the_belief_less_than_a_certain_one() 
     beliefs = []
     for p_wrong in (0.0, 0.2):
         belief = Belief(world)
-        belief.add(Observation(0, 'drawer', True, {'drawer': 0.0, 'key': 0.2}, 'test'))
-        belief.add(Observation(1, 'drawer', False, {'drawer': 0.0, 'key': 1.4}, 'test', p_wrong=p_wrong))
+        belief.add(Observation(0, 'drawer', False, {'drawer': 0.0, 'key': 0.2}, 'test'))
+        before = belief.posterior('drawer')['key']
+        belief.add(Observation(1, 'drawer', True, {'drawer': 0.0, 'key': 1.4}, 'test', p_wrong=p_wrong))
         beliefs.append(belief.posterior('drawer')['key'])
-    assert beliefs[0] > beliefs[1] > 0.3
+    assert beliefs[0] > beliefs[1] > before

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jointdep_core.belief import Belief, BeliefError
+from jointdep_core.belief import DEFAULT_INDEPENDENT_ALPHA, Belief, BeliefError
 from jointdep_core.candidates import candidate_configurations
 from jointdep_core.observations import FAILED_MOTION, Observation, failed_motion_observation
 from jointdep_core.segments import Segmentation
@@ -125,10 +125,10 @@ def test_maxce_picks_the_best_scored_pair() -> None:
                            candidates=500)
     configs = candidate_configurations(belief, np.zeros(2), count=500, rng=np.random.default_rng(2))
     scores = expect_motion_failures(belief, configs, score_candidates(belief, configs, objective='kl'))
-    assert isinstance(action, Action) and action.query_joint == 'drawer'
-    assert action.score == pytest.approx(scores.max(), abs=1e-15)
-    assert action.moved == ('key',)
-    assert action.target['key'] > 0.3 and action.target['drawer'] == 0.0
+    row = int(np.flatnonzero((configs == [action.target[name] for name in belief.names]).all(axis=1))[0])
+    assert isinstance(action, Action) and action.score == pytest.approx(scores.max(), abs=1e-15)
+    assert scores[row, belief.index(action.query_joint)] == pytest.approx(scores.max(), abs=1e-15)
+    assert action.moved == tuple(name for name, value in zip(belief.names, configs[row]) if value != 0.0)
 
 
 def test_entropy_strategy_minimises_the_expected_entropy() -> None:
@@ -152,7 +152,8 @@ def test_a_move_of_a_joint_believed_locked_is_worth_about_staying() -> None:
     mixed = expect_motion_failures(belief, configs, raw)
     p_drawer = float(belief.predict_locked('drawer', configs[:1])[0])
     p_key = float(belief.predict_locked('key', configs[:1])[0])
-    assert p_drawer > 0.9 and p_key == pytest.approx(0.5)
+    alpha_free, alpha_locked = DEFAULT_INDEPENDENT_ALPHA
+    assert p_drawer > 0.9 and p_key == pytest.approx(0.7 * alpha_locked / (alpha_free + alpha_locked) + 0.3 * 0.5)
     np.testing.assert_allclose(mixed[0], raw[0], rtol=0, atol=1e-15)
     np.testing.assert_allclose(mixed[1], (1 - p_drawer) * raw[1] + p_drawer * raw[0], rtol=1e-12)
     np.testing.assert_allclose(mixed[2], (1 - p_key) * raw[2] + p_key * raw[0], rtol=1e-12)

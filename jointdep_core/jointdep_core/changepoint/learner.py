@@ -22,11 +22,11 @@ EDGE_BINS = 3
 # Relative noise floor of the detector (see JointProfileLearner).
 NOISE_FLOOR = 0.1
 # Samples slower than this share of a motion's median speed are left out: while the arm's controller ramps
-# the speed up or down the applied force is mostly inertia. Higher shares also leave out the controller's
-# settling after the ramp (at 0.9, four false borders instead of eleven in five motions of a bolt that start
-# and stop mid-range) but lose windows whose edge lies within about 6 degrees of a limit, which every
-# motion to or from that limit starts or ends in (a Tab. II handle's: Fig. 5 solved one environment later).
-STEADY_FRACTION = 0.5
+# the speed up or down, and while it settles after the ramp, the applied force is mostly inertia (at 0.5,
+# eleven false borders in five motions of a bolt that start and stop mid-range, at 0.9 four). A window edge
+# within about 6 degrees of a limit, which every motion to or from that limit starts or ends in, is then
+# learned from motions that cross it only.
+STEADY_FRACTION = 0.9
 
 
 def default_bin_width(joint: Joint) -> float:
