@@ -74,6 +74,7 @@ from jointdep_core.kinematics.proprioception import HandFrames
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.handshake import is_refused_goal
+from jointdep_node.names import ARM_MOVE, ARM_TRAJECTORY
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
 from jointdep_node.rejections import Rejections
@@ -100,9 +101,9 @@ PARAMETERS: dict[str, Spec] = {
     **{name: SENSE_PARAMETERS[name] for name in ('world', 'robot_joint_states_topic', 'robot_description_topic',
                                                  'furniture_joint_states_topic', 'tool_frame', 'sensor_frame',
                                                  'hand_joint', 'calibration', 'warn_period', 'stamp_horizon')},
-    'action_name': Spec('arm_mover/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
+    'action_name': Spec(ARM_MOVE, 'jointdep_msgs/action/MoveJoints served', topic_name,
                         read_only=True),
-    'trajectory_topic': Spec('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the arm',
+    'trajectory_topic': Spec(ARM_TRAJECTORY, 'trajectory_msgs/JointTrajectory of the arm',
                              topic_name, read_only=True),
     'arm_joints': Spec(list(PR2_RIGHT_ARM), 'the arm joints the trajectories move', read_only=True),
     'roll_joint': Spec('r_wrist_roll_joint', 'the wrist roll that turns a joint held on its axis', non_empty,

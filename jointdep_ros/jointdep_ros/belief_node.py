@@ -17,6 +17,7 @@ from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
 from jointdep_msgs.srv import GetBeliefState
+from jointdep_node.names import BELIEF, BELIEF_MARKERS, BELIEF_STATE, OBSERVATIONS, RESET, SEGMENTS
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
 from jointdep_node.rejections import Rejections
@@ -27,12 +28,6 @@ from jointdep_ros.validation import JointRules, Rejection, RejectionKind, valida
 
 __all__ = ['PARAMETERS', 'BeliefNode', 'main']
 
-OBSERVATIONS = 'jointdep/observations'
-SEGMENTS = 'jointdep/segments'
-BELIEF = 'jointdep/belief'
-MARKERS = 'jointdep/belief_markers'
-RESET = 'jointdep/reset'
-STATE = 'jointdep/belief_state'
 
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
@@ -79,13 +74,13 @@ class BeliefNode(Node):
         self._seen: set[tuple[str, int, str, str]] = set()     # observation_identity of each one held
         self._bins = {name: self._belief.segmentation(name).bins for name in self.world.names}
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
-        self._marker_pub = self.create_publisher(MarkerArray, MARKERS, state_qos())
+        self._marker_pub = self.create_publisher(MarkerArray, BELIEF_MARKERS, state_qos())
         self._load()
         self.create_subscription(JointSegmentation, params['segments_topic'], self._on_segmentation,
                                  state_qos(64))
         self.create_subscription(LockingObservation, OBSERVATIONS, self._on_observation, observation_qos())
         self.create_service(Trigger, RESET, self._on_reset, qos_profile=service_qos())
-        self.create_service(GetBeliefState, STATE, self._on_state, qos_profile=service_qos())
+        self.create_service(GetBeliefState, BELIEF_STATE, self._on_state, qos_profile=service_qos())
         self._publish()
 
     def _load(self) -> None:

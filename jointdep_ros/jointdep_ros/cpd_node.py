@@ -28,6 +28,7 @@ from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJou
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation
+from jointdep_node.names import JOINT_STATES, SEGMENTS, WRENCH
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -38,7 +39,6 @@ from jointdep_ros.validation import (JointRules, Rejection, StampVerdict, Stream
 
 __all__ = ['PARAMETERS', 'CpdNode', 'main']
 
-SEGMENTS = 'jointdep/segments'
 # Subscription history: 20 s of a 1 kHz F/T stream, so that a detection run or a burst of replayed
 # samples never pushes unread samples out of the queue (a few MB at most).
 
@@ -46,9 +46,9 @@ SEGMENTS = 'jointdep/segments'
 PARAMETERS: dict[str, Spec] = {
     'world': Spec('pr2_cabinet', 'built-in world name or world YAML file (joint limits and bins)', non_empty,
                   read_only=True),
-    'joint_states_topic': Spec('joint_states', 'positions, velocities and efforts of the furniture joints',
+    'joint_states_topic': Spec(JOINT_STATES, 'positions, velocities and efforts of the furniture joints',
                                topic_name, read_only=True),
-    'wrench_topic': Spec('ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor (force_mode '
+    'wrench_topic': Spec(WRENCH, 'geometry_msgs/WrenchStamped of the wrist F/T sensor (force_mode '
                          'sum)', topic_name, read_only=True),
     'force_mode': Spec('effort', 'effort: the moving joint\'s effort on joint_states (the wrench projected on the '
                        'joint); sum: the six wrench components summed (the paper\'s PR2 experiment)',

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 from rclpy.node import Node
 
-from jointdep_ros.robots import ARM_ACTION, FELT, Robot
+from jointdep_node.names import ARM_MOVE, BELIEF, FELT, JOINT_STATES, OBSERVATIONS, SEGMENTS, SIM_MOVE
+from jointdep_ros.robots import Robot
 
 __all__ = ['OwnedName', 'Crowding', 'crowded_message', 'owned_names']
 
@@ -45,15 +46,15 @@ class OwnedName:
 
 def owned_names(robot: Robot, *, use_changepoints: bool) -> tuple[OwnedName, ...]:
     """The names `jointdep explore` starts exactly one owner of, for `robot`."""
-    names = [OwnedName('joint_states', 'fake_pr2', 'joint state publishers'),
-             OwnedName('fake_pr2/move_joints', 'fake_pr2', 'MoveJoints servers', action=True),
-             OwnedName('jointdep/observations', 'maxce_node', 'observation publishers'),
-             OwnedName('jointdep/belief', 'belief_node', 'belief publishers')]
+    names = [OwnedName(JOINT_STATES, 'fake_pr2', 'joint state publishers'),
+             OwnedName(SIM_MOVE, 'fake_pr2', 'MoveJoints servers', action=True),
+             OwnedName(OBSERVATIONS, 'maxce_node', 'observation publishers'),
+             OwnedName(BELIEF, 'belief_node', 'belief publishers')]
     if Robot(robot) is Robot.PR2:
         names += [OwnedName(FELT, 'proprioception_node', 'furniture joint state publishers'),
-                  OwnedName(ARM_ACTION, 'arm_mover', 'MoveJoints servers', action=True)]
+                  OwnedName(ARM_MOVE, 'arm_mover', 'MoveJoints servers', action=True)]
     if use_changepoints:
-        names.append(OwnedName('jointdep/segments', 'cpd_node', 'segmentation publishers'))
+        names.append(OwnedName(SEGMENTS, 'cpd_node', 'segmentation publishers'))
     return tuple(names)
 
 

@@ -16,6 +16,7 @@ from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Obs
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
+from jointdep_node.names import ACTION, BELIEF, CLOCK, OBSERVATIONS, SEGMENTS
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_node.rejections import read_exit_line
@@ -70,7 +71,7 @@ def graph_remaps(namespace: str) -> dict[str, str]:
     if not namespace:
         return {}
     ns = '/' + namespace.strip('/')
-    return {'__ns': ns, '/clock': f'{ns}/clock'}
+    return {'__ns': ns, CLOCK: ns + CLOCK}
 
 
 def count_correct(belief: Mapping[str, Mapping[str, float]], truth: Mapping[str, str]) -> int:
@@ -122,13 +123,13 @@ class ExploreMonitor(PrivateNode):
         self.latest: DependencyBelief | None = None
         self.first_epoch: int | None = None
         self.reset_seen = False
-        self.node.create_subscription(ExplorationAction, 'jointdep/action',
+        self.node.create_subscription(ExplorationAction, ACTION,
                                       lambda m: self.actions.__setitem__(m.step, m), state_qos(ACTION_HISTORY))
-        self.node.create_subscription(LockingObservation, 'jointdep/observations', self._on_observation,
+        self.node.create_subscription(LockingObservation, OBSERVATIONS, self._on_observation,
                                       observation_qos())
-        self.node.create_subscription(DependencyBelief, 'jointdep/belief',
+        self.node.create_subscription(DependencyBelief, BELIEF,
                                       self._on_belief, state_qos(BELIEF_HISTORY))
-        self.node.create_subscription(JointSegmentation, 'jointdep/segments',
+        self.node.create_subscription(JointSegmentation, SEGMENTS,
                                       lambda m: self.segments.__setitem__(m.joint, m), state_qos(64))
         self.segments: dict[str, JointSegmentation] = {}
         self._keys: set[tuple[int, str, str, bool]] = set()
@@ -150,7 +151,7 @@ class ExploreMonitor(PrivateNode):
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         """Keep the first belief after each observation count (the one the next step saw) and the latest."""
-        if self._foreign(msg.exploration, 'jointdep/belief'):
+        if self._foreign(msg.exploration, BELIEF):
             return
         if self.first_epoch is None:
             self.first_epoch = msg.epoch
@@ -162,7 +163,7 @@ class ExploreMonitor(PrivateNode):
 
     def _on_observation(self, msg: LockingObservation) -> None:
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
-        if self._foreign(msg.exploration, 'jointdep/observations'):
+        if self._foreign(msg.exploration, OBSERVATIONS):
             return
         key = _key(msg)
         if key not in self._keys:

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.handshake import is_refused_goal
+from jointdep_node.names import HUMAN_MOVE, JOINT_STATES
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -41,9 +42,9 @@ def parse_confirmation(line: str) -> str | None:
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
-        'action_name': Spec('human_mover/move_joints', 'MoveJoints action served (relative name)', topic_name,
+        'action_name': Spec(HUMAN_MOVE, 'MoveJoints action served (relative name)', topic_name,
                             read_only=True),
-        'joint_states_topic': Spec('joint_states', 'where the reached configuration is read (relative name)',
+        'joint_states_topic': Spec(JOINT_STATES, 'where the reached configuration is read (relative name)',
                                    topic_name, read_only=True),
         'tolerance': Spec(0.02, 'a joint counts as reached within this distance [rad or m]', positive),
         'feedback_period': Spec(0.5, 'seconds between feedback messages while waiting', positive,

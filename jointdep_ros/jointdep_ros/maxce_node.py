@@ -47,6 +47,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.handshake import Handshake
+from jointdep_node.names import ACTION, BELIEF, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, SIM_MOVE
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
@@ -58,11 +59,6 @@ from jointdep_ros.validation import (JointRules, Rejection, RejectionKind, valid
 
 __all__ = ['PARAMETERS', 'MaxceNode', 'main']
 
-ACTION = 'jointdep/action'
-OBSERVATIONS = 'jointdep/observations'
-BELIEF = 'jointdep/belief'
-STATE = 'jointdep/belief_state'
-ORACLE = 'jointdep/oracle/query'
 STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
 STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up (belief_node died) and asked again
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
@@ -90,8 +86,8 @@ PARAMETERS: dict[str, Spec] = {
     'seed': Spec(0, 'seed of the random stream (step k draws from (seed, k))', integer_at_least(0), read_only=True),
     'exploration': Spec('', 'id written into every observation (belief_node may accept only its own)',
                         read_only=True),
-    'move_action': Spec('fake_pr2/move_joints', 'MoveJoints action server', topic_name, read_only=True),
-    'joint_states_topic': Spec('joint_states', 'current configuration', topic_name, read_only=True),
+    'move_action': Spec(SIM_MOVE, 'MoveJoints action server', topic_name, read_only=True),
+    'joint_states_topic': Spec(JOINT_STATES, 'current configuration', topic_name, read_only=True),
     'max_velocity': Spec(0.0, 'speed limit sent with every goal; 0 = the server default', at_least(0.0)),
     'motion_timeout': Spec(60.0, 'seconds of ROS time before a motion goal is cancelled (timed out)', positive),
     'oracle_timeout': Spec(10.0, 'seconds to wait for one oracle answer', positive),
@@ -174,7 +170,7 @@ class MaxceNode(Node):
         self._move = ActionClient(self, MoveJoints, self._move_name)
         self._handshake = Handshake.for_goals(self._move)    # before the first real goal
         self._oracle = self.create_client(QueryLockingState, ORACLE)
-        self._belief_state = self.create_client(GetBeliefState, STATE)
+        self._belief_state = self.create_client(GetBeliefState, BELIEF_STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
         self._observation_pub = self.create_publisher(LockingObservation, OBSERVATIONS, observation_qos())
         self._observers = int(params['observers'])
@@ -258,7 +254,7 @@ class MaxceNode(Node):
         for msg in state.segmentations:
             segmentation = validate_segmentation(msg)
             if isinstance(segmentation, Rejection):
-                self.rejections.reject(STATE, segmentation)
+                self.rejections.reject(BELIEF_STATE, segmentation)
                 continue
             segmentations[segmentation.joint] = segmentation
         belief = Belief(self.world, segmentations=segmentations, use_changepoints=state.use_changepoints,
@@ -277,7 +273,7 @@ class MaxceNode(Node):
         for msg in state.observations:
             observation = validate_observation(msg, self._rules)
             if isinstance(observation, Rejection):
-                self.rejections.reject(STATE, observation)
+                self.rejections.reject(BELIEF_STATE, observation)
                 continue
             held.append(observation)
         return held

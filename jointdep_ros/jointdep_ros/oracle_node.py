@@ -34,6 +34,7 @@ from jointdep_core.probe import ProbeDecision, ProbeError, ProbeSettings
 from jointdep_core.world import load_world
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_query
+from jointdep_node.names import JOINT_STATES, ORACLE, SIM_LOCKING_STATE, SIM_MOVE
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos, service_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -42,9 +43,8 @@ from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, parse_locking_answer, stop_at_end_of_input
 from jointdep_ros.validation import JointRules, JointStateSample, Rejection, validate_joint_name, validate_joint_state
 
-__all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'SERVICE', 'OracleNode', 'main']
+__all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'OracleNode', 'main']
 
-SERVICE = 'jointdep/oracle/query'
 # The start of the failure message of a human oracle that has not seen a configuration yet.
 NO_JOINT_STATES = 'no joint states yet'
 # How often a request polls for the simulator's service to appear [s].
@@ -81,14 +81,14 @@ PARAMETERS: dict[str, Spec] = {
                         one_of('sim', 'human', 'probe'), read_only=True),
         'human_p_wrong': Spec(0.02, "probability that a person's answer is wrong (a mistyped l or u), told to "
                                     'the belief with every human answer', _p_wrong, read_only=True),
-        'move_action': Spec('fake_pr2/move_joints', 'MoveJoints server the probe pushes with (relative name)',
+        'move_action': Spec(SIM_MOVE, 'MoveJoints server the probe pushes with (relative name)',
                             topic_name, read_only=True),
         **{f'probe_{name}': Spec(getattr(_PROBE, name), text, positive if name != 'p_wrong_floor' else _p_wrong,
                                  read_only=True) for name, text in _PROBE_TEXT.items()},
-        'sim_service': Spec('fake_pr2/locking_state', 'ground-truth service of the simulator (relative name)',
+        'sim_service': Spec(SIM_LOCKING_STATE, 'ground-truth service of the simulator (relative name)',
                             topic_name, read_only=True),
         'timeout': Spec(5.0, 'seconds to wait for the simulator (service discovery and answer)', positive),
-        'joint_states_topic': Spec('joint_states', 'configuration shown to the person (human backend)',
+        'joint_states_topic': Spec(JOINT_STATES, 'configuration shown to the person (human backend)',
                                    topic_name, read_only=True),
         'world': Spec('', "world name or file: requests and joint states are checked against its joints and "
                           "limits ('' = the joints the joint states or the simulator name)", read_only=True),
@@ -134,24 +134,24 @@ class OracleNode(Node):
                                        timeout=float(params['timeout']), group=self._group, stopping=self._stopping)
             self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                      probe_qos(), callback_group=self._group)
-            self.create_service(QueryLockingState, SERVICE, self._on_probe_query, qos_profile=service_qos(),
+            self.create_service(QueryLockingState, ORACLE, self._on_probe_query, qos_profile=service_qos(),
                                 callback_group=MutuallyExclusiveCallbackGroup())
         elif self.backend == 'sim':
             self._client = self.create_client(QueryLockingState, params['sim_service'], qos_profile=service_qos(),
                                               callback_group=self._group)
             self._sim_name = self.resolve_service_name(params['sim_service'])
-            self.create_service(QueryLockingState, SERVICE, self._on_sim_query, qos_profile=service_qos(),
+            self.create_service(QueryLockingState, ORACLE, self._on_sim_query, qos_profile=service_qos(),
                                 callback_group=self._group)
         else:
             self._terminal = Terminal(sys.stdin, sys.stdout)
             self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                      latest_qos(), callback_group=self._group)
-            self.create_service(QueryLockingState, SERVICE, self._on_human_query, qos_profile=service_qos(),
+            self.create_service(QueryLockingState, ORACLE, self._on_human_query, qos_profile=service_qos(),
                                 callback_group=MutuallyExclusiveCallbackGroup())
         states = f"joint states from {self.resolve_topic_name(params['joint_states_topic'])}"
         source = (f'forwarding to {self._sim_name}' if self.backend == 'sim'
                   else f'pushing with {self._probe.move_name}, {states}' if self._probe is not None else states)
-        self.get_logger().info(f'serving {self.resolve_service_name(SERVICE)} with backend {self.backend} ({source})')
+        self.get_logger().info(f'serving {self.resolve_service_name(ORACLE)} with backend {self.backend} ({source})')
 
     # --- joint states (human backend) ------------------------------------------------------------
     def _on_joint_state(self, msg: JointState) -> None:

@@ -41,6 +41,7 @@ from std_msgs.msg import String
 from jointdep_core.kinematics import FurnitureChain, KinematicsError, Proprioception, RobotModel
 from jointdep_core.kinematics.proprioception import HandFrames, WrenchProjector
 from jointdep_core.world import World, load_world
+from jointdep_node.names import FELT, JOINT_STATES, ROBOT_DESCRIPTION, WRENCH
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from jointdep_node.rejections import Rejections
@@ -112,13 +113,13 @@ def _calibration(value: object) -> str | None:
 PARAMETERS: dict[str, Spec] = {
     'world': Spec('pr2_cabinet', 'built-in world name or world YAML file with a grasp entry', non_empty,
                   read_only=True),
-    'robot_joint_states_topic': Spec('joint_states', "the robot's sensor_msgs/JointState", topic_name,
+    'robot_joint_states_topic': Spec(JOINT_STATES, "the robot's sensor_msgs/JointState", topic_name,
                                      read_only=True),
-    'robot_description_topic': Spec('robot_description', 'std_msgs/String URDF (transient local)', topic_name,
+    'robot_description_topic': Spec(ROBOT_DESCRIPTION, 'std_msgs/String URDF (transient local)', topic_name,
                                     read_only=True),
-    'wrench_topic': Spec('ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
+    'wrench_topic': Spec(WRENCH, 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
                          read_only=True),
-    'furniture_joint_states_topic': Spec('furniture/joint_states', 'sensor_msgs/JointState of the held furniture '
+    'furniture_joint_states_topic': Spec(FELT, 'sensor_msgs/JointState of the held furniture '
                                          'joints published', topic_name, read_only=True),
     'tool_frame': Spec('r_gripper_tool_frame', 'the URDF frame on the grasp point', non_empty, read_only=True),
     'sensor_frame': Spec('r_wrist_roll_link', 'the URDF frame the wrench is measured in', non_empty,

@@ -34,6 +34,7 @@ from jointdep_ros.bag.player import BagPlayer
 from jointdep_ros.bag.progress import PlayProgress
 from jointdep_ros.bag.reader import BagMessage, BagReader, absolute_topic
 from jointdep_ros.conversions import belief_from_msg, segmentation_from_msg
+from jointdep_node import names
 from jointdep_node.context import PrivateNode
 from jointdep_node.processes import ProcessGroup
 from jointdep_node.qos import BELIEF_HISTORY, sensor_qos, state_qos
@@ -43,10 +44,8 @@ __all__ = ['BELIEF', 'DEFAULT_RATE', 'OBSERVATIONS', 'SEGMENTS', 'SENSOR_TOPICS'
 
 # What the new cpd_node reads (force_mode effort: the wrench projected on the joint, on joint_states); a
 # bag's F/T stream is not played, nobody would read it.
-SENSOR_TOPICS = ('/joint_states',)
-OBSERVATIONS = '/jointdep/observations'
-SEGMENTS = '/jointdep/segments'
-BELIEF = '/jointdep/belief'
+SENSOR_TOPICS = (absolute_topic(names.JOINT_STATES),)
+OBSERVATIONS, SEGMENTS, BELIEF = (absolute_topic(name) for name in (names.OBSERVATIONS, names.SEGMENTS, names.BELIEF))
 # The metadata custom_data key holding the world's YAML text (written by tools/make_bags.py).
 WORLD_KEY = 'jointdep.world'
 # Playback speed. cpd_node (Python) takes the 1.1 kHz sensor streams at twice their speed without

@@ -15,6 +15,8 @@ import enum
 from collections.abc import Mapping
 from types import MappingProxyType
 
+from jointdep_node.names import ARM_MOVE, FELT, JOINT_STATES, SIM_MOVE
+
 __all__ = ['ROBOT_NODES', 'WIRING', 'Robot', 'robot_nodes', 'wiring', 'wiring_choices']
 
 
@@ -24,9 +26,6 @@ class Robot(enum.StrEnum):
     GRIPPER = 'gripper'
     PR2 = 'pr2'
 
-
-FELT = 'furniture/joint_states'      # proprioception_node's furniture joint states
-ARM_ACTION = 'arm_mover/move_joints'  # arm_mover's MoveJoints
 
 # Nodes started only for a robot, in start order (after fake_pr2, before the rest of the graph).
 ROBOT_NODES: Mapping[Robot, tuple[str, ...]] = MappingProxyType({
@@ -38,12 +37,12 @@ ROBOT_NODES: Mapping[Robot, tuple[str, ...]] = MappingProxyType({
 # never subscribes to the 1 kHz F/T stream; no node is ever wired to fake_pr2's ground-truth topic.
 WIRING: Mapping[str, Mapping[str, Mapping[Robot, str]]] = MappingProxyType({
     'fake_pr2': {'robot': {Robot.GRIPPER: 'gripper', Robot.PR2: 'pr2'}},
-    'cpd_node': {'joint_states_topic': {Robot.GRIPPER: 'joint_states', Robot.PR2: FELT},
+    'cpd_node': {'joint_states_topic': {Robot.GRIPPER: JOINT_STATES, Robot.PR2: FELT},
                  'force_mode': {Robot.GRIPPER: 'effort', Robot.PR2: 'effort'}},
-    'maxce_node': {'joint_states_topic': {Robot.GRIPPER: 'joint_states', Robot.PR2: FELT},
-                   'move_action': {Robot.GRIPPER: 'fake_pr2/move_joints', Robot.PR2: ARM_ACTION}},
-    'oracle_node': {'joint_states_topic': {Robot.GRIPPER: 'joint_states', Robot.PR2: FELT},
-                    'move_action': {Robot.GRIPPER: 'fake_pr2/move_joints', Robot.PR2: ARM_ACTION}},
+    'maxce_node': {'joint_states_topic': {Robot.GRIPPER: JOINT_STATES, Robot.PR2: FELT},
+                   'move_action': {Robot.GRIPPER: SIM_MOVE, Robot.PR2: ARM_MOVE}},
+    'oracle_node': {'joint_states_topic': {Robot.GRIPPER: JOINT_STATES, Robot.PR2: FELT},
+                    'move_action': {Robot.GRIPPER: SIM_MOVE, Robot.PR2: ARM_MOVE}},
 })
 
 

@@ -43,6 +43,7 @@ from sensor_msgs.msg import JointState
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.handshake import is_refused_goal
+from jointdep_node.names import CLOCK, JOINT_STATES, SIM_LOCKING_STATE, SIM_MOVE, WRENCH
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, service_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -76,14 +77,14 @@ PARAMETERS: dict[str, Spec] = {
     'seed': Spec(0, 'seed of the sensor noise', read_only=True),
     'rate': Spec(1.0, 'simulated seconds per wall second (1: real time; 10: ten times faster)', positive,
                  read_only=True),
-    'joint_states_topic': Spec('joint_states', 'sensor_msgs/JointState of the furniture joints', topic_name,
+    'joint_states_topic': Spec(JOINT_STATES, 'sensor_msgs/JointState of the furniture joints', topic_name,
                                read_only=True),
-    'wrench_topic': Spec('ft/r_gripper_motor', 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
+    'wrench_topic': Spec(WRENCH, 'geometry_msgs/WrenchStamped of the wrist F/T sensor', topic_name,
                          read_only=True),
     'wrench_frame': Spec('r_wrist_roll_link', 'frame_id of the wrench', non_empty, read_only=True),
-    'move_action': Spec('fake_pr2/move_joints', 'jointdep_msgs/action/MoveJoints served', topic_name,
+    'move_action': Spec(SIM_MOVE, 'jointdep_msgs/action/MoveJoints served', topic_name,
                         read_only=True),
-    'locking_state_service': Spec('fake_pr2/locking_state', 'jointdep_msgs/srv/QueryLockingState served',
+    'locking_state_service': Spec(SIM_LOCKING_STATE, 'jointdep_msgs/srv/QueryLockingState served',
                                   topic_name, read_only=True),
     'state_file': Spec('', 'JSON file the configuration is saved to after every motion and restored from at '
                        'start ("": start at the lower limits)', read_only=True),
@@ -138,7 +139,7 @@ class FakePr2(Node):
         self._epoch_ns = self.get_clock().now().nanoseconds   # simulated time 0 is the wall time at start
         self._joint_states = self.create_publisher(JointState, values['joint_states_topic'], JOINT_STATE_DEPTH)
         self._wrenches = self.create_publisher(WrenchStamped, values['wrench_topic'], WRENCH_DEPTH)
-        self._clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=10,
+        self._clock_pub = self.create_publisher(ClockMsg, CLOCK, QoSProfile(depth=10,
                                                                           reliability=ReliabilityPolicy.BEST_EFFORT))
         group = ReentrantCallbackGroup()
         self._server = ActionServer(self, MoveJoints, values['move_action'], self._execute,

@@ -6,6 +6,7 @@ pybullet's PR2 and scipy's rotations) is imported only when `robot: pr2` asks fo
 
 from __future__ import annotations
 
+from jointdep_node.names import ARM_TRAJECTORY, GROUND_TRUTH, ROBOT_DESCRIPTION
 from jointdep_node.parameters import Spec, one_of, positive, topic_name
 
 __all__ = ['ARM_JOINTS', 'GROUND_TRUTH', 'PATH_TOLERANCE', 'PR2_PARAMETERS', 'PR2_TOPICS', 'ROBOTS']
@@ -15,11 +16,10 @@ ARM_JOINTS = ('r_shoulder_pan_joint', 'r_shoulder_lift_joint', 'r_upper_arm_roll
 # most tracking error per arm joint while a trajectory runs before the controller aborts it [rad]
 PATH_TOLERANCE = dict(zip(ARM_JOINTS, (0.002, 0.002, 0.002, 0.002, 0.002, 0.002, 0.02)))
 ROBOTS = ('gripper', 'pr2')
-GROUND_TRUTH = 'ground_truth/furniture_joint_states'
 # topic parameters of robot: pr2 (relative names, resolved in the node's namespace)
 PR2_TOPICS = {
-    'trajectory_topic': ('r_arm_controller/joint_trajectory', 'trajectory_msgs/JointTrajectory of the right arm taken'),
-    'robot_description_topic': ('robot_description', 'std_msgs/String with the URDF, transient local'),
+    'trajectory_topic': (ARM_TRAJECTORY, 'trajectory_msgs/JointTrajectory of the right arm taken'),
+    'robot_description_topic': (ROBOT_DESCRIPTION, 'std_msgs/String with the URDF, transient local'),
     'ground_truth_topic': (GROUND_TRUTH, "sensor_msgs/JointState of the furniture's true configuration (tests only)"),
 }
 

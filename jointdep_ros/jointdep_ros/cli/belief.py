@@ -61,13 +61,12 @@ class ExplorationEnd:
         from jointdep_msgs.msg import ExplorationAction
         from jointdep_msgs.srv import GetBeliefState
         from jointdep_node.qos import state_qos
-        from jointdep_ros.belief_node import STATE
-        from jointdep_ros.maxce_node import ACTION
+        from jointdep_node.names import ACTION, BELIEF_STATE
 
         self._node = node
         self._timeout = timeout
         self._action = node.resolve_topic_name(ACTION)
-        self._state = node.create_client(GetBeliefState, STATE)
+        self._state = node.create_client(GetBeliefState, BELIEF_STATE)
         self._explorer: str | None = None
         self._steps: int | None = None
         self._last_step = 0
@@ -164,7 +163,7 @@ def main(args: argparse.Namespace) -> int:
     from jointdep_msgs.msg import DependencyBelief
     from jointdep_node.context import PrivateNode
     from jointdep_node.qos import state_qos
-    from jointdep_ros.belief_node import BELIEF
+    from jointdep_node.names import BELIEF
 
     with PrivateNode('jointdep_belief_cli', namespace=args.namespace or None) as probe:
         beliefs: list[Any] = []

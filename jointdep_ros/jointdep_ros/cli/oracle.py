@@ -32,11 +32,11 @@ def query(joint: str, timeout: float, namespace: str = '') -> tuple[bool, str]:
     from jointdep_msgs.srv import QueryLockingState
     from jointdep_node.context import PrivateNode
     from jointdep_node.handshake import Handshake
-    from jointdep_ros.oracle_node import SERVICE
+    from jointdep_node.names import ORACLE
 
     with PrivateNode('jointdep_oracle_query', namespace=namespace or None) as probe:
-        client = probe.node.create_client(QueryLockingState, SERVICE)
-        name = probe.node.resolve_service_name(SERVICE)
+        client = probe.node.create_client(QueryLockingState, ORACLE)
+        name = probe.node.resolve_service_name(ORACLE)
         if not client.wait_for_service(timeout_sec=timeout):
             return False, f'{joint}: no answer: {name} not available after {timeout:g} s'
         # a person or a probing push answers the real question: it is asked once, after a refused one is answered

@@ -50,13 +50,13 @@ def main(args: argparse.Namespace) -> int:
     from jointdep_msgs.srv import GetBeliefState
     from jointdep_node.context import PrivateNode
     from jointdep_node.qos import BELIEF_HISTORY, state_qos
-    from jointdep_ros.belief_node import BELIEF, RESET, STATE
+    from jointdep_node.names import BELIEF, BELIEF_STATE, RESET
 
     with PrivateNode('jointdep_reset', namespace=args.namespace or None) as probe:
         beliefs: list[DependencyBelief] = []
         probe.node.create_subscription(DependencyBelief, BELIEF, beliefs.append, state_qos(BELIEF_HISTORY))
         client = probe.node.create_client(Trigger, RESET)
-        state = probe.node.create_client(GetBeliefState, STATE)
+        state = probe.node.create_client(GetBeliefState, BELIEF_STATE)
         service = probe.node.resolve_service_name(RESET)
         if not client.wait_for_service(timeout_sec=args.timeout) or not state.wait_for_service(timeout_sec=1.0):
             print(f'jointdep reset: {service} not available after {args.timeout:g} s (is the graph in another '
@@ -64,7 +64,7 @@ def main(args: argparse.Namespace) -> int:
             return 1
         before = _held(probe, state, args.timeout)
         if before is None:
-            print(f'jointdep reset: {probe.node.resolve_service_name(STATE)} gave no answer within '
+            print(f'jointdep reset: {probe.node.resolve_service_name(BELIEF_STATE)} gave no answer within '
                   f'{args.timeout:g} s', file=sys.stderr)
             return 1
         future = client.call_async(Trigger.Request())

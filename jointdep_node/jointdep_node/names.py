@@ -1,0 +1,35 @@
+"""The graph's topic, service and action names, defined once (the public interface: docs/nodes.md).
+
+Relative, as the demos' talker names 'chatter', so `-r __ns:=/cabinet1` moves a whole graph; only
+`/clock` is absolute, as ROS has it. A node whose name is a parameter takes one of these as the
+default.
+"""
+
+from __future__ import annotations
+
+__all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK', 'FELT',
+           'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'RESET', 'ROBOT_DESCRIPTION',
+           'SEGMENTS', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH']
+
+# jointdep's own graph
+OBSERVATIONS = 'jointdep/observations'     # LockingObservation: maxce_node -> belief_node
+SEGMENTS = 'jointdep/segments'             # JointSegmentation: cpd_node -> belief_node, maxce_node
+BELIEF = 'jointdep/belief'                 # DependencyBelief, latched
+BELIEF_MARKERS = 'jointdep/belief_markers'  # MarkerArray of the belief, latched
+BELIEF_STATE = 'jointdep/belief_state'     # GetBeliefState service of belief_node
+RESET = 'jointdep/reset'                   # Trigger service of belief_node: a new epoch
+ACTION = 'jointdep/action'                 # ExplorationAction: maxce_node's chosen actions, latched
+ORACLE = 'jointdep/oracle/query'           # QueryLockingState service of oracle_node
+
+# the robot and its simulation
+JOINT_STATES = 'joint_states'              # sensor_msgs/JointState: the furniture (gripper) or the robot (pr2)
+WRENCH = 'ft/r_gripper_motor'              # geometry_msgs/WrenchStamped of the wrist F/T sensor
+ROBOT_DESCRIPTION = 'robot_description'    # std_msgs/String URDF, latched
+FELT = 'furniture/joint_states'            # proprioception_node's furniture joint states (whole PR2)
+ARM_TRAJECTORY = 'r_arm_controller/joint_trajectory'   # trajectory_msgs/JointTrajectory of the right arm
+GROUND_TRUTH = 'ground_truth/furniture_joint_states'   # the simulated furniture's true configuration (tests)
+CLOCK = '/clock'                           # rosgraph_msgs/Clock of the simulation
+SIM_MOVE = 'fake_pr2/move_joints'          # MoveJoints action of fake_pr2
+SIM_LOCKING_STATE = 'fake_pr2/locking_state'  # QueryLockingState ground truth of fake_pr2
+ARM_MOVE = 'arm_mover/move_joints'         # MoveJoints action of arm_mover (whole PR2)
+HUMAN_MOVE = 'human_mover/move_joints'     # MoveJoints action served by a person
