@@ -8,7 +8,7 @@ belief_node:
     alpha_locked: 0.003
     marker_frame: world                # frame of /jointdep/belief_markers
     marker_threshold: 0.1              # draw master arrows of at least this probability
-    warn_period: 5.0                   # seconds between warnings about rejected messages
+    warn_period: 5.0                   # seconds between warnings about rejected inputs of one kind on one topic
     segments_topic: jointdep/segments
     exploration: ""                    # accept only observations of this exploration ("": any)
     max_masters: 2                     # 1: the paper's model (one master or none); 2: pairs of masters too

@@ -20,7 +20,7 @@ from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.names import BELIEF, BELIEF_MARKERS, BELIEF_STATE, OBSERVATIONS, RESET, SEGMENTS
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
-from jointdep_node.rejections import Rejections
+from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
 from jointdep_ros.markers import belief_markers
@@ -45,7 +45,7 @@ PARAMETERS: dict[str, Spec] = {
                             integer_at_least(1), read_only=True),
         'marker_frame': Spec('world', 'frame of the belief markers', non_empty),
         'marker_threshold': Spec(0.1, 'draw an arrow for masters at least this probable', positive),
-        'warn_period': Spec(5.0, 'seconds between warnings about rejected messages', positive),
+        'warn_period': WARN_PERIOD,
         'segments_topic': Spec(SEGMENTS, 'segmentations from the change-point node', topic_name, read_only=True),
         'exploration': Spec('', 'id of the exploration whose observations are taken ("": any); others are '
                             'ignored with a warning', read_only=True),
