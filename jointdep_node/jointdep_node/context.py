@@ -11,6 +11,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from jointdep_node.interrupts import held
+
 __all__ = ['PrivateNode']
 
 
@@ -18,7 +20,8 @@ class PrivateNode:
     """`with PrivateNode('name') as probe:` a node on a private context, spun on demand by this thread.
 
     rclpy's signal handlers are left alone (`SignalHandlerOptions.NO`), so Ctrl-C stays a
-    KeyboardInterrupt of the caller, which can stop its children in order.
+    KeyboardInterrupt of the caller, which can stop its children in order; in a command
+    (jointdep_node.interrupts) it is raised between two rclpy calls of this class, never inside one.
     """
 
     def __init__(self, name: str, *, domain_id: int | None = None, namespace: str | None = None,
@@ -29,11 +32,13 @@ class PrivateNode:
                                   'args': args}
         if domain_id is not None:
             kwargs['domain_id'] = domain_id
-        rclpy.init(**kwargs)
         try:
-            self.node: Node = rclpy.create_node(name, context=self.context, namespace=namespace or '', **node_options)
-            self.executor = SingleThreadedExecutor(context=self.context)
-            self.executor.add_node(self.node)
+            with held():
+                rclpy.init(**kwargs)
+                self.node: Node = rclpy.create_node(name, context=self.context, namespace=namespace or '',
+                                                    **node_options)
+                self.executor = SingleThreadedExecutor(context=self.context)
+                self.executor.add_node(self.node)
         except BaseException:
             self.context.try_shutdown()
             raise
@@ -50,7 +55,7 @@ class PrivateNode:
         """Handle callbacks for about `seconds`."""
         deadline = time.monotonic() + seconds
         while True:
-            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, deadline - time.monotonic())))
+            self._spin_once(max(0.0, min(0.05, deadline - time.monotonic())))
             if time.monotonic() >= deadline:
                 return
 
@@ -60,8 +65,13 @@ class PrivateNode:
         while time.monotonic() < deadline:
             if predicate():
                 return True
-            self.executor.spin_once(timeout_sec=0.02)
+            self._spin_once(0.02)
         return bool(predicate())
+
+    def _spin_once(self, timeout: float) -> None:
+        """Handle at most one callback, waiting at most `timeout` seconds; a Ctrl-C is raised after it."""
+        with held():
+            self.executor.spin_once(timeout_sec=timeout)
 
     def wait_future(self, future: Any, timeout: float, what: str = 'answer') -> Any:
         """Spin until an rclpy future is done and return its result; TimeoutError naming `what` if it is not."""
@@ -71,7 +81,8 @@ class PrivateNode:
 
     def close(self) -> None:
         """Destroy the node and shut the private context down (safe to call twice)."""
-        if self.context.ok():
-            self.executor.shutdown()
-            self.node.destroy_node()
-        self.context.try_shutdown()
+        with held():
+            if self.context.ok():
+                self.executor.shutdown()
+                self.node.destroy_node()
+            self.context.try_shutdown()
