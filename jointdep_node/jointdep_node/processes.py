@@ -20,6 +20,8 @@ from typing import IO, Any
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_packages_with_prefixes
 
+from jointdep_node.interrupts import held
+
 __all__ = ['Child', 'ProcessGroup', 'executables', 'find_executable', 'ros_arguments']
 
 _PR_SET_PDEATHSIG = 1
@@ -164,13 +166,14 @@ class ProcessGroup:
         return [child for child in self.children if child.process.poll() is not None]
 
     def stop(self, child: Child, timeout: float = 10.0) -> int:
-        """SIGINT to the child's session, SIGKILL after `timeout`; its exit status."""
-        _signal(child.process, signal.SIGINT)
-        try:
-            child.process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            _signal(child.process, signal.SIGKILL)
-            child.process.wait()
+        """SIGINT to the child's session, SIGKILL after `timeout`; its exit status (a Ctrl-C is raised after it)."""
+        with held():
+            _signal(child.process, signal.SIGINT)
+            try:
+                child.process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                _signal(child.process, signal.SIGKILL)
+                child.process.wait()
         return child.process.returncode
 
     def kill(self, child: Child) -> None:
@@ -179,16 +182,20 @@ class ProcessGroup:
         child.process.wait()
 
     def stop_all(self, timeout: float = 10.0) -> dict[str, int]:
-        """SIGINT to every running child (newest first), SIGKILL to those still running after `timeout`."""
-        for child in reversed(self.children):
-            _signal(child.process, signal.SIGINT)
-        deadline = time.monotonic() + timeout
-        for child in reversed(self.children):
-            try:
-                child.process.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                _signal(child.process, signal.SIGKILL)
-                child.process.wait()
+        """SIGINT to every running child (newest first), SIGKILL to those still running after `timeout`.
+
+        A Ctrl-C pressed again meanwhile is raised after it (jointdep_node.interrupts): the stop is bounded.
+        """
+        with held():
+            for child in reversed(self.children):
+                _signal(child.process, signal.SIGINT)
+            deadline = time.monotonic() + timeout
+            for child in reversed(self.children):
+                try:
+                    child.process.wait(max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    _signal(child.process, signal.SIGKILL)
+                    child.process.wait()
         return {child.name: child.process.returncode for child in self.children}
 
 

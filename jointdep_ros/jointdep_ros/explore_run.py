@@ -16,6 +16,7 @@ from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Obs
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
+from jointdep_node.interrupts import held
 from jointdep_node.names import ACTION, BELIEF, CLOCK, OBSERVATIONS, SEGMENTS
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
@@ -272,12 +273,13 @@ class Exploration:
             maxce = self._start_graph()
             deadline = time.monotonic() + self.settings.timeout
             while True:
-                self._monitor.spin(0.1)
-                self._catch_up()
-                self._print_progress()
-                self._check_alone()
-                self._print_node_errors()
-                maxce = self._check_children(maxce)
+                with held():        # a Ctrl-C ends the pass first: graph queries are rclpy calls too
+                    self._monitor.spin(0.1)
+                    self._catch_up()
+                    self._print_progress()
+                    self._check_alone()
+                    self._print_node_errors()
+                    maxce = self._check_children(maxce)
                 if maxce.process.poll() is not None:
                     break
                 if time.monotonic() > deadline:

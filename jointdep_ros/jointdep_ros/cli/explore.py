@@ -124,6 +124,7 @@ def main(args: argparse.Namespace) -> int:
     from jointdep_core.errors import JointdepError
     from jointdep_core.observation_log import ObservationLogError
     from jointdep_core.world import resolve_world
+    from jointdep_node.interrupts import held
     from jointdep_ros.explore_run import Exploration, ExploreSettings
 
     if args.respawn < 0:
@@ -166,9 +167,11 @@ def main(args: argparse.Namespace) -> int:
         record = exploration.run()
     except (KeyboardInterrupt, JointdepError) as exc:
         interrupted = isinstance(exc, KeyboardInterrupt)
-        print('\ninterrupted: stopping the nodes' if interrupted else f'jointdep explore: {exc}', file=sys.stderr)
-        _write_failed(args.json, exploration, 'interrupted' if interrupted else str(exc), started)
-        exploration.stop()
+        with held():        # Ctrl-C pressed again: after the nodes are stopped
+            print('\ninterrupted: stopping the nodes' if interrupted else f'jointdep explore: {exc}',
+                  file=sys.stderr)
+            _write_failed(args.json, exploration, 'interrupted' if interrupted else str(exc), started)
+            exploration.stop()
         return 130 if interrupted else 1
     exploration.stop()
     record['final']['wall_time_s'] = time.monotonic() - started

@@ -13,6 +13,8 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from jointdep_node import interrupts
+
 # verb -> (module, one-line help). Keep sorted by verb.
 VERBS: dict[str, tuple[str, str]] = {
     'bag': ('jointdep_ros.cli.bag', 'record, play and inspect rosbag2 bags (what `ros2 bag` does)'),
@@ -47,8 +49,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if verb not in VERBS:
         print(f"jointdep: unknown verb '{verb}'; verbs: {', '.join(sorted(VERBS))}", file=sys.stderr)
         return 2
-    # A shell that starts us in the background leaves SIGINT ignored; every verb promises Ctrl-C.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # A shell that starts us in the background leaves SIGINT ignored; every verb promises Ctrl-C, as a
+    # KeyboardInterrupt raised between two rclpy calls (jointdep_node.interrupts), never inside one.
+    interrupts.install()
     module_name, text = VERBS[verb]
     module = importlib.import_module(module_name)
     parser = argparse.ArgumentParser(prog=f'jointdep {verb}', description=text)
