@@ -17,8 +17,9 @@ from jointdep_core.prior import EXTRA_MASTER_PENALTY, INDEPENDENT_PRIOR, master_
 from jointdep_core.segments import Segmentation
 from jointdep_core.world_types import Joint, World
 
-__all__ = ['BASELINE_BORDER_PROBABILITY', 'DEFAULT_ALPHA', 'DEFAULT_INDEPENDENT_ALPHA', 'DEFAULT_MAX_MASTERS', 'INDEPENDENT', 'PRISMATIC_BIN_WIDTH',
-           'REVOLUTE_BIN_WIDTH', 'Belief', 'BeliefError', 'classification_correct', 'entropy_rows']
+__all__ = ['BASELINE_BORDER_PROBABILITY', 'DEFAULT_ALPHA', 'DEFAULT_INDEPENDENT_ALPHA', 'DEFAULT_MAX_MASTERS',
+           'INDEPENDENT', 'PRISMATIC_BIN_WIDTH', 'REVOLUTE_BIN_WIDTH', 'Belief', 'BeliefError',
+           'classification_correct', 'entropy_rows']
 
 DEFAULT_MAX_MASTERS = MAX_MASTERS
 REVOLUTE_BIN_WIDTH = math.radians(1.0)
@@ -133,7 +134,7 @@ class Belief:
         if segmentations and self._use_changepoints:
             for segmentation in segmentations.values():
                 self._check_segmentation(segmentation)
-                self._segmentations[segmentation.joint] = segmentation
+                self._segmentations[segmentation.joint] = self._in_use(segmentation)
         self._rebuild()
 
     # --- what the belief is about -------------------------------------------------------------
@@ -240,7 +241,7 @@ class Belief:
         self._check_segmentation(segmentation)
         if not self._use_changepoints:
             return
-        self._segmentations[segmentation.joint] = segmentation
+        self._segmentations[segmentation.joint] = self._in_use(segmentation)
         self._rebuild()
 
     # --- reading -------------------------------------------------------------------------------
@@ -338,6 +339,13 @@ class Belief:
         return per_hypothesis @ self.posterior_matrix()[row]
 
     # --- internals -----------------------------------------------------------------------------
+    def _in_use(self, segmentation: Segmentation) -> Segmentation:
+        """`segmentation`, or the baseline where it is the baseline never learned from (no samples, the same
+        borders: cpd_node's profile of a joint before its first motion), so `learned` is False for it, as in a
+        belief that never got it (the planner's choices depend on `learned`)."""
+        baseline = self._baseline[segmentation.joint]
+        return baseline if segmentation.samples == 0 and segmentation.same_borders(baseline) else segmentation
+
     def _check_segmentation(self, segmentation: Segmentation) -> None:
         if segmentation.joint not in self._index:
             raise BeliefError(f'segmentation of unknown joint {segmentation.joint!r}; '

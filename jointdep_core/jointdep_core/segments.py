@@ -59,6 +59,12 @@ class Segmentation:
         """Number of bins."""
         return int(self.border_probability.shape[0])
 
+    def same_borders(self, other: Segmentation) -> bool:
+        """Whether `other` has the same joint, bins and border probabilities (the samples aside)."""
+        return ((self.joint, self.lower, self.upper, self.bin_width) ==
+                (other.joint, other.lower, other.upper, other.bin_width)
+                and np.array_equal(self.border_probability, other.border_probability))
+
     def bin_of(self, positions: NDArray[np.float64] | float) -> NDArray[np.intp]:
         """Index of the bin holding each position, clipped to the joint's range."""
         index = np.floor((np.asarray(positions, dtype=np.float64) - self.lower) / self.bin_width)

@@ -69,9 +69,7 @@ def same_segmentation(first: Segmentation | None, second: Segmentation | None) -
     """Whether two segmentations have the same joint, bins and border probabilities (None only equals None)."""
     if first is None or second is None:
         return first is second
-    return ((first.joint, first.lower, first.upper, first.bin_width) ==
-            (second.joint, second.lower, second.upper, second.bin_width)
-            and np.array_equal(first.border_probability, second.border_probability))
+    return first.same_borders(second)
 
 
 def segmentation_from_msg(msg: JointSegmentation) -> Segmentation:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from jointdep_core.belief import Belief
+from jointdep_core.changepoint.stream import BorderLearning
 from jointdep_core.observations import Observation, sweep_observation
 from jointdep_core.planner import plan_choice, representative_targets
 from jointdep_core.segments import Segmentation
@@ -86,3 +87,27 @@ def test_a_joint_found_locked_counts_as_locked_again_with_every_joint_in_the_sam
     opened = same.copy()
     opened[names.index('bolt0')] = 3.0                   # bolt0 in its window: another segment
     assert blocked.here(opened).tolist() == [False, False, True, True, True]  # bolt1 answered free there
+
+
+def test_a_profile_never_learned_from_plans_as_the_baseline() -> None:
+    """cpd_node publishes every joint's profile before its first motion, and maxce_node rebuilds its belief with
+    them: the planner must choose as the batch runner's belief, which never got them."""
+    world = load_world('lockbox_chain')
+    learning = BorderLearning(world.joints)
+    closed = dict.fromkeys(world.names, 0.0)
+    sweep = [sweep_observation(name, not world.is_locked(name, closed), closed) for name in world.names]
+    plain = Belief(world)
+    given = Belief(world, segmentations={name: learning.segmentation(name) for name in world.names[:2]})
+    for name in world.names[2:]:
+        given.set_segmentation(learning.segmentation(name))
+    for belief in (plain, given):
+        belief.extend(sweep)
+    assert not any(given.learned(name) for name in world.names)
+    current = np.zeros(len(world.names))
+    choices = [plan_choice(belief, current, rng=np.random.default_rng(3), candidates=300, objective='kl')
+               for belief in (plain, given)]
+    assert choices[1].target.tolist() == choices[0].target.tolist()
+    assert (choices[1].query, choices[1].score) == (choices[0].query, choices[0].score)
+    learned = Segmentation(**{**vars(learning.segmentation('bolt0')), 'samples': 1})
+    given.set_segmentation(learned)          # borders of the baseline, but learned from a motion
+    assert given.learned('bolt0')
