@@ -1,4 +1,5 @@
-"""Ctrl-C at a terminal (SIGINT to the whole foreground process group) ends `jointdep run NODE` quietly.
+"""Ctrl-C at a terminal (SIGINT to the whole foreground process group) ends `jointdep run NODE` and the
+verbs that spin a node of their own quietly.
 
 The terminal delivers SIGINT to `jointdep run` and to the node it started at once, and `jointdep run`
 also forwards what it gets, so the node sees two signals per Ctrl-C, four for a Ctrl-C pressed twice.
@@ -8,13 +9,19 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from pathlib import Path
 
 import pytest
 
+from jointdep_msgs.msg import DependencyBelief, JointDependency
+from jointdep_node.names import BELIEF
+from jointdep_node.qos import state_qos
 from support import wait_until
 
 EXIT_WAIT = 30.0     # [s] at most, for everything to exit after the last SIGINT (only matters when it fails)
+TAKE_TRIES = 8       # Ctrl-C presses, each to a new `jointdep belief --watch`, while it takes large beliefs
+LARGE_BELIEF = 100   # joints of the belief it takes: building the Python message is most of its time
 # (package, executable, parameters): every node the way `jointdep explore` runs it, minus the others
 NODES = {
     'cpd_node': ('jointdep_ros', {'world': 'pr2_cabinet'}),
@@ -47,3 +54,34 @@ def test_ctrl_c_to_the_process_group_ends_jointdep_run_and_its_node_quietly(node
     assert 'Traceback' not in output and 'KeyboardInterrupt' not in output, output
     # the node itself has left the graph: `jointdep run` did not end before its child
     assert ros_probe.spin_until(lambda: not running(), 10.0), output
+
+
+def _large_belief(joints: int) -> DependencyBelief:
+    """A belief over `joints` joints, each with every other joint as a candidate master."""
+    names = [f'joint{i}' for i in range(joints)]
+    return DependencyBelief(observations=1, revision=1, exploration='xctrlc', entropy_sum=1.0, joints=[
+        JointDependency(joint=joint, candidates=[*(n for n in names if n != joint), 'independent'],
+                        probability=[1.0 / joints] * joints, entropy=1.0) for joint in names])
+
+
+def test_ctrl_c_while_a_verb_takes_messages_ends_it_quietly(processes, ros_probe, tmp_path: Path) -> None:
+    """Ctrl-C lands while rclpy builds a taken message (Python code run from C++) in most of these presses:
+    it must still end the verb with 0 or 130 and no traceback, never a RuntimeError out of pybind11."""
+    publisher = ros_probe.node.create_publisher(DependencyBelief, BELIEF, state_qos())
+    belief = _large_belief(LARGE_BELIEF)
+    publisher.publish(belief)
+    for press in range(TAKE_TRIES):
+        proc = processes.start(['jointdep', 'belief', '--watch', '--timeout', '30'], name=f'belief-{press}')
+        deadline = time.monotonic() + 60.0
+        while 'belief after 1 observations' not in processes.output(proc) and proc.poll() is None:
+            assert time.monotonic() < deadline, processes.output(proc)
+            publisher.publish(belief)
+        publisher.publish(belief)             # one more on its way while the signal arrives
+        os.killpg(proc.pid, signal.SIGINT)
+        deadline = time.monotonic() + EXIT_WAIT
+        while proc.poll() is None:            # keep it taking beliefs until it has ended
+            assert time.monotonic() < deadline, f'still running {EXIT_WAIT:g} s after SIGINT'
+            publisher.publish(belief)
+        output = processes.output(proc)
+        assert proc.returncode in (0, 130), f'press {press + 1}: exit status {proc.returncode}\n{output}'
+        assert 'Traceback' not in output and 'RuntimeError' not in output, f'press {press + 1}:\n{output}'

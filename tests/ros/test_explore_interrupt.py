@@ -1,7 +1,8 @@
-"""Ctrl-C during `jointdep explore` stops every node it started and exits with 130."""
+"""Ctrl-C during `jointdep explore` stops every node it started and exits with 130, quietly."""
 
 from __future__ import annotations
 
+import os
 import signal
 from pathlib import Path
 
@@ -28,10 +29,12 @@ def test_ctrl_c_stops_the_whole_graph(processes, tmp_path: Path) -> None:
                             '--run-dir', str(run_dir)], name='explore')
     assert wait_until(lambda: 'step   1/30' in processes.output(proc), 90.0), processes.output(proc)
     assert len(_children_of(run_dir)) >= 4
-    proc.send_signal(signal.SIGINT)     # only to explore: the nodes run in their own sessions
+    os.killpg(proc.pid, signal.SIGINT)  # the terminal's Ctrl-C: to explore's group (the nodes have their own)
     assert wait_until(lambda: proc.poll() is not None, 30.0)
-    assert proc.returncode == 130, processes.output(proc)
-    assert 'interrupted: stopping the nodes' in processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 130, output
+    assert 'Traceback' not in output and 'RuntimeError' not in output, output
+    assert output.count('interrupted: stopping the nodes') == 1, output
     assert _children_of(run_dir) == []
     for name in ('fake_pr2', 'belief_node', 'maxce_node', 'oracle_node'):
         assert (run_dir / f'{name}.log').exists()
