@@ -11,15 +11,16 @@ import yaml
 from ament_index_python.packages import get_package_share_directory
 
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction
-from jointdep_ros import belief_node, maxce_node
+from jointdep_node import names
+from jointdep_ros import belief_node
 from jointdep_ros.markers import NAMESPACE
 
 # What the graph publishes for a viewer, by the nodes' own constants, as a viewer in the root namespace sees them.
-PUBLISHED = {f'/{belief_node.MARKERS}': 'visualization_msgs/msg/MarkerArray',
-             f'/{belief_node.BELIEF}': 'jointdep_msgs/msg/DependencyBelief',
-             f'/{maxce_node.ACTION}': 'jointdep_msgs/msg/ExplorationAction'}
-FIELDS = {f'/{belief_node.BELIEF}': DependencyBelief.get_fields_and_field_types(),
-          f'/{maxce_node.ACTION}': ExplorationAction.get_fields_and_field_types()}
+PUBLISHED = {f'/{names.BELIEF_MARKERS}': 'visualization_msgs/msg/MarkerArray',
+             f'/{names.BELIEF}': 'jointdep_msgs/msg/DependencyBelief',
+             f'/{names.ACTION}': 'jointdep_msgs/msg/ExplorationAction'}
+FIELDS = {f'/{names.BELIEF}': DependencyBelief.get_fields_and_field_types(),
+          f'/{names.ACTION}': ExplorationAction.get_fields_and_field_types()}
 
 
 def _installed(name: str) -> Path:
@@ -41,8 +42,8 @@ def test_the_rviz_config_shows_the_latched_belief_markers_in_their_frame() -> No
     assert manager['Global Options']['Fixed Frame'] == belief_node.PARAMETERS['marker_frame'].default
     displays = list(_rviz_displays(manager['Displays']))
     topics = {d['Topic']['Value']: d for d in displays if 'Topic' in d}
-    assert set(topics) == {f'/{belief_node.MARKERS}'}
-    markers = topics[f'/{belief_node.MARKERS}']
+    assert set(topics) == {f'/{names.BELIEF_MARKERS}'}
+    markers = topics[f'/{names.BELIEF_MARKERS}']
     assert markers['Class'] == 'rviz_default_plugins/MarkerArray' and markers['Enabled']
     # belief_node latches its markers: only a transient-local subscriber gets the current ones on joining
     assert markers['Topic']['Durability Policy'] == 'Transient Local'
@@ -80,5 +81,5 @@ def test_the_foxglove_layout_shows_the_markers_the_belief_and_its_entropy_from_p
         else:
             raise AssertionError(f'unexpected panel {panel}')
     assert used == set(PUBLISHED)
-    assert any(p['value'] == f'/{belief_node.BELIEF}.entropy_sum' for c in layout['configById'].values()
+    assert any(p['value'] == f'/{names.BELIEF}.entropy_sum' for c in layout['configById'].values()
                for p in c.get('paths', []))
