@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from rcl_interfaces.msg import Log
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_core.observation_log import read_observation_log
 from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Observation
@@ -138,8 +138,10 @@ class ExploreMonitor(PrivateNode):
         # loggers of nodes in this namespace are `<ns with dots>.<node>`
         self._logger_prefix = ''.join(part + '.' for part in namespace.strip('/').split('/') if part)
         self.node_errors: list[str] = []            # `node: message` of every ERROR the graph's nodes logged
+        # transient local, as rcl's /rosout publishers: a line logged before discovery matched them is not lost
         self.node.create_subscription(Log, '/rosout', self._on_log,
-                                      QoSProfile(depth=ROSOUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+                                      QoSProfile(depth=ROSOUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
     @property
     def base(self) -> int:

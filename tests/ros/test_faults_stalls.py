@@ -1,8 +1,8 @@
 """Faults that used to stall an exploration silently: a log that turns read-only, a node that stops answering.
 
-The log's folder is made read-only only inside a private mount namespace of the run (`unshare --mount`,
-a bind mount of the folder onto itself, remounted read-only with `nsenter`): the host's mounts are not
-touched, and the files stay where they are when the run's namespace ends, for the `--resume` run.
+The log's folder (or only cpd_node's motion journal) is made read-only only inside a private mount namespace of
+the run (`unshare --mount`, a bind mount onto itself, remounted read-only): the host's mounts are not touched,
+and the files stay where they are when the run's namespace ends, for the `--resume` run.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 
 from jointdep_core.observation_log import observation_identity
 from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
+from jointdep_ros.explore_run import motion_journal
 from support import wait_until
 
 ACTIONS = 6
@@ -68,9 +69,9 @@ def test_a_log_that_turns_read_only_ends_the_run_at_once_and_resume_loses_nothin
     assert wait_until(lambda: proc.poll() is not None, FAIL_LIMIT), processes.output(proc)
     output = processes.output(proc)
     assert proc.returncode == 1, output
-    # the console names the file and the cause, and says the motion journal beside it switched off
+    # the console names the file and the cause (cpd_node's journal beside it may not have been written before
+    # the run ended: see the test of a journal that cannot be written)
     assert f'{log}: cannot append (EROFS): Read-only file system' in output, output
-    assert 'error      cpd_node: ' in output and 'journal off' in output, output
     record = json.loads(record_path.read_text())
     assert record['status'] == 'failed' and str(log) in record['error']
     # the observation belief_node could not log is in the record, and not in the log
@@ -89,6 +90,33 @@ def test_a_log_that_turns_read_only_ends_the_run_at_once_and_resume_loses_nothin
     assert len(set(identities)) == len(identities)
     steps = sorted(o.step for o in final.observations if o.source not in (SWEEP, *MOTION_SOURCES))
     assert steps == list(range(1, ACTIONS + 1)), steps
+
+
+def test_a_motion_journal_that_cannot_be_written_is_named_on_the_console_and_the_run_goes_on(
+        processes, tmp_path: Path) -> None:
+    # a first action writes the log and the journal; the run that continues it keeps the journal (a fresh run
+    # removes a journal found next to an empty log), which only in its mount namespace is a read-only file
+    log, record_path = tmp_path / 'obs.jsonl', tmp_path / 'record.json'
+    journal = motion_journal(log)
+    first = processes.start(_explore(tmp_path, log, tmp_path / 'first.json', '--actions', '1'), name='first')
+    assert wait_until(lambda: first.poll() is not None, RUN_LIMIT), processes.output(first)
+    assert first.returncode == 0 and journal.is_file(), processes.output(first)
+    journaled = journal.read_bytes()
+    command = ' '.join(_explore(tmp_path, log, record_path, '--resume'))
+    proc = processes.start(['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+                            f'mount --bind {journal} {journal} && mount -o remount,bind,ro {journal} '
+                            f'&& exec {command}'], name='explore')
+    assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 0, output
+    assert f'error      cpd_node: {journal}: cannot append to the motion journal: ' in output, output
+    assert 'journal off' in output, output
+    assert journal.read_bytes() == journaled
+    steps = sorted(o.step for o in read_observation_log(log).observations if o.source not in (SWEEP, *MOTION_SOURCES))
+    assert steps == list(range(1, ACTIONS + 1)), steps
+    record = json.loads(record_path.read_text())
+    assert record['status'] == 'completed'
+    assert any(line.startswith('cpd_node: ') and 'journal off' in line for line in record['node_errors'])
 
 
 def test_a_cpd_node_that_stops_answering_is_named_on_the_console_and_the_run_goes_on(
