@@ -12,68 +12,22 @@ rosbag2_bagfile_information:
       key\n  position: [0.62, 0.0, 0.8]\n  approach: [1.0, 0.0, 0.0]\n  up: [0.0,
       0.0, 1.0]\n"
   duration:
-    nanoseconds: 53850743692
+    nanoseconds: 73869289404
   files:
   - duration:
-      nanoseconds: 53850743692
-    message_count: 55720
+      nanoseconds: 73869289404
+    message_count: 82383
     path: pr2_cabinet_explore.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797321999080074801
-  message_count: 55720
+      nanoseconds_since_epoch: 1797891441809780738
+  message_count: 82383
   relative_file_paths:
   - pr2_cabinet_explore.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797321999080074801
+    nanoseconds_since_epoch: 1797891441809780738
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 24
-    topic_metadata:
-      name: /jointdep/segments
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/JointSegmentation
-      type_description_hash: 
-        RIHS01_db0b4a372f52d1409097453f302bea514fd3130df10138c2d12496b6637833f2
-  - message_count: 30
-    topic_metadata:
-      name: /jointdep/action
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/ExplorationAction
-      type_description_hash: 
-        RIHS01_2fb87f51a9084bd6b674e5707c4715a3a08d4d3a05b96cc333d5dab5ef1966aa
   - message_count: 67
     topic_metadata:
       name: /jointdep/belief
@@ -120,16 +74,16 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 42
+  - message_count: 31
     topic_metadata:
-      name: /jointdep/observations
+      name: /jointdep/segments
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
           nsec: 854775807
           sec: 9223372036
         depth: 0
-        durability: volatile
+        durability: transient_local
         history: unknown
         lifespan:
           nsec: 854775807
@@ -140,10 +94,10 @@ rosbag2_bagfile_information:
           sec: 9223372036
         reliability: reliable
       serialization_format: cdr
-      type: jointdep_msgs/msg/LockingObservation
+      type: jointdep_msgs/msg/JointSegmentation
       type_description_hash: 
-        RIHS01_213c786d09dc97a5c86ec5a4b6a2e7923edc4618d614191973004ccdacad7e46
-  - message_count: 1754
+        RIHS01_db0b4a372f52d1409097453f302bea514fd3130df10138c2d12496b6637833f2
+  - message_count: 2683
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -166,7 +120,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 50540
+  - message_count: 73280
     topic_metadata:
       name: /ft/r_gripper_motor
       offered_qos_profiles:
@@ -189,7 +143,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 3198
+  - message_count: 6192
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -212,4 +166,50 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 30
+    topic_metadata:
+      name: /jointdep/action
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/ExplorationAction
+      type_description_hash: 
+        RIHS01_2fb87f51a9084bd6b674e5707c4715a3a08d4d3a05b96cc333d5dab5ef1966aa
+  - message_count: 35
+    topic_metadata:
+      name: /jointdep/observations
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/LockingObservation
+      type_description_hash: 
+        RIHS01_213c786d09dc97a5c86ec5a4b6a2e7923edc4618d614191973004ccdacad7e46
   version: 9

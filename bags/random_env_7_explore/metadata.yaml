@@ -23,20 +23,20 @@ rosbag2_bagfile_information:
       - slave: drawer2\n  master: handle2\n  free_when:\n  - [1.4573, 1.5708]\n- slave:
       drawer3\n  master: key3\n  free_when:\n  - [2.3742, 2.7233]\n"
   duration:
-    nanoseconds: 80525493285
+    nanoseconds: 59280222925
   files:
   - duration:
-      nanoseconds: 80525493285
-    message_count: 85527
+      nanoseconds: 59280222925
+    message_count: 65528
     path: random_env_7_explore.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797322120306165441
-  message_count: 85527
+      nanoseconds_since_epoch: 1797891525143765522
+  message_count: 65528
   relative_file_paths:
   - random_env_7_explore.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797322120306165441
+    nanoseconds_since_epoch: 1797891525143765522
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 79
@@ -62,7 +62,7 @@ rosbag2_bagfile_information:
       type: jointdep_msgs/msg/DependencyBelief
       type_description_hash: 
         RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
-  - message_count: 79
+  - message_count: 73
     topic_metadata:
       name: /jointdep/belief_markers
       offered_qos_profiles:
@@ -85,30 +85,7 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 41
-    topic_metadata:
-      name: /jointdep/segments
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/JointSegmentation
-      type_description_hash: 
-        RIHS01_db0b4a372f52d1409097453f302bea514fd3130df10138c2d12496b6637833f2
-  - message_count: 2706
+  - message_count: 2186
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -131,7 +108,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 77740
+  - message_count: 58460
     topic_metadata:
       name: /ft/r_gripper_motor
       offered_qos_profiles:
@@ -154,7 +131,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 4815
+  - message_count: 4622
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -223,4 +200,27 @@ rosbag2_bagfile_information:
       type: jointdep_msgs/msg/LockingObservation
       type_description_hash: 
         RIHS01_213c786d09dc97a5c86ec5a4b6a2e7923edc4618d614191973004ccdacad7e46
+  - message_count: 41
+    topic_metadata:
+      name: /jointdep/segments
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/JointSegmentation
+      type_description_hash: 
+        RIHS01_db0b4a372f52d1409097453f302bea514fd3130df10138c2d12496b6637833f2
   version: 9
