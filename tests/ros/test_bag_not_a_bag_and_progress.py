@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from jointdep_ros.bag.player import PlayedMessage
 from jointdep_ros.bag.progress import PlayProgress
@@ -52,9 +53,10 @@ def test_bag_play_says_each_tenth_of_the_bag_it_played(ros_env: dict[str, str]) 
     assert done.returncode == 0, done.stdout + done.stderr
     lines = [line for line in done.stdout.splitlines() if line.startswith('played ') and '% of the bag' in line]
     assert [line.split(': ')[1].split(' (')[0] for line in lines] == TENTHS, done.stdout
+    total = yaml.safe_load((SWEEP / 'metadata.yaml').read_text())['rosbag2_bagfile_information']['message_count']
     counts = [int(line.split()[1]) for line in lines]
-    assert counts == sorted(counts) and counts[-1] < 24017
-    assert 'played 24017 messages in 1 pass(es)' in done.stdout
+    assert counts == sorted(counts) and counts[-1] < total
+    assert f'played {total} messages in 1 pass(es)' in done.stdout
 
 
 def test_replay_of_the_sweep_bag_reports_progress_and_the_two_key_borders_of_the_detent(ros_env: dict[str, str],
