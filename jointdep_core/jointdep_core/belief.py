@@ -110,9 +110,9 @@ class Belief:
         self._names = names
         self._index = {name: index for index, name in enumerate(names)}
         self._alpha = np.array(alpha, dtype=np.float64)
-        self._independent_alpha = np.array(independent_alpha, dtype=np.float64)
         # (2, N + 1): the Dirichlet parameters of every single-master column, then of independence
-        self._single_alpha = np.column_stack([np.tile(self._alpha[:, None], len(names)), self._independent_alpha])
+        self._single_alpha = np.column_stack([np.tile(self._alpha[:, None], len(names)),
+                                              np.array(independent_alpha, dtype=np.float64)])
         self._use_changepoints = bool(use_changepoints)
         count = len(names)
         self._prior = master_set_prior(np.array([joint.position for joint in joints]), self._hypotheses.pairs,
@@ -166,7 +166,7 @@ class Belief:
     @property
     def independent_alpha(self) -> tuple[float, float]:
         """Dirichlet parameters (unlocked, locked) of the locking state under independence."""
-        return (float(self._independent_alpha[0]), float(self._independent_alpha[1]))
+        return (float(self._single_alpha[0, -1]), float(self._single_alpha[1, -1]))
 
     @property
     def max_masters(self) -> int:
@@ -289,8 +289,9 @@ class Belief:
         unlocked, locked = self._weights.reshape(2, -1)[:, cell]
         singles = np.empty((count, rows.size, rows.size + 1))
         singles[:, :, :-1] = (self._alpha[1] + locked) / (self._alpha.sum() + locked + unlocked)
-        singles[:, :, -1] = ((self._independent_alpha[1] + self._counts[:, 1])
-                             / (self._independent_alpha.sum() + self._counts[:, 1] + self._counts[:, 0]))[None, :]
+        independent = self._single_alpha[:, -1]
+        singles[:, :, -1] = ((independent[1] + self._counts[:, 1])
+                             / (independent.sum() + self._counts[:, 1] + self._counts[:, 0]))[None, :]
         if self._hypotheses.pairs.shape[0] == 0:
             return singles
         pair_locked = np.full((count, rows.size, self._hypotheses.pairs.shape[0]), self._alpha[1] / self._alpha.sum())

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import os
 import signal
-import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -66,6 +67,11 @@ def _large_belief(joints: int) -> DependencyBelief:
                         probability=[1.0 / joints] * joints, entropy=1.0) for joint in names])
 
 
+def _publishing_until(publisher: Any, message: Any, done: Callable[[], bool], timeout: float) -> bool:
+    """Publish `message` again and again until `done()` holds (True) or `timeout` seconds have passed (False)."""
+    return wait_until(lambda: done() or publisher.publish(message), timeout, interval=0.0)
+
+
 def test_ctrl_c_while_a_verb_takes_messages_ends_it_quietly(processes, ros_probe, tmp_path: Path) -> None:
     """Ctrl-C lands while rclpy builds a taken message (Python code run from C++) in most of these presses:
     it must still end the verb with 0 or 130 and no traceback, never a RuntimeError out of pybind11."""
@@ -74,16 +80,13 @@ def test_ctrl_c_while_a_verb_takes_messages_ends_it_quietly(processes, ros_probe
     publisher.publish(belief)
     for press in range(TAKE_TRIES):
         proc = processes.start(['jointdep', 'belief', '--watch', '--timeout', '30'], name=f'belief-{press}')
-        deadline = time.monotonic() + 60.0
-        while 'belief after 1 observations' not in processes.output(proc) and proc.poll() is None:
-            assert time.monotonic() < deadline, processes.output(proc)
-            publisher.publish(belief)
+        shown = lambda: 'belief after 1 observations' in processes.output(proc) or proc.poll() is not None  # noqa: E731
+        assert _publishing_until(publisher, belief, shown, 60.0), processes.output(proc)
         publisher.publish(belief)             # one more on its way while the signal arrives
         os.killpg(proc.pid, signal.SIGINT)
-        deadline = time.monotonic() + EXIT_WAIT
-        while proc.poll() is None:            # keep it taking beliefs until it has ended
-            assert time.monotonic() < deadline, f'still running {EXIT_WAIT:g} s after SIGINT'
-            publisher.publish(belief)
+        # keep it taking beliefs until it has ended
+        assert _publishing_until(publisher, belief, lambda: proc.poll() is not None, EXIT_WAIT), \
+            f'still running {EXIT_WAIT:g} s after SIGINT'
         output = processes.output(proc)
         assert proc.returncode in (0, 130), f'press {press + 1}: exit status {proc.returncode}\n{output}'
         assert 'Traceback' not in output and 'RuntimeError' not in output, f'press {press + 1}:\n{output}'
