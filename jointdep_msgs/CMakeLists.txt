@@ -4,6 +4,7 @@ project(jointdep_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(unique_identifier_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointSegmentation.msg"
@@ -11,10 +12,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointDependency.msg"
   "msg/DependencyBelief.msg"
   "msg/ExplorationAction.msg"
+  "msg/GoalRefusal.msg"
   "srv/QueryLockingState.srv"
   "srv/GetBeliefState.srv"
   "action/MoveJoints.action"
-  DEPENDENCIES std_msgs
+  DEPENDENCIES std_msgs unique_identifier_msgs
 )
 
 # Workaround for ROS 2 Jazzy installed from Python wheels: their exported

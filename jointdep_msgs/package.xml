@@ -3,7 +3,7 @@
 <package format="3">
   <name>jointdep_msgs</name>
   <version>0.1.0</version>
-  <description>Messages, services and actions of jointdep: joint segmentations, locking observations, dependency beliefs, exploration actions, the locking-state oracle and joint motions.</description>
+  <description>Messages, services and actions of jointdep: joint segmentations, locking observations, dependency beliefs, exploration actions, the locking-state oracle and joint motions with their refusals.</description>
   <maintainer email="jointdep-dev@example.org">jointdep developers</maintainer>
   <license>MIT</license>
 
@@ -12,6 +12,7 @@
 
   <depend>std_msgs</depend>
   <depend>action_msgs</depend>
+  <depend>unique_identifier_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -20,6 +20,7 @@ from jointdep_node import processes
 from jointdep_node.context import PrivateNode
 from jointdep_node.domains import claim_domain as claim_domain_of
 from jointdep_node.handshake import RESEND_PERIOD, Handshake
+from jointdep_node.moves import Refusal, Refusals
 from jointdep_ros.explore_run import graph_remaps
 
 NODE_SCRIPTS = Path(__file__).resolve().parent / 'ros'     # the tests' own node scripts (interface_peer.py, ...)
@@ -167,6 +168,23 @@ class RosProbe(PrivateNode):
     def _handshake(self, handshake: Handshake, timeout: float) -> None:
         if not self.spin_until(handshake.answered, timeout):
             raise TimeoutError(f'none of {handshake.sent} refused requests answered within {timeout:g} s')
+
+    def rejected(self, client: Any, refusals: Refusals, goal: Any, timeout: float) -> Refusal:
+        """The refusal of a MoveJoints goal the server must reject at its goal response (AssertionError if it
+        accepts the goal), as a client reads it (jointdep_node.moves.Refusals)."""
+        handle = self.wait_future(client.send_goal_async(goal), timeout, 'goal response')
+        assert not handle.accepted, f'accepted: {goal}'
+        heard: list[Refusal] = []
+
+        def reason() -> bool:
+            refused = refusals.of(handle)
+            if refused is not None:
+                heard.append(refused)
+            return bool(heard)
+
+        if not self.spin_until(reason, timeout):
+            raise TimeoutError(f'no refusal of {goal} within {timeout:g} s')
+        return heard[0]
 
     def call(self, client: Any, request: Any, timeout: float) -> Any:
         """The answer to an idempotent service request (sent again until answered); the other copies withdrawn."""

@@ -5,7 +5,8 @@ A Fast DDS server drops its response to a client whose response reader it has no
 cannot see: a fresh client's first request can be carried out with its answer lost. A request that
 acts (a goal that moves the furniture, a question a person or a probing push answers) must not be
 sent twice, so one the server refuses without acting on it is sent, again every `resend` seconds,
-until one is answered; from then on the server's responses reach this client.
+until one is answered; from then on the server's responses reach this client. A MoveJoints server
+rejects the refused goal at the goal response (jointdep_node.moves): that response is the answer.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class Handshake:
 
 
 def refused_goal() -> MoveJoints.Goal:
-    """A MoveJoints goal naming no joint: every server turns it down without moving anything."""
+    """A MoveJoints goal naming no joint: every server rejects it (REJECTED_INVALID) without moving anything."""
     return MoveJoints.Goal()
 
 

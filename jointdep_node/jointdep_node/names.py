@@ -9,7 +9,7 @@ from __future__ import annotations
 
 __all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK', 'FELT',
            'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'RESET', 'ROBOT_DESCRIPTION',
-           'SEGMENTS', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH']
+           'SEGMENTS', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH', 'refusals_of']
 
 # jointdep's own graph
 OBSERVATIONS = 'jointdep/observations'     # LockingObservation: maxce_node -> belief_node
@@ -33,3 +33,8 @@ SIM_MOVE = 'fake_pr2/move_joints'          # MoveJoints action of fake_pr2
 SIM_LOCKING_STATE = 'fake_pr2/locking_state'  # QueryLockingState ground truth of fake_pr2
 ARM_MOVE = 'arm_mover/move_joints'         # MoveJoints action of arm_mover (whole PR2)
 HUMAN_MOVE = 'human_mover/move_joints'     # MoveJoints action served by a person
+
+
+def refusals_of(action: str) -> str:
+    """The topic next to a MoveJoints action on which its server publishes the goals it rejected (GoalRefusal)."""
+    return f'{action}/refusals'

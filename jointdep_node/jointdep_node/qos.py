@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['ACTION_HISTORY', 'BELIEF_HISTORY', 'JOINT_STATE_DEPTH', 'OBSERVATION_DEPTH', 'SERVICE_DEPTH',
-           'WRENCH_DEPTH', 'latest_qos', 'observation_qos', 'sensor_qos', 'service_qos', 'state_qos']
+__all__ = ['ACTION_HISTORY', 'BELIEF_HISTORY', 'JOINT_STATE_DEPTH', 'OBSERVATION_DEPTH', 'REFUSAL_HISTORY',
+           'SERVICE_DEPTH', 'WRENCH_DEPTH', 'latest_qos', 'observation_qos', 'sensor_qos', 'service_qos', 'state_qos']
 
 # Observations a publisher keeps for late joiners: more than any exploration makes.
 OBSERVATION_DEPTH = 10000
@@ -13,6 +13,9 @@ OBSERVATION_DEPTH = 10000
 BELIEF_HISTORY = 1000
 # Actions the explorer keeps for late joiners.
 ACTION_HISTORY = 1000
+# Goal refusals a MoveJoints server keeps for clients whose subscription matches late: more than the refused
+# goals its clients send before they read the reason (a handshake every 2 s each, one real goal at a time).
+REFUSAL_HISTORY = 50
 # Sensor stream queues, publishers and subscribers alike: a reader that falls 20 s of wall time behind (a busy
 # machine) loses nothing. Joint states: 200 s of 100 Hz, 20 s at 10 x real time; wrench: 20 s of 1 kHz.
 JOINT_STATE_DEPTH = 20000

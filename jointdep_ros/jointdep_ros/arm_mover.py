@@ -35,17 +35,18 @@ once (BLOCKED, as if locked). Robot joint states are queued only `_ROBOT_STATE_D
 same reason: the newest is planned from. These waits end on wall time only when the robot's joint
 states stop altogether (`timeout`).
 
-A goal that comes before the robot's joint states, its robot_description and the furniture joint
-states have been seen (the graph's explorer may start before this node has heard them on a busy
-machine) waits for them, at most `timeout` wall seconds. A goal that comes while the previous one is
-ending (its outcome decided or its cancel asked for, the arm being released: an explorer that gave
-up on a motion sends its next goal at once) waits for it, at most `rest_wait` of robot time, rather
-than being refused as busy.
-
-Outcomes are MoveJoints.Result's constants, as fake_pr2 uses them: REJECTED_INVALID (lengths, a
-repeated or unknown joint, non-finite, no robot state within `timeout`), REJECTED_LIMITS (outside the
-limits or out of the arm's reach), REJECTED_BUSY, BLOCKED, REACHED, CANCELLED, TIMED_OUT (no outcome
-within `timeout` seconds of wall time).
+Goals are decided at the goal response (jointdep_node.moves): a malformed one (lengths, a repeated
+or unknown joint, non-finite), one outside the limits and one sent while another goal is underway
+are rejected, the reason published on the action's refusals topic. An accepted goal that comes
+before the robot's joint states, its robot_description and the furniture joint states have been
+seen (the graph's explorer may start before this node has heard them on a busy machine) waits for
+them, at most `timeout` wall seconds. A goal that comes while the previous one is ending (its
+outcome decided or its cancel asked for, the arm being released: an explorer that gave up on a
+motion sends its next goal at once) is accepted and waits for it, at most `rest_wait` of robot time,
+rather than being refused as busy; so does one sent while an accepted goal that has not started
+yet is cancelled. An accepted goal ends REACHED, BLOCKED, CANCELLED or TIMED_OUT (no outcome within
+`timeout` seconds of wall time, no robot state within `timeout`, the goal before not ended within
+`rest_wait`, or no arm path to the target: out of the arm's reach).
 """
 
 from __future__ import annotations
@@ -57,7 +58,6 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -65,6 +65,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_core.kinematics import (
     PR2_RIGHT_ARM, ArmPlanner, ArmStatus, ArmTrajectory, FurnitureChain, KinematicsError, MotionWatch, Proprioception,
     RobotModel,
@@ -73,7 +74,7 @@ from jointdep_core.kinematics.arm_rest import ArmRest
 from jointdep_core.kinematics.proprioception import HandFrames
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_node.handshake import is_refused_goal
+from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import ARM_MOVE, ARM_TRAJECTORY
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
@@ -86,7 +87,6 @@ from jointdep_ros.validation import (JointRules, NearLimits, Rejection, Rejectio
 
 __all__ = ['PARAMETERS', 'ArmMover', 'main']
 
-_RESULT = MoveJoints.Result
 _STARTED = 1e-4     # an arm joint this far from the trajectory's start [rad]: the motion is underway
                     # (an arm at rest in the simulation moves less than 1e-7 rad per joint state)
 _RELEASE_HOLDS = 3      # holds after the one that ends a motion
@@ -94,8 +94,8 @@ _RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simula
 # robot joint states queued for this node: it plans from the newest one, and a deep queue only lets it fall seconds
 # behind the robot (a busy machine: 10 s of 100 Hz states queued, every release waiting that long for a fresh one)
 _ROBOT_STATE_DEPTH = 10
-_OUTCOMES = {ArmStatus.REACHED: _RESULT.REACHED, ArmStatus.BLOCKED: _RESULT.BLOCKED,
-             ArmStatus.TIMED_OUT: _RESULT.TIMED_OUT}
+_OUTCOMES = {ArmStatus.REACHED: MotionOutcome.REACHED, ArmStatus.BLOCKED: MotionOutcome.BLOCKED,
+             ArmStatus.TIMED_OUT: MotionOutcome.TIMED_OUT}
 
 PARAMETERS: dict[str, Spec] = {
     **{name: SENSE_PARAMETERS[name] for name in ('world', 'robot_joint_states_topic', 'robot_description_topic',
@@ -169,6 +169,11 @@ class ArmMover(Node):
         self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
+        self._accepted = False             # a goal was accepted and has no handle yet
+        self._preparing: ServerGoalHandle | None = None    # the goal waiting for its inputs and the arm's rest
+        self._goal_rules = GoalRules({name: self._chain.limits(name) for name in self._chain.names},
+                                     f'the gripper holds {self._chain.grasp.joint} and moves '
+                                     f'{", ".join(self._chain.names)}')
         self._stopping = False             # shutting down: a stopped arm is held, not released
         # felt positions far outside the limits are refused, near them kept as felt: clipping them made 2 of 7
         # runs of the whole-PR2 test beside a busy machine end a motion BLOCKED or short (0 of 9 without)
@@ -189,10 +194,8 @@ class ArmMover(Node):
                                                      callback_group=sensing).topic_name
         self._felt_topic = self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
                                                     sensor_qos(1000), callback_group=sensing).topic_name
-        self._server = ActionServer(self, MoveJoints, params['action_name'], self._execute,
-                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
-                                    cancel_callback=lambda _goal: CancelResponse.ACCEPT,
-                                    callback_group=ReentrantCallbackGroup())
+        self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
+                                  handle_accepted_callback=self._on_accepted, callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {params['action_name']} for {', '.join(self._chain.names)} of "
                                f"{self.world.name}: trajectories on {self._trajectories.topic_name}")
 
@@ -299,34 +302,32 @@ class ArmMover(Node):
 
     # ------------------------------------------------------------------ MoveJoints
 
-    def _check(self, names: list[str], positions: list[float]) -> tuple[int, str] | None:
-        """(outcome, reason) of a goal that must not start, or None; call under the lock."""
-        if len(names) != len(positions) or not names:
-            return _RESULT.REJECTED_INVALID, (f'names ({len(names)}) and positions ({len(positions)}) differ in '
-                                              'length or are empty')
-        if len(set(names)) != len(names):
-            return _RESULT.REJECTED_INVALID, f'a joint is named twice: {", ".join(sorted(set(names)))}'
-        unknown = [name for name in names if name not in self._chain.names]
-        if unknown:
-            return _RESULT.REJECTED_INVALID, (f'{unknown[0]!r} is not a joint the gripper can move (it holds '
-                                              f'{self._chain.grasp.joint}; movable: {", ".join(self._chain.names)})')
-        if not all(math.isfinite(value) for value in positions):
-            return _RESULT.REJECTED_INVALID, 'a target is not finite'
-        for name, value in zip(names, positions):
-            lower, upper = self._chain.limits(name)
-            if not lower - 1e-9 <= value <= upper + 1e-9:
-                return _RESULT.REJECTED_LIMITS, (f'target {value:g} of {name} is outside its limits '
-                                                 f'[{lower:g}, {upper:g}]')
-        if self._motion is not None:
-            return _RESULT.REJECTED_BUSY, 'another motion is in progress'
-        return None
+    def _busy(self) -> bool:
+        """A goal is underway: accepted, preparing (unless its cancel was asked for: a goal sent right after it
+        waits for it) or moving (not ending); under the lock."""
+        preparing = self._preparing is not None and not self._preparing.is_cancel_requested
+        return self._accepted or preparing or (self._motion is not None and not self._motion.over)
 
-    def _wait_ready(self) -> tuple[int, str] | None:
-        """Wait (at most `timeout`) for the inputs a plan needs; the rejection if they did not come (under the lock)."""
+    def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
+        """Why a goal is rejected (jointdep_node.moves.refusal), or None: then it is accepted and others are busy."""
+        with self._lock:
+            refused = refusal(goal, self._goal_rules, busy=self._busy())
+            if refused is None:
+                self._accepted = True
+        return refused
+
+    def _on_accepted(self, handle: ServerGoalHandle) -> None:
+        """The accepted goal is preparing from now on (its cancel, however soon, frees the server), and runs."""
+        with self._lock:
+            self._accepted, self._preparing = False, handle
+        handle.execute()
+
+    def _wait_ready(self) -> str | None:
+        """Wait (at most `timeout`) for the inputs a plan needs; why not, if they did not come (under the lock)."""
         if self._sensed.wait_for(lambda: self._stopping or self._ready(), self._param('timeout')) and self._ready():
             return None
-        return _RESULT.REJECTED_INVALID, ('no robot joint state, robot_description and furniture joint state seen '
-                                          f"within {self._param('timeout'):g} s")
+        return (f"no robot joint state, robot_description and furniture joint state seen within "
+                f"{self._param('timeout'):g} s")
 
     def _at_rest(self) -> bool:
         """The arm has been still for rest_time of robot time in states received after the last command (call
@@ -376,60 +377,62 @@ class ArmMover(Node):
         with self._in_flight.track():
             return self._move(handle)
 
+    def _prepare(self, handle: ServerGoalHandle, names: list[str],
+                 positions: list[float]) -> ArmTrajectory | tuple[MotionOutcome, str]:
+        """The trajectory of an accepted goal, planned from rest once the goal before has ended and the inputs
+        have come; else the goal's outcome and why (under the lock)."""
+        if self._motion is not None:          # the goal before is ending: wait for it
+            self._wait_robot(self._param('rest_wait'), lambda: self._motion is None)
+            if self._motion is not None:
+                return MotionOutcome.TIMED_OUT, (f"the motion before did not end within "
+                                                 f"{self._param('rest_wait'):g} s of robot time")
+        missing = self._wait_ready()
+        if missing is not None:
+            return MotionOutcome.TIMED_OUT, missing
+        self._wait_robot(self._param('rest_wait'), lambda: self._at_rest() or handle.is_cancel_requested)
+        if handle.is_cancel_requested:
+            # cancelled before it started: a goal sent after it, waiting too, must not find it moving
+            return MotionOutcome.CANCELLED, 'cancelled by the client before it started'
+        if not self._at_rest():
+            self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
+                                      'robot time: planning from where it is', throttle_duration_sec=5.0)
+        assert self._planner is not None and self._robot is not None
+        speed = handle.request.max_velocity if handle.request.max_velocity > 0.0 else None
+        try:
+            # the held part where this robot state puts it (proprioception_node's felt states come later than
+            # the robot states they are of: one of an older state put a plan's start where the part was)
+            furniture, _ = self._planner.sense.positions(self._robot, near=self._felt)
+            return self._planner.plan(self._robot, furniture, dict(zip(names, positions)),
+                                      linear_velocity=speed or self._param('linear_velocity'),
+                                      angular_velocity=speed or self._param('angular_velocity'))
+        except KinematicsError as exc:
+            return MotionOutcome.TIMED_OUT, f"out of the arm's reach: {exc}"
+
     def _move(self, handle: ServerGoalHandle) -> MoveJoints.Result:
-        request = handle.request
-        names, positions = list(request.names), [float(v) for v in request.positions]
+        names, positions = list(handle.request.names), [float(v) for v in handle.request.positions]
         done = threading.Event()
         with self._lock:
-            if self._motion is not None and self._motion.over:     # the goal before is ending: wait for it
-                self._wait_robot(self._param('rest_wait'), lambda: self._motion is None)
-            problem = self._check(names, positions) or self._wait_ready()
-            trajectory = None
-            if problem is None:
-                self._wait_robot(self._param('rest_wait'), lambda: self._at_rest() or handle.is_cancel_requested)
-                if handle.is_cancel_requested:
-                    # cancelled before it started: a goal sent after it, waiting too, must not find it moving
-                    handle.canceled()
-                    return _RESULT(outcome=_RESULT.CANCELLED, reached=False,
-                                   achieved=[self._felt.get(n, math.nan) for n in names],
-                                   message='cancelled by the client before it started')
-                if not self._at_rest():
-                    self.get_logger().warning(f"the arm did not come to rest within {self._param('rest_wait'):g} s of "
-                                              'robot time: planning from where it is', throttle_duration_sec=5.0)
-                problem = self._check(names, positions)      # the wait let other goals in
-            if problem is None:
-                assert self._planner is not None and self._robot is not None
-                speed = request.max_velocity if request.max_velocity > 0.0 else None
-                try:
-                    # the held part where this robot state puts it (proprioception_node's felt states come later
-                    # than the robot states they are of: one of an older state put a plan's start where the part was)
-                    furniture, _ = self._planner.sense.positions(self._robot, near=self._felt)
-                    trajectory = self._planner.plan(
-                        self._robot, furniture, dict(zip(names, positions)),
-                        linear_velocity=speed or self._param('linear_velocity'),
-                        angular_velocity=speed or self._param('angular_velocity'))
-                except KinematicsError as exc:
-                    problem = (_RESULT.REJECTED_LIMITS, f'out of the arm\'s reach: {exc}')
-            if problem is None and trajectory is not None:
-                watch = MotionWatch(trajectory, revolute=dict(zip(self._chain.names, self._chain.revolute)),
+            try:
+                prepared = self._prepare(handle, names, positions)
+            finally:
+                if self._preparing is handle:
+                    self._preparing = None
+            if isinstance(prepared, ArmTrajectory):
+                watch = MotionWatch(prepared, revolute=dict(zip(self._chain.names, self._chain.revolute)),
                                     force_limit=self._param('force_limit'), torque_limit=self._param('torque_limit'),
                                     linear_tolerance=self._param('linear_tolerance'),
                                     angular_tolerance=self._param('angular_tolerance'),
                                     settle_time=self._param('settle_time'), block_time=self._param('block_time'))
-                first = dict(zip(trajectory.joints, trajectory.positions[0].tolist()))
-                still = bool(abs(trajectory.positions[-1] - trajectory.positions[0]).max() < _STARTED)
+                first = dict(zip(prepared.joints, prepared.positions[0].tolist()))
+                still = bool(abs(prepared.positions[-1] - prepared.positions[0]).max() < _STARTED)
                 self._motion = _Motion(watch, first, done, handle, self._robot_stamp if still else None)
-                self._send(trajectory)
+                self._send(prepared)
             felt = dict(self._felt)
-        if problem is not None:
-            outcome, reason = problem
-            if is_refused_goal(request):      # rclpy: one call site, one severity
-                self.get_logger().info(f'MoveJoints goal rejected: {reason}')
-            else:
-                self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
-            handle.abort()
-            return _RESULT(outcome=outcome, reached=False, achieved=[felt.get(n, math.nan) for n in names],
-                           message=reason)
+        if not isinstance(prepared, ArmTrajectory):
+            outcome, reason = prepared
+            if outcome is not MotionOutcome.CANCELLED:
+                self.get_logger().warning(f'MoveJoints {dict(zip(names, positions))} not started: {reason}')
+            return finish(handle, outcome, [felt.get(n, math.nan) for n in names], reason)
         cancelled = timed_out = False
         waited = 0.0
         limit = self._param('timeout')
@@ -457,22 +460,13 @@ class ArmMover(Node):
         watch = motion.watch if motion is not None else None
         achieved = [felt.get(n, math.nan) for n in names]
         if cancelled:
-            handle.canceled()
-            return _RESULT(outcome=_RESULT.CANCELLED, reached=False, achieved=achieved,
-                           message='cancelled by the client')
+            return finish(handle, MotionOutcome.CANCELLED, achieved, 'cancelled by the client')
         if timed_out or watch is None:
-            handle.abort()
-            return _RESULT(outcome=_RESULT.TIMED_OUT, reached=False, achieved=achieved,
-                           message=f'no outcome after {limit:g} s (are robot joint states arriving?)')
-        outcome = _OUTCOMES[watch.status]
-        reached = watch.status is ArmStatus.REACHED
-        if reached:
-            handle.succeed()
-        else:
-            handle.abort()
+            return finish(handle, MotionOutcome.TIMED_OUT, achieved,
+                          f'no outcome after {limit:g} s (are robot joint states arriving?)')
         self.get_logger().info(f'MoveJoints {dict(zip(names, positions))}: {watch.status.value} {watch.message}'
                                .rstrip())
-        return _RESULT(outcome=outcome, reached=reached, achieved=achieved, message=watch.message)
+        return finish(handle, _OUTCOMES[watch.status], achieved, watch.message)
 
     def interrupt(self, timeout: float = 2.0) -> None:
         """Stop a motion in progress (Ctrl-C): hold the arm (no release) and let the goal's result be sent."""

@@ -1,8 +1,9 @@
 """MoveJoints served by a person: says which joint to move where, waits for confirmation, reads joint_states.
 
 Names are relative (`human_mover/move_joints`, `joint_states`), so a namespace moves the node.
-Joint states and goals are checked with jointdep_ros.validation; a goal for a joint whose position
-the node has not seen yet is rejected, since the person could not be told where it is now. Once
+Joint states are checked with jointdep_ros.validation, goals with jointdep_node.moves (rejected at
+the goal response, the reason on the action's refusals topic); a goal for a joint whose position
+the node has not seen yet is rejected too, since the person could not be told where it is now. Once
 the input has ended (a pipe of confirmations used up, Ctrl-D), the goal aborts, the node says so
 once and stops with exit status 1: nobody is left to move the furniture.
 """
@@ -13,22 +14,23 @@ import math
 import sys
 import threading
 
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import CancelResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_node.handshake import is_refused_goal
+from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import HUMAN_MOVE, JOINT_STATES
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, stop_at_end_of_input
-from jointdep_ros.validation import JointRules, Rejection, validate_joint_name, validate_joint_state
+from jointdep_ros.validation import JointRules, Rejection, validate_joint_state
 
 __all__ = ['PARAMETERS', 'HumanMover', 'main', 'parse_confirmation']
 
@@ -66,19 +68,20 @@ class HumanMover(Node):
         tolerance = float(params['limit_tolerance'])
         self._rules = (JointRules.from_world(world, tolerance=tolerance) if world is not None
                        else JointRules(tolerance=tolerance))
+        self._goal_rules = GoalRules.of_world(world) if world is not None else GoalRules(None)
         self.rejections = Rejections.of(self)
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
         group = ReentrantCallbackGroup()
         self._lock = threading.Lock()
         self._state: dict[str, float] = {}
         self._active: tuple[ServerGoalHandle, list[str]] | None = None
+        self._accepted = False     # a goal was accepted: others are refused busy until it has ended
         self._terminal = Terminal(sys.stdin, sys.stdout)
         self._in_flight = InFlight()
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                  latest_qos(), callback_group=group)
-        self._server = ActionServer(self, MoveJoints, params['action_name'], self._execute,
-                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel,
-                                    callback_group=group)
+        self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
+                                  cancel_callback=self._on_cancel, callback_group=group)
         self.create_timer(params['feedback_period'], self._send_feedback, callback_group=group)
         self.get_logger().info(
             f"serving {self.resolve_topic_name(params['action_name'])} with joint states from "
@@ -95,40 +98,13 @@ class HumanMover(Node):
         if first:
             self.get_logger().info(f'joint states received: {", ".join(sample.names)}')
 
-    def _goal_problem(self, goal: MoveJoints.Goal) -> str | None:
-        """Why a goal cannot be given to the person, or None."""
-        names, targets = list(goal.names), list(goal.positions)
-        if not names or len(names) != len(targets):
-            return f'{len(names)} names but {len(targets)} positions (need the same number, at least one)'
-        for index, name in enumerate(names):
-            checked = validate_joint_name(name, self._rules.known, f'names[{index}]')
-            if isinstance(checked, Rejection):
-                return checked.reason
-        if len(set(names)) != len(names):
-            return 'a joint is named twice'
-        for name, target in zip(names, targets):
-            if not math.isfinite(target):
-                return f'target of {name} is {target}, not a finite number'
-            lower, upper = self._rules.limits.get(name, (-math.inf, math.inf))
-            if not lower <= target <= upper:
-                return f'target {target:g} of {name} is outside its limits [{lower:g}, {upper:g}]'
-        with self._lock:
-            unseen = [name for name in names if name not in self._state]
-            if unseen:
-                return f'no joint state of {", ".join(unseen)} yet: the person cannot be told where it is'
-            if self._active is not None:
-                return 'another motion is being done by the person'
-        return None
-
-    def _on_goal(self, goal: MoveJoints.Goal) -> GoalResponse:
-        problem = self._goal_problem(goal)
-        if problem is not None:
-            if is_refused_goal(goal):      # rclpy: one call site, one severity
-                self.get_logger().info(f'goal rejected: {problem}')
-            else:
-                self.get_logger().warning(f'goal rejected: {problem}')
-            return GoalResponse.REJECT
-        return GoalResponse.ACCEPT
+    def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
+        """Why a goal cannot be given to the person (jointdep_node.moves.refusal), or None: then it is accepted."""
+        with self._lock:       # the person must be told where the joints are now
+            refused = refusal(goal, self._goal_rules, busy=self._accepted, heard=self._state)
+            if refused is None:
+                self._accepted = True
+        return refused
 
     def _on_cancel(self, _goal: ServerGoalHandle) -> CancelResponse:
         self._terminal.interrupt()
@@ -163,18 +139,13 @@ class HumanMover(Node):
         finally:
             with self._lock:
                 self._active = None
+                self._accepted = False
         achieved = self._current(names)
         if answer is None:
             reason = END_OF_INPUT if self._terminal.ended else 'interrupted'
             stop_at_end_of_input(self, self._terminal, self._in_flight, 'motions can be confirmed')
-            if handle.is_cancel_requested:
-                handle.canceled()
-                outcome = MoveJoints.Result.CANCELLED
-            else:
-                handle.abort()
-                outcome = MoveJoints.Result.TIMED_OUT
-            return MoveJoints.Result(outcome=outcome, reached=False, achieved=achieved,
-                                     message=f'no confirmation: {reason}')
+            outcome = MotionOutcome.CANCELLED if handle.is_cancel_requested else MotionOutcome.TIMED_OUT
+            return finish(handle, outcome, achieved, f'no confirmation: {reason}')
         tolerance = float(self.get_parameter('tolerance').value)
         missing = [n for n, a in zip(names, achieved) if math.isnan(a)]
         off = [n for n, a, t in zip(names, achieved, goal.positions) if abs(a - t) > tolerance]
@@ -183,13 +154,12 @@ class HumanMover(Node):
                    f'no joint state for {", ".join(missing)}' if missing else
                    f'{", ".join(off)} not within {tolerance:g} of the target'
                    + (' (the person reported it does not move)' if answer == 'failed' else ''))
-        handle.succeed()
         self.get_logger().info(f'motion {"reached" if reached else "not reached"}: {message or "ok"}')
         # only the person's word that the joint does not move is evidence of a lock (like a blocked controller);
         # a confirmed motion that ended off target is a motion that did not finish as commanded
-        outcome = (MoveJoints.Result.REACHED if reached else
-                   MoveJoints.Result.BLOCKED if answer == 'failed' else MoveJoints.Result.TIMED_OUT)
-        return MoveJoints.Result(outcome=outcome, reached=reached, achieved=achieved, message=message)
+        outcome = (MotionOutcome.REACHED if reached else
+                   MotionOutcome.BLOCKED if answer == 'failed' else MotionOutcome.TIMED_OUT)
+        return finish(handle, outcome, achieved, message)
 
     def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:
         """Give up a pending confirmation (Ctrl-C) and let its result be sent (`grace` s after it returns)."""

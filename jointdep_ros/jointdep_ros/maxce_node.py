@@ -4,7 +4,8 @@ Every rule of the loop is the core Explorer's (jointdep_core.explorer); this nod
 its commands: `Decide` with a Belief rebuilt from belief_node's state (jointdep/belief_state: the
 observations and segmentations belief_node holds; this node keeps no belief of its own), `Move` as a
 MoveJoints goal (the first only after the server has answered an empty one, which every mover
-refuses without moving anything) whose GoalStatus and outcome say what happened (a goal not finished within
+rejects without moving anything): a rejected goal's reason comes from the server's refusals, an
+accepted one's outcome from its GoalStatus and result (jointdep_node.moves; a goal not finished within
 `motion_timeout` of ROS time is cancelled: TIMED_OUT; where no result gives the positions it ended at,
 the configuration is read again from the joint states, once two in a row agree, before anything is
 observed at it), `Learn` by waiting until belief_node holds the
@@ -26,7 +27,6 @@ from collections.abc import Generator
 from dataclasses import dataclass
 from typing import Any
 
-from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -47,6 +47,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.handshake import Handshake
+from jointdep_node.moves import Refusal, Refusals, ended
 from jointdep_node.names import ACTION, BELIEF, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, SIM_MOVE
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
@@ -169,6 +170,7 @@ class MaxceNode(Node):
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
         self._handshake = Handshake.for_goals(self._move)    # before the first real goal
+        self._refusals = Refusals(self, self._move_name)
         self._oracle = self.create_client(QueryLockingState, ORACLE)
         self._belief_state = self.create_client(GetBeliefState, BELIEF_STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
@@ -425,8 +427,9 @@ class MaxceNode(Node):
                 return _PENDING
             handle = waiting.future.result()
             if handle is None or not handle.accepted:
-                self.get_logger().warning(f'{what}: the motion goal was rejected by {self._move_name}')
-                return self._moved(command, MotionOutcome.REJECTED_INVALID, 'goal rejected by the server')
+                refused = (self._refusals.of(handle) if handle is not None
+                           else Refusal(MotionOutcome.REJECTED_INVALID, 'no goal response'))
+                return _PENDING if refused is None else self._moved(command, refused.outcome, refused.message)
             waiting.result = handle.get_result_async()
         if not waiting.result.done():
             if waiting.cancelled is None and waiting.deadline is not None and now > waiting.deadline:
@@ -443,17 +446,7 @@ class MaxceNode(Node):
         if wrapped is None:
             return self._unknown_end(waiting, what, 'no result')
         result = wrapped.result
-        if wrapped.status == GoalStatus.STATUS_CANCELED:
-            outcome = MotionOutcome.CANCELLED
-        elif wrapped.status in (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_ABORTED):
-            try:
-                outcome = MotionOutcome(int(result.outcome))
-            except ValueError:
-                outcome = MotionOutcome.REJECTED_INVALID
-            if (wrapped.status == GoalStatus.STATUS_SUCCEEDED) != (outcome is MotionOutcome.REACHED):
-                outcome = MotionOutcome.REJECTED_INVALID   # status and outcome disagree: no evidence either way
-        else:
-            outcome = MotionOutcome.TIMED_OUT
+        outcome = ended(wrapped.status, result)
         if waiting.cancelled is not None:
             outcome = MotionOutcome.TIMED_OUT      # cancelled by this node on its timeout
         achieved = len(result.achieved) == len(command.targets) and all(math.isfinite(p) for p in result.achieved)

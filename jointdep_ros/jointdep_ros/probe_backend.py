@@ -12,7 +12,8 @@ are the joint states' stamps (the robot's, simulated with fake_pr2); the steady 
 the waits. The guard cancels the push the moment the force along the joint reaches the limit while
 the joint has not given. After a motion's result the probe waits until it has seen the joint states
 up to that moment (a subscriber may lag behind a fast simulation). The goals leave from the probe thread
-while other executor threads read their responses, hence jointdep_node's ThreadSafeActionClient.
+while other executor threads read their responses, hence jointdep_node's ThreadSafeActionClient; a
+rejected goal's reason and an accepted one's outcome are read with jointdep_node.moves.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from action_msgs.msg import GoalStatus
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -36,6 +36,7 @@ from jointdep_core.world_types import World
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.action_client import ThreadSafeActionClient
 from jointdep_node.handshake import Handshake
+from jointdep_node.moves import Refusals, ended
 from jointdep_ros.validation import JointStateSample
 
 __all__ = ['ProbeBackend', 'probe_qos']
@@ -82,6 +83,7 @@ class ProbeBackend:
         self._stopping = stopping
         self._client = ThreadSafeActionClient(node, MoveJoints, move_action, callback_group=group)
         self._handshake = Handshake.for_goals(self._client)     # before the first probing push
+        self._refusals = Refusals(node, move_action, callback_group=group)
         self.move_name = node.resolve_topic_name(move_action)
         self._lock = threading.Lock()
         self._latest: JointStateSample | None = None
@@ -183,9 +185,13 @@ class ProbeBackend:
                 watch.wake.wait(WAIT_SLICE)
                 watch.wake.clear()
             handle = sent.result()
-            if handle is None or not handle.accepted:
-                return self._felt(MotionOutcome.REJECTED_INVALID, False, watch, None, started,
-                                  f'goal rejected by {self.move_name}')
+            if not handle.accepted:
+                while (refused := self._refusals.of(handle)) is None and not self._stopping.is_set():
+                    self._stopping.wait(WAIT_SLICE)
+                if refused is None:
+                    return self._felt(MotionOutcome.REJECTED_INVALID, False, watch, None, started,
+                                      f'rejected by {self.move_name}; stopped before its reason came')
+                return self._felt(refused.outcome, False, watch, None, started, refused.message)
             result_future = handle.get_result_async()
             result_future.add_done_callback(lambda _f: watch.wake.set())
             why = self._wait_result(result_future, watch, started, timeout)
@@ -200,7 +206,7 @@ class ProbeBackend:
                 return self._felt(MotionOutcome.TIMED_OUT, False, watch, None, started,
                                   f'no result from {self.move_name} after cancelling the goal')
             self._drain(watch)
-            outcome = _outcome(response.status, response.result.outcome)
+            outcome = ended(response.status, response.result)
             if why in ('timeout', 'stopping'):
                 outcome = MotionOutcome.TIMED_OUT
             achieved = list(response.result.achieved)
@@ -274,12 +280,3 @@ class ProbeBackend:
         position, t = watch.settled
         return Settled(float(position), float(t))
 
-
-def _outcome(status: int, outcome: int) -> MotionOutcome:
-    """The MotionOutcome of a MoveJoints result (its outcome constant; a cancelled goal is CANCELLED)."""
-    if status == GoalStatus.STATUS_CANCELED:
-        return MotionOutcome.CANCELLED
-    try:
-        return MotionOutcome(int(outcome))
-    except ValueError:
-        return MotionOutcome.REJECTED_INVALID

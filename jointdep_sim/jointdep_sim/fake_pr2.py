@@ -7,11 +7,11 @@ wrench samples of every physics step are published, stamped with their own simul
 someone subscribes to the wrench topic. Goals and services run in a reentrant callback group on a
 multi-threaded executor; one lock guards the simulation, and motions start only between ticks.
 
-MoveJoints: every goal is accepted (an action rejection carries no text), and the result's `outcome`
-says what happened: REJECTED_INVALID (unknown joint, lengths differ, a repeated joint, non-finite),
-REJECTED_LIMITS (a target outside the limits), REJECTED_BUSY (another motion in progress) abort at once
-without moving; BLOCKED (a joint held by a lock did not reach its target), REACHED, or CANCELLED (the
-joint stops where it is).
+MoveJoints (jointdep_node.moves): a goal that is malformed, outside the limits or sent while another
+motion is underway is rejected at the goal response, its reason published on the action's refusals
+topic, and nothing moves; an accepted goal ends REACHED, BLOCKED (a joint held by a lock did not reach
+its target) or CANCELLED (the joint stops where it is). With the whole PR2 every goal is rejected: the
+arm moves the furniture (arm_mover).
 
 With `state_file`, the configuration is saved after every motion and restored at start, so a restarted
 fake_pr2 does not teleport the furniture back to its limits.
@@ -30,8 +30,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from geometry_msgs.msg import WrenchStamped
+from jointdep_core.explorer import MotionOutcome
 from jointdep_core.world import load_world
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -42,7 +42,7 @@ from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.srv import QueryLockingState
-from jointdep_node.handshake import is_refused_goal
+from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import CLOCK, JOINT_STATES, SIM_LOCKING_STATE, SIM_MOVE, WRENCH
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, service_qos
@@ -61,7 +61,6 @@ __all__ = ['PARAMETERS', 'FakePr2', 'main']
 # Publisher histories: reliable readers that fall behind (1 kHz of joint states at 10 x real time) must
 # not lose samples, so the writer keeps several seconds of wall time of each stream.
 _MAX_TICKS = 200     # at most this many ticks per timer callback, so goals and queries are served in between
-_OUTCOME = MoveJoints.Result
 
 
 def _triple(value: Any) -> str | None:
@@ -136,15 +135,15 @@ class FakePr2(Node):
         self._rate = float(values['rate'])
         self._feedback_period = 1.0 / float(values['feedback_rate'])
         self._done: threading.Event | None = None
+        self._accepted = False     # a goal was accepted: others are refused busy until it has ended
+        self._rules = GoalRules.of_world(world)
         self._epoch_ns = self.get_clock().now().nanoseconds   # simulated time 0 is the wall time at start
         self._joint_states = self.create_publisher(JointState, values['joint_states_topic'], JOINT_STATE_DEPTH)
         self._wrenches = self.create_publisher(WrenchStamped, values['wrench_topic'], WRENCH_DEPTH)
         self._clock_pub = self.create_publisher(ClockMsg, CLOCK, QoSProfile(depth=10,
                                                                           reliability=ReliabilityPolicy.BEST_EFFORT))
         group = ReentrantCallbackGroup()
-        self._server = ActionServer(self, MoveJoints, values['move_action'], self._execute,
-                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
-                                    cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
+        self._server = MoveServer(self, values['move_action'], self._execute, self._decide, callback_group=group)
         self.create_service(QueryLockingState, values['locking_state_service'], self._on_query,
                             qos_profile=service_qos(), callback_group=group)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -248,63 +247,29 @@ class FakePr2(Node):
 
     # ------------------------------------------------------------------ MoveJoints
 
-    def _check_goal(self, names: list[str], positions: list[float]) -> tuple[int, str] | None:
-        """(outcome, reason) of a goal that must not start, or None; call under the lock."""
+    def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
+        """Why a goal is rejected (jointdep_node.moves.refusal), or None: then it is accepted and others are busy."""
         if self._pr2 is not None:
-            return _OUTCOME.REJECTED_INVALID, self._pr2.goal_problem()
-        world = self._sim.world
-        if not names:
-            return _OUTCOME.REJECTED_INVALID, 'names is empty: nothing to move'
-        if len(names) > len(world.names):     # checked first: the checks below must not cost more than a bound
-            return _OUTCOME.REJECTED_INVALID, f'{len(names)} names, but the world has only {len(world.names)} joints'
-        if len(names) != len(positions):
-            return _OUTCOME.REJECTED_INVALID, f'names ({len(names)}) and positions ({len(positions)}) differ in length'
-        if len(set(names)) != len(names):
-            repeated = sorted(n for n in set(names) if names.count(n) > 1)
-            return _OUTCOME.REJECTED_INVALID, f'a joint is named twice: {", ".join(repeated)}'
-        unknown = [n for n in names if n not in world.names]
-        if unknown:
-            return _OUTCOME.REJECTED_INVALID, (f'unknown joint {unknown[0]!r}; known joints: '
-                                               f'{", ".join(world.names)}')
-        for name, target in zip(names, positions):
-            joint = world.joint(name)
-            if not math.isfinite(target):
-                return _OUTCOME.REJECTED_INVALID, f'target of {name} is not finite'
-            if not joint.lower - 1e-9 <= target <= joint.upper + 1e-9:
-                return _OUTCOME.REJECTED_LIMITS, (f'target {target:g} of {name} is outside its limits '
-                                                  f'[{joint.lower:g}, {joint.upper:g}]')
-        if self._done is not None:
-            return _OUTCOME.REJECTED_BUSY, 'another motion is in progress'
-        return None
+            return Refusal(MotionOutcome.REJECTED_INVALID, self._pr2.goal_problem())
+        with self._lock:
+            refused = refusal(goal, self._rules, busy=self._accepted)
+            if refused is None:
+                self._accepted = True
+        return refused
 
     def _execute(self, goal: ServerGoalHandle) -> MoveJoints.Result:
-        """Carry out one goal; see the module docstring for its outcomes."""
+        """Carry out one accepted goal; see the module docstring for its outcomes."""
         request = goal.request
         names, positions = list(request.names), list(request.positions)
         done = threading.Event()
-        with self._lock:
-            problem = self._check_goal(names, positions)
-            if problem is None:
-                try:
-                    self._sim.begin_move(dict(zip(names, positions, strict=True)),
-                                         max_velocity=request.max_velocity or None)
-                    self._done = done
-                except SimulationError as exc:
-                    problem = (_OUTCOME.REJECTED_INVALID, str(exc))
-            config = self._sim.configuration()
-        if problem is not None:
-            outcome, reason = problem
-            if is_refused_goal(request):      # rclpy: one call site, one severity
-                self.get_logger().info(f'MoveJoints goal rejected: {reason}')
-            else:
-                self.get_logger().warning(f'MoveJoints goal rejected: {reason}')
-            goal.abort()
-            return MoveJoints.Result(outcome=outcome, reached=False,
-                                     achieved=[config.get(n, math.nan) for n in names], message=reason)
         cancelled = False
         try:
-            if not self._sim.moving:
-                done.set()
+            with self._lock:
+                self._sim.begin_move(dict(zip(names, positions, strict=True)),
+                                     max_velocity=request.max_velocity or None)
+                self._done = done
+                if not self._sim.moving:
+                    done.set()
             while not done.wait(self._feedback_period):
                 if goal.is_cancel_requested:
                     with self._lock:
@@ -320,22 +285,15 @@ class FakePr2(Node):
         finally:
             with self._lock:
                 self._done = None
+                self._accepted = False
         self._save(config)
         reached = result is not None and result.reached
         message = result.message if result is not None else 'no result'
-        if cancelled:
-            goal.canceled()
-            outcome = _OUTCOME.CANCELLED
-        elif reached:
-            goal.succeed()
-            outcome = _OUTCOME.REACHED
-        else:
-            goal.abort()
-            outcome = _OUTCOME.BLOCKED
+        outcome = (MotionOutcome.CANCELLED if cancelled else MotionOutcome.REACHED if reached
+                   else MotionOutcome.BLOCKED)
         self.get_logger().info(f'MoveJoints {dict(zip(names, positions, strict=True))}: '
                                f'{"reached" if reached else "not reached"} {message}'.rstrip())
-        return MoveJoints.Result(outcome=outcome, reached=reached, achieved=[config[n] for n in names],
-                                 message=message)
+        return finish(goal, outcome, [config[n] for n in names], message)
 
     # ------------------------------------------------------------------ ground truth
 

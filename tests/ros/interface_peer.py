@@ -16,7 +16,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, JointDependency, JointSegmentation,
+from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, GoalRefusal, JointDependency, JointSegmentation,
                                LockingObservation)
 from jointdep_msgs.srv import QueryLockingState
 
@@ -40,8 +40,11 @@ def samples() -> dict[str, object]:
     belief.header.frame_id = 'map'
     action = ExplorationAction(step=2, strategy='maxce', names=['key', 'drawer'], target=[1.4, 0.0],
                                query_joint='drawer', score=0.693)
+    refusal = GoalRefusal(outcome=MoveJoints.Result.REJECTED_LIMITS, message='target 0.9 of drawer is outside')
+    refusal.goal_id.uuid = list(range(16))
+    refusal.header.stamp.sec = 5
     return {'JointSegmentation': seg, 'LockingObservation': obs, 'JointDependency': dep,
-            'DependencyBelief': belief, 'ExplorationAction': action}
+            'DependencyBelief': belief, 'ExplorationAction': action, 'GoalRefusal': refusal}
 
 
 def answer(joint: str) -> QueryLockingState.Response:

@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.action import ActionClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -31,6 +30,7 @@ from jointdep_core.world import load_world
 from jointdep_msgs.action import MoveJoints
 from jointdep_msgs.msg import DependencyBelief, JointDependency, JointSegmentation, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
+from jointdep_node.moves import Refusals
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import observation_qos, state_qos
 from jointdep_ros.conversions import observation_to_msg, segmentation_to_msg
@@ -278,7 +278,7 @@ BAD_JOINT_NAMES = [('', "joint '' is not a joint name"),
                    ('x' * HUGE, "joint 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...' is not a joint name")]
 
 BAD_GOALS: list[tuple[str, list[str], list[float], int, str]] = [
-    ('unknown joint', ['lid'], [0.1], MoveJoints.Result.REJECTED_INVALID, "unknown joint 'lid'"),
+    ('unknown joint', ['lid'], [0.1], MoveJoints.Result.REJECTED_INVALID, "unknown joint 'lid'; known joints: "),
     ('duplicated joint', ['key', 'key'], [1.0, 2.0], MoveJoints.Result.REJECTED_INVALID,
      'a joint is named twice: key'),
     ('lengths differ', ['key'], [1.0, 2.0], MoveJoints.Result.REJECTED_INVALID,
@@ -291,7 +291,7 @@ BAD_GOALS: list[tuple[str, list[str], list[float], int, str]] = [
      'target 0.9 of drawer is outside its limits [0, 0.35]'),
     ('empty goal', [], [], MoveJoints.Result.REJECTED_INVALID, 'names is empty: nothing to move'),
     ('oversized goal', [f'j{k // 2}' for k in range(HUGE)], [0.0] * HUGE, MoveJoints.Result.REJECTED_INVALID,
-     f'{HUGE} names, but the world has only 2 joints'),
+     f'{HUGE} names, but only 2 joints can be moved'),
 ]
 
 
@@ -302,6 +302,7 @@ def test_oracle_and_fake_pr2_refuse_bad_requests_and_goals_and_answer_twenty_at_
     truth = ros_probe.node.create_client(QueryLockingState, 'fake_pr2/locking_state')
     client = ros_probe.node.create_client(QueryLockingState, 'jointdep/oracle/query', qos_profile=service_qos())
     mover = ActionClient(ros_probe.node, MoveJoints, 'fake_pr2/move_joints')
+    refusals = Refusals(ros_probe.node, 'fake_pr2/move_joints')
     assert truth.wait_for_service(timeout_sec=TIMEOUT) and client.wait_for_service(timeout_sec=TIMEOUT), \
         processes.output(sim) + processes.output(oracle)
     ros_probe.responses_reach(client, TIMEOUT)
@@ -317,19 +318,14 @@ def test_oracle_and_fake_pr2_refuse_bad_requests_and_goals_and_answer_twenty_at_
         answer = ros_probe.wait_future(_query(truth, joint), TIMEOUT)
         assert not answer.success and "unknown joint" in answer.message, (joint[:20], answer.message)
 
-    for label, names, positions, outcome, text in BAD_GOALS:
+    for label, names, positions, outcome, text in BAD_GOALS:     # each rejected at the goal response, its reason read
         goal = MoveJoints.Goal(names=names, positions=positions, max_velocity=0.0)
-        handle = ros_probe.wait_future(mover.send_goal_async(goal), TIMEOUT)
-        assert handle.accepted, label
-        answer = ros_probe.wait_future(handle.get_result_async(), TIMEOUT)
-        assert answer.status == GoalStatus.STATUS_ABORTED and not answer.result.reached, label
-        assert answer.result.outcome == outcome and text in answer.result.message, (label, answer.result.message)
+        refused = ros_probe.rejected(mover, refusals, goal, TIMEOUT)
+        assert refused.outcome == outcome and text in refused.message, (label, refused)
     for speed in (NAN, -1.0):
         goal = MoveJoints.Goal(names=['key'], positions=[1.0], max_velocity=speed)
-        answer = ros_probe.wait_future(ros_probe.wait_future(mover.send_goal_async(goal), TIMEOUT).get_result_async(),
-                                       TIMEOUT)
-        assert answer.result.outcome == MoveJoints.Result.REJECTED_INVALID and 'max_velocity' in \
-            answer.result.message, answer.result.message
+        refused = ros_probe.rejected(mover, refusals, goal, TIMEOUT)
+        assert refused.outcome == MoveJoints.Result.REJECTED_INVALID and 'max_velocity' in refused.message, refused
     after = ros_probe.wait_future(_query(truth, 'drawer'), TIMEOUT)
     assert list(after.positions) == pytest.approx(list(before.positions), abs=1e-3), 'a rejected goal moved a joint'
 

@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 from action_msgs.srv import CancelGoal
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import CancelResponse
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_core.observation_log import read_observation_log
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.moves import MoveServer, Refusal
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, RosProbe, wait_until
 
@@ -93,9 +94,11 @@ def test_a_second_run_over_the_log_of_a_first_one_continues_after_its_last_step(
 
 def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGroup, ros_probe: RosProbe,
                                                            tmp_path: Path) -> None:
-    """maxce_node against a MoveJoints server in this process that rejects every second goal; the others wait
-    until this test cancels them (a cancel of all goals, as another client could send)."""
+    """maxce_node against a MoveJoints server in this process that rejects every second goal at the goal response
+    (the reason on its refusals topic); the others wait until this test cancels them (a cancel of all goals, as
+    another client could send)."""
     answers: list[str] = []
+    decided: list[bool] = []          # whether each goal naming a joint was rejected
     cancel_requested: list[Future] = []
 
     def on_cancel(_handle: Any) -> CancelResponse:
@@ -104,13 +107,17 @@ def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGro
                 future.set_result(True)
         return CancelResponse.ACCEPT
 
+    def decide(goal: Any) -> Refusal | None:
+        if not goal.names:             # the client's handshake
+            return Refusal(MotionOutcome.REJECTED_INVALID, 'names is empty (test)')
+        decided.append(len(decided) % 2 == 0)
+        if not decided[-1]:
+            return None
+        answers.append('rejected')
+        return Refusal(MotionOutcome.REJECTED_LIMITS, 'outside its limits (test)')
+
     async def execute(handle: Any) -> MoveJoints.Result:
         names = list(handle.request.names)
-        if len(answers) % 2 == 0:
-            answers.append('rejected')
-            handle.abort()
-            return MoveJoints.Result(outcome=MoveJoints.Result.REJECTED_LIMITS, reached=False,
-                                     achieved=[math.nan] * len(names), message='outside its limits (test)')
         answers.append('waiting')
         waiting = Future()
         cancel_requested.append(waiting)
@@ -120,8 +127,7 @@ def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGro
         return MoveJoints.Result(outcome=MoveJoints.Result.CANCELLED, reached=False, achieved=[0.0] * len(names),
                                  message='cancelled (test)')
 
-    ActionServer(ros_probe.node, MoveJoints, 'test_mover/move_joints', execute,
-                 goal_callback=lambda _goal: GoalResponse.ACCEPT, cancel_callback=on_cancel)
+    MoveServer(ros_probe.node, 'test_mover/move_joints', execute, decide, cancel_callback=on_cancel)
     cancel = ros_probe.node.create_client(CancelGoal, 'test_mover/move_joints/_action/cancel_goal')
     log = tmp_path / 'obs.jsonl'
     processes.start([str(find_executable('jointdep_sim', 'fake_pr2')), '--ros-args', '-p', 'rate:=10.0'],
@@ -144,4 +150,5 @@ def test_rejected_and_cancelled_motions_add_no_observation(processes: ProcessGro
     assert [o.source for o in observations if o.source != 'sim'] == []          # no sweep and no failed motion
     assert sorted(o.step for o in observations) == [1, 2, 3, 4]                # only the oracle's answers
     output = processes.output(maxce)
-    assert 'rejected_limits' in output and 'cancelled' in output and 'no observation is made of it' in output
+    assert 'rejected_limits (outside its limits (test)); no observation is made of it' in output     # its reason
+    assert 'cancelled' in output

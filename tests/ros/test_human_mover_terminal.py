@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import math
-import re
 import subprocess
 
 import pytest
 from rclpy.action import ActionClient
 from sensor_msgs.msg import JointState
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.moves import Refusal, Refusals, ended
 from jointdep_node.processes import find_executable
 from support import wait_until
 from waits import publish_until, wait_for_log
@@ -72,12 +73,17 @@ def test_human_mover_returns_the_configuration_the_person_reached(processes, ros
 
 def test_human_mover_reports_blocked_when_the_person_says_it_does_not_move(processes, ros_probe) -> None:
     proc, _, client = _setup(processes, ros_probe)
+    refusals = Refusals(ros_probe.node, 'human_mover/move_joints')
     handle = _send(ros_probe, client, ['drawer'], [0.3])
     result_future = handle.get_result_async()
     _prompt(processes, proc, ros_probe, r"move 'drawer' to 0\.3000")
+    # the person is busy with the drawer: another goal is rejected at the goal response
+    assert ros_probe.rejected(client, refusals, MoveJoints.Goal(names=['key'], positions=[1.0]), 10.0) == \
+        Refusal(MotionOutcome.REJECTED_BUSY, 'another motion is in progress')
     _say(proc, 'fail\n')
-    result = ros_probe.wait_future(result_future, 10.0).result
-    assert not result.reached and result.outcome == MoveJoints.Result.BLOCKED
+    answer = ros_probe.wait_future(result_future, 10.0)
+    result = answer.result
+    assert not result.reached and ended(answer.status, result) is MotionOutcome.BLOCKED     # ABORTED
     assert list(result.achieved) == pytest.approx([0.0])
     assert 'drawer not within 0.02 of the target (the person reported it does not move)' == result.message
 
@@ -108,16 +114,18 @@ def test_human_mover_aborts_on_eof_and_stops(processes, ros_probe) -> None:
 
 def test_human_mover_rejects_goals_it_cannot_give_to_the_person(processes, ros_probe) -> None:
     proc, _, client = _setup(processes, ros_probe, '-p', 'world:=pr2_cabinet')
-    goals = [(['lid'], [0.1], "names[0] 'lid' is not a joint of this world (known: drawer, key)"),
-             ([''], [0.1], "names[0] '' is not a joint name"),
-             (['drawer', 'drawer'], [0.1, 0.2], 'a joint is named twice'),
-             (['drawer'], [0.1, 0.2], '1 names but 2 positions'),
-             ([], [], '0 names but 0 positions'),
-             (['key'], [math.nan], 'target of key is nan, not a finite number'),
-             (['drawer'], [2.0], 'target 2 of drawer is outside its limits [0, 0.35]')]
-    for names, positions, reason in goals:
-        assert not _send(ros_probe, client, names, positions).accepted, reason
-        _prompt(processes, proc, ros_probe, re.escape(f'goal rejected: {reason}'))
+    refusals = Refusals(ros_probe.node, 'human_mover/move_joints')
+    invalid, limits = MotionOutcome.REJECTED_INVALID, MotionOutcome.REJECTED_LIMITS
+    goals = [(['lid'], [0.1], invalid, "unknown joint 'lid'; known joints: drawer, key"),
+             ([''], [0.1], invalid, "unknown joint ''; known joints: drawer, key"),
+             (['drawer', 'drawer'], [0.1, 0.2], invalid, 'a joint is named twice: drawer'),
+             (['drawer'], [0.1, 0.2], invalid, 'names (1) and positions (2) differ in length'),
+             ([], [], invalid, 'names is empty: nothing to move'),
+             (['key'], [math.nan], invalid, 'target of key is not finite'),
+             (['drawer'], [2.0], limits, 'target 2 of drawer is outside its limits [0, 0.35]')]
+    for names, positions, outcome, reason in goals:
+        goal = MoveJoints.Goal(names=names, positions=positions)
+        assert ros_probe.rejected(client, refusals, goal, 10.0) == Refusal(outcome, reason)
     assert 'please move the furniture' not in processes.output(proc)
 
 
@@ -126,8 +134,10 @@ def test_human_mover_needs_a_joint_state_before_it_takes_a_goal(processes, ros_p
     client = ActionClient(ros_probe.node, MoveJoints, 'human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
     ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
-    assert not _send(ros_probe, client, ['drawer'], [0.3]).accepted
-    _prompt(processes, proc, ros_probe, 'goal rejected: no joint state of drawer yet')
+    refused = ros_probe.rejected(client, Refusals(ros_probe.node, 'human_mover/move_joints'),
+                                 MoveJoints.Goal(names=['drawer'], positions=[0.3]), 10.0)
+    assert refused == Refusal(MotionOutcome.REJECTED_INVALID,
+                              'no joint state of drawer yet: where it is now is not known')
 
 
 def test_human_mover_rejects_bad_joint_states_and_keeps_the_last_good_one(processes, ros_probe) -> None:

@@ -17,7 +17,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_msgs.action import MoveJoints
+from jointdep_node.moves import Refusals
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from support import ProcessGroup, RosProbe
 
@@ -67,6 +69,7 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
                                      sensor_qos(WRENCH_DEPTH)),
             node.create_subscription(String, 'robot_description', lambda m: description.append(m.data), LATCHED)]
     client = ActionClient(node, MoveJoints, 'arm_mover/move_joints')
+    refusals = Refusals(node, 'arm_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
     probe.goal_responses_reach(client, 30.0)       # an empty goal moves nothing
     ready = 'ready: robot joint states, robot_description and furniture joint states seen'
@@ -108,8 +111,11 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     after = _move(probe, client, {'key': 1.45})
     assert after.outcome == RESULT.REACHED, after.message
     assert probe.wait_future(cancelled.get_result_async(), 90.0).result.outcome in (RESULT.CANCELLED, RESULT.REACHED)
-    assert _move(probe, client, {'lid': 0.1}).outcome == RESULT.REJECTED_INVALID
-    assert _move(probe, client, {'key': 4.0}).outcome == RESULT.REJECTED_LIMITS
+    # rejected at the goal response, the reason on the refusals topic
+    refused = probe.rejected(client, refusals, MoveJoints.Goal(names=['lid'], positions=[0.1]), 10.0)
+    assert refused.outcome is MotionOutcome.REJECTED_INVALID and "unknown joint 'lid'" in refused.message, refused
+    refused = probe.rejected(client, refusals, MoveJoints.Goal(names=['key'], positions=[4.0]), 10.0)
+    assert refused.outcome is MotionOutcome.REJECTED_LIMITS and 'outside its limits' in refused.message, refused
     # every felt state up to the last one has its truth sample (both streams are read in full, however late)
     assert probe.spin_until(lambda: round(_seconds(felt[-1].header.stamp), 4) in truth, 60.0)
     # the felt furniture against the simulator's truth at the same stamps, throughout: from the first truth sample

@@ -1,4 +1,9 @@
-"""fake_pr2 as a process: streams on simulated time, MoveJoints outcomes, cancel, the locking-state truth."""
+"""fake_pr2 as a process: streams on simulated time, MoveJoints refusals and outcomes, cancel, the locking-state truth.
+
+Goals outside the limits, with an unknown joint or sent while another motion runs are rejected at the goal
+response, their reason read from the action's refusals topic; an accepted goal ends SUCCEEDED (reached),
+ABORTED (blocked by a lock) or CANCELED, its outcome in the result.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +21,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from jointdep_msgs.action import MoveJoints
+from jointdep_core.explorer import MotionOutcome
 from jointdep_msgs.srv import QueryLockingState
+from jointdep_node.moves import Refusal, Refusals, ended
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
 from support import ProcessGroup, RosProbe
 
@@ -74,6 +81,7 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
 
     world = load_world('pr2_cabinet')
     mover = ActionClient(probe.node, MoveJoints, 'fake_pr2/move_joints')
+    refusals = Refusals(probe.node, 'fake_pr2/move_joints')
     truth = probe.node.create_client(QueryLockingState, 'fake_pr2/locking_state')
     assert mover.wait_for_server(timeout_sec=10.0) and truth.wait_for_service(timeout_sec=10.0)
     probe.goal_responses_reach(mover, 30.0)        # an empty goal moves nothing
@@ -97,28 +105,27 @@ def test_fake_pr2_streams_on_simulated_time_moves_and_tells_the_truth(processes:
     status, result = _move(probe, mover, ['drawer'], [0.2])
     assert status == GoalStatus.STATUS_SUCCEEDED and result.achieved[0] == pytest.approx(0.2, abs=2e-3)
 
-    status, result = _move(probe, mover, ['lid'], [0.1])
-    assert status == GoalStatus.STATUS_ABORTED and not result.reached
-    assert result.outcome == MoveJoints.Result.REJECTED_INVALID and "unknown joint 'lid'" in result.message
-    status, result = _move(probe, mover, ['drawer'], [0.9])
-    assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.REJECTED_LIMITS
-    assert 'target 0.9 of drawer is outside its limits [0, 0.35]' in result.message
+    assert probe.rejected(mover, refusals, MoveJoints.Goal(names=['lid'], positions=[0.1]), 10.0) == \
+        Refusal(MotionOutcome.REJECTED_INVALID, "unknown joint 'lid'; known joints: drawer, key")
+    assert probe.rejected(mover, refusals, MoveJoints.Goal(names=['drawer'], positions=[0.9]), 10.0) == \
+        Refusal(MotionOutcome.REJECTED_LIMITS, 'target 0.9 of drawer is outside its limits [0, 0.35]')
     status, result = _move(probe, mover, ['drawer'], [0.2])
-    assert result.outcome == MoveJoints.Result.REACHED
+    assert ended(status, result) is MotionOutcome.REACHED
     status, result = _move(probe, mover, ['key'], [0.0])
-    assert result.outcome == MoveJoints.Result.REACHED
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.outcome == MoveJoints.Result.REACHED
     status, result = _move(probe, mover, ['drawer'], [0.3])
     assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.BLOCKED
+    assert ended(status, result) is MotionOutcome.BLOCKED and not result.reached
     assert result.achieved[0] == pytest.approx(0.2, abs=2e-3)
 
-    # a slow motion (3 rad at 0.05 rad/s: 60 s of simulated time), seen moving: a second goal is refused as busy,
+    # a slow motion (3 rad at 0.05 rad/s: 60 s of simulated time), seen moving: a second goal is rejected as busy,
     # and a cancel stops the first where it is
     moving: list[Any] = []
     handle = probe.wait_future(mover.send_goal_async(MoveJoints.Goal(names=['key'], positions=[3.0], max_velocity=0.05),
                                                      feedback_callback=moving.append), 10.0)
     assert handle.accepted and probe.spin_until(lambda: bool(moving), 30.0)
-    status, result = _move(probe, mover, ['key'], [1.0])
-    assert status == GoalStatus.STATUS_ABORTED and result.outcome == MoveJoints.Result.REJECTED_BUSY
+    assert probe.rejected(mover, refusals, MoveJoints.Goal(names=['key'], positions=[1.0]), 10.0) == \
+        Refusal(MotionOutcome.REJECTED_BUSY, 'another motion is in progress')
     probe.wait_future(handle.cancel_goal_async(), 10.0)
     answer = probe.wait_future(handle.get_result_async(), 10.0)
     assert answer.status == GoalStatus.STATUS_CANCELED and not answer.result.reached
