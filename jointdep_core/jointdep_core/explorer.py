@@ -12,6 +12,11 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
   that motion is finished and counted by the border learning (`Learn`), which re-learns the joint's
   borders from the effort along the joint if it moved more than MIN_LEARNED_BINS bins (see
   changepoint.stream); so every choice sees the borders of every motion before it;
+- a motion whose borders did not arrive because the border learning never heard it (`Learn` answered
+  MISSED: cpd_node stopped, its host hung) is repeated: back to where it started, then to its targets
+  again, waiting for `Learn` after each, at most REPEATS times; then the loop goes on without those
+  borders. A driver that hears every motion (the batch runner) answers `Learn` with None (learned),
+  so its steps are never repeated;
 - a step chooses with the strategy on the belief the driver hands over (`Decide`), with a generator
   seeded by (seed, step), so a restarted explorer continues the same random stream;
 - a one-joint motion is evidence about its joint where it started: BLOCKED by a lock, the joint was
@@ -40,8 +45,11 @@ from jointdep_core.strategies import (COUNTS_REACHED_MOTIONS, DEFAULT_CANDIDATES
                                      choose_action)
 from jointdep_core.world_types import World
 
-__all__ = ['Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn', 'MotionOutcome',
-           'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport', 'drive', 'resume_point']
+__all__ = ['REPEATS', 'Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn',
+           'LearnOutcome', 'MotionOutcome', 'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport',
+           'drive', 'resume_point']
+
+REPEATS = 2     # a motion whose borders the border learning missed is repeated at most this often
 
 
 class ExplorerError(JointdepError):
@@ -71,6 +79,14 @@ class MotionOutcome(enum.IntEnum):
                         MotionOutcome.TIMED_OUT)
 
 
+class LearnOutcome(enum.Enum):
+    """How the wait for a motion's borders (`Learn`) ended."""
+
+    LEARNED = 'learned'       # the border learning counted the motion (learned from it, or too short to learn)
+    MISSED = 'missed'         # it never heard the motion and never will: the motion is repeated
+    TIMED_OUT = 'timed_out'   # the driver stopped waiting; the motion may still be counted, so it is not repeated
+
+
 @dataclass(frozen=True)
 class Move:
     """Drive `targets` (joint -> position), one joint after another; answered with a MoveResult."""
@@ -91,9 +107,11 @@ class MoveResult:
 
 @dataclass(frozen=True)
 class Learn:
-    """Wait until the borders of `joints` are re-learned from the motion just made; answered with None."""
+    """Wait until the borders of `joints` are re-learned from the motion just made; answered with a LearnOutcome
+    (None: LEARNED). `repeat` > 0: the motion is the repeat-th repeat of one whose borders were MISSED."""
 
     joints: tuple[str, ...]
+    repeat: int = 0
 
 
 @dataclass(frozen=True)
@@ -231,7 +249,7 @@ class Explorer:
             start = dict(config)
             moved: bool | None = None
             for target in (joint.upper, joint.lower, start[joint.name]):
-                if abs(target - config[joint.name]) <= 0.5 * self._bin_width[joint.name]:
+                if not self._apart(joint.name, config[joint.name], target):
                     continue
                 result = yield from self._move({joint.name: target}, 0, sweep=True, config=config)
                 if moved is None and result.outcome in (MotionOutcome.REACHED, MotionOutcome.BLOCKED):
@@ -285,16 +303,46 @@ class Explorer:
 
     def _move(self, targets: dict[str, float], step: int, *, sweep: bool,
               config: dict[str, float]) -> Generator[Command, object, MoveResult]:
-        """Move, then wait for the borders of every joint that moved far enough."""
+        """Move, then wait for the borders of every joint that moved far enough; while they are MISSED, repeat the
+        motion (back to `config`, last joint first, then to `targets` again), at most REPEATS times.
+
+        The result is the first motion's outcome and message (the evidence: that motion started where the step
+        observes) with the configuration after the last motion made.
+        """
+        first, learned = yield from self._motion(targets, step, sweep, config, 0)
+        last = first
+        for repeat in range(1, REPEATS + 1):
+            if learned is not LearnOutcome.MISSED:
+                break
+            back = {name: config[name] for name in reversed(targets)
+                    if self._apart(name, last.configuration[name], config[name])}
+            if back:
+                last, _ = yield from self._motion(back, step, sweep, last.configuration, repeat)
+                if last.outcome is not MotionOutcome.REACHED:
+                    break
+            last, learned = yield from self._motion(targets, step, sweep, last.configuration, repeat)
+        return MoveResult(first.outcome, last.configuration, first.message)
+
+    def _motion(self, targets: dict[str, float], step: int, sweep: bool, config: dict[str, float],
+                repeat: int) -> Generator[Command, object, tuple[MoveResult, LearnOutcome]]:
+        """One Move from `config` and, if a joint moved far enough to be counted, the wait for its borders."""
         result = yield Move(targets, step, sweep)
         if not isinstance(result, MoveResult):
             raise ExplorerError(f'step {step}: Move must be answered with a MoveResult')
         after = {name: result.configuration.get(name, value) for name, value in config.items()}
+        learned = LearnOutcome.LEARNED
         if self.settings.learn_borders and result.outcome.moved:
             joints = tuple(name for name in targets if tracked(self._bin_width[name], config[name], after[name]))
             if joints:
-                yield Learn(joints)
-        return MoveResult(result.outcome, after, result.message)
+                answer = yield Learn(joints, repeat)
+                if answer is not None and not isinstance(answer, LearnOutcome):
+                    raise ExplorerError(f'step {step}: Learn must be answered with a LearnOutcome or None')
+                learned = answer if answer is not None else LearnOutcome.LEARNED
+        return MoveResult(result.outcome, after, result.message), learned
+
+    def _apart(self, joint: str, position: float, target: float) -> bool:
+        """Whether moving `joint` from `position` to `target` is a motion (more than half a bin)."""
+        return abs(target - position) > 0.5 * self._bin_width[joint]
 
     def _stamped(self, observation: Observation) -> Observation:
         """The observation with this exploration's id and the simulator's certainty."""

@@ -18,8 +18,10 @@ maxce_node:
     observers: 1                       # subscribers of jointdep/observations to wait for (2 with jointdep explore)
     server_wait: 60.0                  # [s] for the action server, the oracle, belief_node and joint states
     learn_timeout: 300.0               # [s] for cpd_node's borders of a motion
+    rejoin_wait: 10.0                  # [s, wall] for cpd_node, back in the graph, to count a motion; then it is made again
     exit_when_done: true
     initial_sweep: true                # sweep every joint (upper limit, lower limit, back) before the first action
     source: sim                        # written into every observation
     tick: 0.01                         # [s] state-machine timer (wall clock)
+    crowding_wait: 30.0                # [s, wall] a second owner of a graph name is seen before the node stops
     warn_period: 5.0                   # [s] between warnings about rejected inputs of one kind on one topic

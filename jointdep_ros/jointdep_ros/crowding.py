@@ -11,11 +11,15 @@ action server is counted by the publishers of its `_action/status` topic, which 
 
 A node that died leaves its endpoints in the ROS graph until its DDS lease runs out; `forget` takes
 the endpoints of a node that is known to be dead (by their ids) out of every later count, so a
-respawned node is not taken for a second graph.
+respawned node is not taken for a second graph. A checker that cannot know which node died (maxce_node,
+however it was started: `jointdep run`, the launch file) counts an endpoint only once it has seen it
+for `settle` seconds, longer than the lease: a dead node's endpoints are gone by then, and its
+restart, started after it died, is younger than that.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -24,7 +28,7 @@ from rclpy.node import Node
 from jointdep_node.names import ARM_MOVE, BELIEF, FELT, JOINT_STATES, OBSERVATIONS, SEGMENTS, SIM_MOVE
 from jointdep_ros.robots import Robot
 
-__all__ = ['OwnedName', 'Crowding', 'crowded_message', 'owned_names']
+__all__ = ['OwnedName', 'Crowding', 'any_graph_names', 'crowded_message', 'owned_names']
 
 ACTION_STATUS = '/_action/status'   # the topic every action server publishes its goals' status on
 
@@ -58,13 +62,25 @@ def owned_names(robot: Robot, *, use_changepoints: bool) -> tuple[OwnedName, ...
     return tuple(names)
 
 
-class Crowding:
-    """Counts, on `node`'s view of the ROS graph, the endpoints of each owned name beyond its one owner."""
+def any_graph_names(move_action: str) -> tuple[OwnedName, ...]:
+    """The names of a graph of any robot, and the MoveJoints action `move_action`: what a node that does not know
+    which robot its graph talks to checks (a name its graph does not use has no owner, never a second one)."""
+    names = owned_names(Robot.PR2, use_changepoints=True)
+    if all(owned.name != move_action for owned in names):
+        names += (OwnedName(move_action, 'the mover', 'MoveJoints servers', action=True),)
+    return names
 
-    def __init__(self, node: Node, owned: Sequence[OwnedName]) -> None:
+
+class Crowding:
+    """Counts, on `node`'s view of the ROS graph, the endpoints of each owned name beyond its one owner; only
+    endpoints seen for `settle` seconds [wall] or longer in the counts so far are counted (see the module)."""
+
+    def __init__(self, node: Node, owned: Sequence[OwnedName], *, settle: float = 0.0) -> None:
         self.node = node
         self.owned = tuple(owned)
+        self.settle = settle
         self._dead: set[tuple[int, ...]] = set()
+        self._since: dict[tuple[int, ...], float] = {}     # endpoint id -> when a count first saw it [s, monotonic]
 
     def _endpoints(self, owned: OwnedName) -> list[tuple[str, tuple[int, ...]]]:
         """(node name, endpoint id) of every live publisher of `owned`'s topic."""
@@ -79,9 +95,14 @@ class Crowding:
 
     def problems(self) -> list[str]:
         """`2 MoveJoints servers on /fake_pr2/move_joints` for every owned name with more than one owner."""
+        now = time.monotonic()
+        endpoints = {owned: self._endpoints(owned) for owned in self.owned}
+        seen = {gid for found in endpoints.values() for _, gid in found}
+        self._since = {gid: self._since.get(gid, now) for gid in seen}      # an endpoint that left starts again
         found = []
-        for owned in self.owned:
-            count = sum(1 for name, _ in self._endpoints(owned) if owned.action or name == owned.owner)
+        for owned, present in endpoints.items():
+            count = sum(1 for name, gid in present if (owned.action or name == owned.owner)
+                        and now - self._since[gid] >= self.settle)
             if count > 1:
                 resolved = self.node.resolve_topic_name(owned.name)
                 found.append(f'{count} {owned.what} on {resolved}')
@@ -93,4 +114,5 @@ def crowded_message(problems: Sequence[str], *, domain: int, namespace: str) -> 
     where = f"namespace {namespace}" if namespace.strip('/') else 'the root namespace'
     return (f'another graph is on the names of this one (ROS domain {domain}, {where}): {"; ".join(problems)}. '
             'Its motions and observations would be mixed into this run, so the run stops here; start each graph '
-            'with a --namespace NAME of its own, or in another ROS_DOMAIN_ID')
+            'in a namespace of its own (jointdep explore --namespace NAME; ros2 launch or jointdep run: '
+            '--ros-args -r __ns:=/NAME), or in another ROS_DOMAIN_ID')

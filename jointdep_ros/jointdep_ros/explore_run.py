@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -65,6 +66,22 @@ class ExploreSettings:
 def motion_journal(log: Path) -> Path:
     """cpd_node's motion journal next to the observation log (`obs.jsonl` -> `obs.motions.jsonl`)."""
     return log.with_name(log.stem + '.motions.jsonl')
+
+
+def remove_stale_journal(log: Path) -> None:
+    """Remove the motion journal next to `log` if the log holds no observations: it is the border profile of an
+    exploration whose log is gone, not this one's. ExploreError, naming the file and the cause, if it cannot be."""
+    journal = motion_journal(log)
+    if not journal.exists() or (log.exists() and log.stat().st_size > 0):
+        return
+    try:
+        journal.unlink()
+    except OSError as exc:
+        cause = errno.errorcode.get(exc.errno or 0, 'OSError')
+        raise ExploreError(f'{journal}: cannot remove the motion journal of an earlier exploration ({cause}: '
+                           f'{exc.strerror or exc}), which the log beside it no longer holds: cpd_node would start '
+                           'from its border profiles. Remove it, or give a --log in a folder that can be '
+                           'written') from exc
 
 
 def graph_remaps(namespace: str) -> dict[str, str]:
@@ -264,9 +281,7 @@ class Exploration:
         if self.settings.log.exists() and self.settings.log.stat().st_size > 0 and not self.settings.resume:
             raise ExploreError(f'{self.settings.log}: the observation log already holds observations; '
                                'choose a new --log, or --resume to continue the exploration it holds')
-        journal = motion_journal(self.settings.log)
-        if journal.exists() and not (self.settings.log.exists() and self.settings.log.stat().st_size > 0):
-            journal.unlink()            # the profile of an exploration whose log is gone: not this one's
+        remove_stale_journal(self.settings.log)
         self._monitor = ExploreMonitor(self.settings.namespace, self.settings.exploration)
         self._crowding = Crowding(self._monitor.node, owned_names(self.settings.robot,
                                                                   use_changepoints=self.settings.use_changepoints))

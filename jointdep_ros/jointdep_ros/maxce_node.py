@@ -9,11 +9,15 @@ accepted one's outcome from its GoalStatus and result (jointdep_node.moves; a go
 `motion_timeout` of ROS time is cancelled: TIMED_OUT; where no result gives the positions it ended at,
 the configuration is read again from the joint states, once two in a row agree, before anything is
 observed at it), `Learn` by waiting until belief_node holds the
-new segmentation of each moved joint, `Query` through the oracle service, `Record` by publishing the
+new segmentation of each moved joint (MISSED when cpd_node, back in the graph after it had left it,
+does not count the motion within `rejoin_wait`: it never heard it, and the explorer makes it again),
+`Query` through the oracle service, `Record` by publishing the
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
 without them; a reset of the log, seen as a new epoch, ends the wait).
 
 Restarted over an existing log, it continues after the last step of its exploration found there.
+However it was started (`jointdep explore`, `jointdep run`, the launch file), it stops with an error
+when another graph is on its names (jointdep_ros.crowding), seen for `crowding_wait`.
 With `use_sim_time`, motion deadlines follow the simulator's /clock; the state machine itself runs
 on a wall-clock timer, so a stopped simulator cannot freeze it.
 """
@@ -39,7 +43,8 @@ from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.observations import Observation
-from jointdep_core.explorer import (Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, MotionOutcome, Move,
+from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
+                                    MotionOutcome, Move,
                                     MoveResult, Query, QueryResult, Record, resume_point)
 from jointdep_core.strategies import OBJECTIVES, STRATEGIES
 from jointdep_core.world import World, load_world
@@ -48,13 +53,14 @@ from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObserv
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.handshake import Handshake
 from jointdep_node.moves import Refusal, Refusals, ended
-from jointdep_node.names import ACTION, BELIEF, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, SIM_MOVE
+from jointdep_node.names import ACTION, BELIEF, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, SEGMENTS, SIM_MOVE
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import observation_to_msg
+from jointdep_ros.crowding import Crowding, any_graph_names, crowded_message
 from jointdep_ros.validation import (JointRules, Rejection, RejectionKind, validate_joint_state,
                                      validate_observation, validate_segmentation)
 
@@ -66,6 +72,7 @@ REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after t
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
 CANCEL_WAIT = 10.0        # [s, wall] a goal cancelled on its timeout this long without a result: its end is unknown
 LEARN_NOTICE = 10.0       # [s, wall] borders this late: an error, said again at each doubling of the wait
+CROWDING_PERIOD = 1.0     # [s, wall] the graph's names are checked for a second owner this often
 
 
 class _Phase(enum.Enum):
@@ -102,11 +109,17 @@ PARAMETERS: dict[str, Spec] = {
     'learn_timeout': Spec(300.0, 'seconds to wait for the borders of a motion before going on without them (a '
                           'slow cpd_node is waited for: every choice must see the borders of the motions before it)',
                           positive),
+    'rejoin_wait': Spec(10.0, 'time [s, wall] cpd_node gets to count a motion once it is back in the graph after it '
+                        'left it (stopped or hung past its DDS lease); not counted by then, the motion went unheard '
+                        f'and is made again (at most {REPEATS} times)', positive),
     'exit_when_done': Spec(True, 'stop the node after the last step'),
     'initial_sweep': Spec(True, 'before the first action, sweep every joint (upper limit, lower limit, back)',
                           read_only=True),
     'source': Spec('sim', 'source written into the observations (sim, human, ...)', non_empty, read_only=True),
     'tick': Spec(0.01, 'period of the state-machine timer [s, wall]', positive, read_only=True),
+    'crowding_wait': Spec(30.0, 'time [s, wall] a second owner of one of the graph\'s names (another graph on them) '
+                          'must be seen before the node stops; longer than the DDS lease (Fast DDS: 20 s), for which '
+                          'a node that died and was restarted leaves its old endpoints', positive, read_only=True),
     'warn_period': WARN_PERIOD,
 }
 
@@ -131,6 +144,8 @@ class _Waiting:
     unknown: str = ''                   # why the motion's end is unknown
     outcome: MotionOutcome = MotionOutcome.TIMED_OUT    # what the motion counts as once the configuration is read
     notice: float = LEARN_NOTICE        # wait [s] after which a late answer of cpd_node is said next
+    gone: float | None = None           # when cpd_node was seen to leave the graph during the wait [s, monotonic]
+    back: float | None = None           # when it was seen back after that [s, monotonic]
 
 
 class MaxceNode(Node):
@@ -182,6 +197,8 @@ class MaxceNode(Node):
         self._listen_to_joint_states()
         self.create_subscription(DependencyBelief, BELIEF, self._on_belief, state_qos())
         self.create_timer(float(params['tick']), self._advance, clock=self._wall)
+        self._crowding = Crowding(self, any_graph_names(self._move_name), settle=float(params['crowding_wait']))
+        self.create_timer(CROWDING_PERIOD, self._check_alone, clock=self._wall)
         self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
                                f'{self.settings.actions} actions (seed {list(self.settings.seed)})')
 
@@ -226,6 +243,13 @@ class MaxceNode(Node):
                 RejectionKind.UNKNOWN_NAME, f'joints names {len(names)} joints, not those of {self.world.name}'))
             return
         self._revision_seen = int(msg.revision)
+
+    def _check_alone(self) -> None:
+        """Stop (StopNode) when another graph is on this one's names (see jointdep_ros.crowding)."""
+        problems = self._crowding.problems()
+        if problems:
+            raise StopNode(1, crowded_message(problems, domain=self.context.get_domain_id(),
+                                              namespace=self.get_namespace()))
 
     # --- belief_node's state ---------------------------------------------------------------------
     def _refresh_state(self) -> GetBeliefState.Response | None:
@@ -491,16 +515,34 @@ class MaxceNode(Node):
         return MoveResult(outcome, self._configuration(), message)
 
     def _learned(self, waiting: _Waiting, command: Learn, state: GetBeliefState.Response) -> object:
-        motions = {m.joint: int(m.motions) for m in state.segmentations}
+        """LEARNED once belief_node holds a new motion count of every joint of `command`; MISSED once cpd_node, back
+        in the graph after it left it, has not counted them within rejoin_wait; TIMED_OUT after learn_timeout.
+
+        A cpd_node stopped for less than its DDS lease keeps its place in the graph and gets the joint states it
+        missed from the publisher's history (JOINT_STATE_DEPTH): it counts the motion late, so it is waited for.
+        One stopped longer is dropped from the graph, and the joint states of that time are lost to it; back, it
+        counts at once what it heard of the motion (the motion in progress when it stopped), or never counts it.
+        """
         if not state.use_changepoints:
-            return None
+            return LearnOutcome.LEARNED
+        motions = {m.joint: int(m.motions) for m in state.segmentations}
         missing = [j for j in command.joints if motions.get(j, 0) <= self._before.get(j, 0)]
-        waited = time.monotonic() - waiting.since
+        now = time.monotonic()
+        waited = now - waiting.since
         if not missing:
             if waiting.notice > LEARN_NOTICE:        # the wait was said to be late
                 self.get_logger().info(f'cpd_node answered after {waited:.0f} s: borders of '
                                        f'{", ".join(command.joints)} learned')
-            return None
+            return LearnOutcome.LEARNED
+        self._watch_cpd_node(waiting, now)
+        rejoin_wait = float(self._param('rejoin_wait'))
+        if waiting.back is not None and now - waiting.back > rejoin_wait:
+            then = ('the motion is made again' if command.repeat < REPEATS
+                    else f'going on without its borders (made again {REPEATS} times)')
+            self.get_logger().error(f'cpd_node missed the motion of {", ".join(missing)}: back in the graph for '
+                                    f'{now - waiting.back:.0f} s and not counted it (rejoin_wait {rejoin_wait:g} s); '
+                                    f'{then}')
+            return LearnOutcome.MISSED
         if waited > waiting.notice:
             waiting.notice *= 2.0
             self.get_logger().error(f'cpd_node has not answered for {waited:.0f} s: no new borders of '
@@ -509,8 +551,21 @@ class MaxceNode(Node):
         if waited > float(self._param('learn_timeout')):
             self.get_logger().warning(f'no new borders of {", ".join(missing)} from cpd_node within '
                                       f'{float(self._param("learn_timeout")):g} s; going on without them')
-            return None
+            return LearnOutcome.TIMED_OUT
         return _PENDING
+
+    def _watch_cpd_node(self, waiting: _Waiting, now: float) -> None:
+        """Note when cpd_node leaves the graph (no publisher of its segmentations: its DDS lease ran out, or it died)
+        and when it is back."""
+        present = self.count_publishers(SEGMENTS) > 0
+        if not present and (waiting.gone is None or waiting.back is not None):
+            waiting.gone, waiting.back = now, None
+            self.get_logger().error(f'cpd_node has left the graph ({self.resolve_topic_name(SEGMENTS)} has no '
+                                    f'publisher): stopped, or its host hung, for longer than its DDS lease; the '
+                                    'motions made meanwhile go unheard')
+        elif present and waiting.gone is not None and waiting.back is None:
+            waiting.back = now
+            self.get_logger().info(f'cpd_node is back in the graph after {now - waiting.gone:.0f} s')
 
     def _querying(self, waiting: _Waiting, command: Query) -> object:
         now = time.monotonic()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 from pathlib import Path
@@ -140,3 +141,63 @@ def test_a_cpd_node_that_stops_answering_is_named_on_the_console_and_the_run_goe
     assert steps == list(range(1, ACTIONS + 1)), steps
     record = json.loads(record_path.read_text())
     assert any(line.startswith('maxce_node: cpd_node has not answered for') for line in record['node_errors'])
+
+
+def test_a_cpd_node_stopped_past_its_dds_lease_has_the_motion_it_missed_made_again_and_the_run_goes_on(
+        processes, tmp_path: Path) -> None:
+    # stopped past the DDS lease, cpd_node leaves the graph, and once every node sending to it has dropped it (the
+    # wait for the 40 s notice: at least 20 s past the lease) the joint states of that time are lost to it: the
+    # motion made meanwhile is never counted, so maxce_node says so once cpd_node is back, and the explorer makes it
+    # again (SIGCONT just after the lease, the publisher's history can still bring it the motion, counted late)
+    log, record_path = tmp_path / 'obs.jsonl', tmp_path / 'record.json'
+    cpd_log = tmp_path / 'run' / 'cpd_node.log'
+    proc = processes.start(_explore(tmp_path, log, record_path), name='explore')
+    assert wait_until(lambda: _lines(log) >= STOP_AT or proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    pid = _cpd_node_of(tmp_path / 'run')
+    assert proc.poll() is None and pid is not None, processes.output(proc)
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        for notice in ('cpd_node has left the graph', 'cpd_node has not answered for 40 s'):
+            assert wait_until(lambda: f'error      maxce_node: {notice}' in processes.output(proc)
+                              or proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    finally:
+        heard_before = len(cpd_log.read_text())
+        os.kill(pid, signal.SIGCONT)
+    assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 0, output
+    missed = re.search(r'error      maxce_node: cpd_node missed the motion of (\w+): back in the graph for \d+ s and '
+                       r'not counted it \(rejoin_wait 10 s\); the motion is made again', output)
+    assert missed is not None, output
+    # the motion made again (back to where it started, then forth) is counted and learned from by cpd_node
+    learned = re.findall(rf'motion (\d+) of {missed.group(1)}: \d+ samples', cpd_log.read_text()[heard_before:])
+    assert len(learned) >= 2, cpd_log.read_text()
+    steps = sorted(o.step for o in read_observation_log(log).observations if o.source not in (SWEEP, *MOTION_SOURCES))
+    assert steps == list(range(1, ACTIONS + 1)), steps
+    record = json.loads(record_path.read_text())
+    assert record['status'] == 'completed'
+    assert any(line.startswith('maxce_node: cpd_node missed the motion of') for line in record['node_errors'])
+
+
+def test_an_old_motion_journal_beside_an_empty_log_that_cannot_be_removed_is_a_clear_error(
+        processes, tmp_path: Path) -> None:
+    folder = tmp_path / 'logs'
+    folder.mkdir()
+    log, record_path = folder / 'obs.jsonl', tmp_path / 'record.json'
+    log.write_bytes(b'')
+    journal = motion_journal(log)
+    journal.write_text('{}\n')
+    command = ' '.join(_explore(tmp_path, log, record_path))
+    proc = processes.start(['unshare', '--mount', '--propagation', 'private', 'sh', '-c',
+                            f'mount --bind {folder} {folder} && mount -o remount,bind,ro {folder} && exec {command}'],
+                           name='explore')
+    assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
+    output = processes.output(proc)
+    assert proc.returncode == 1, output
+    assert (f'jointdep explore: {journal}: cannot remove the motion journal of an earlier exploration (EROFS: '
+            'Read-only file system)') in output, output
+    assert 'Remove it, or give a --log in a folder that can be written' in output, output
+    assert 'Traceback' not in output, output
+    assert journal.read_text() == '{}\n'
+    record = json.loads(record_path.read_text())
+    assert record['status'] == 'failed' and str(journal) in record['error']

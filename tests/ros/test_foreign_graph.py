@@ -118,3 +118,20 @@ def test_an_observation_of_another_exploration_stops_the_run_and_is_counted_in_i
     _assert_stopped_as_crowded(rc, output, record, namespace)
     assert f"1 message of another exploration than '{record['exploration']}' on {topic}" in output, output
     assert record['foreign_messages'] == 1
+
+
+def test_maxce_node_started_by_jointdep_run_beside_two_fake_pr2_stops_naming_the_second_server(
+        processes: ProcessGroup, ros_probe: RosProbe, ros_namespace: str) -> None:
+    """No `jointdep explore` watches this graph: maxce_node's own check (as under the launch file) stops it."""
+    status = f'{ros_namespace}/fake_pr2/move_joints/_action/status'
+    for name in ('fake_pr2', 'second_fake_pr2'):
+        processes.start([str(find_executable('jointdep_sim', 'fake_pr2'))], name=name)
+    assert ros_probe.spin_until(lambda: ros_probe.node.count_publishers(status) == 2, 60.0)
+    maxce = processes.start(['jointdep', 'run', 'jointdep_ros', 'maxce_node', '--ros-args', '-p', 'crowding_wait:=2.0'],
+                            name='maxce_node')
+    rc, output = _ended(processes, maxce)
+    assert rc == 1, output
+    assert f'{CROWDED} (ROS domain {os.environ["ROS_DOMAIN_ID"]}, namespace {ros_namespace})' in output, output
+    assert f'2 MoveJoints servers on {ros_namespace}/fake_pr2/move_joints' in output, output
+    assert '--ros-args -r __ns:=/NAME' in output and 'another ROS_DOMAIN_ID' in output, output
+    assert 'Traceback' not in output, output
