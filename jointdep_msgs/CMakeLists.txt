@@ -13,6 +13,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DependencyBelief.msg"
   "msg/ExplorationAction.msg"
   "msg/GoalRefusal.msg"
+  "msg/ExplorationProgress.msg"
+  "msg/SegmentBorders.msg"
   "srv/QueryLockingState.srv"
   "srv/GetBeliefState.srv"
   "action/MoveJoints.action"

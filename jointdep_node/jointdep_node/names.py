@@ -7,18 +7,22 @@ default.
 
 from __future__ import annotations
 
-__all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK', 'FELT',
-           'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'RESET', 'ROBOT_DESCRIPTION',
-           'SEGMENTS', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH', 'refusals_of']
+__all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_LATEST', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK',
+           'FELT', 'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'PROGRESS', 'RESET',
+           'ROBOT_DESCRIPTION', 'SEGMENTS', 'SEGMENTS_LATEST', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH',
+           'refusals_of']
 
 # jointdep's own graph
 OBSERVATIONS = 'jointdep/observations'     # LockingObservation: maxce_node -> belief_node
 SEGMENTS = 'jointdep/segments'             # JointSegmentation: cpd_node -> belief_node, maxce_node
-BELIEF = 'jointdep/belief'                 # DependencyBelief, latched
+SEGMENTS_LATEST = 'jointdep/segments/latest'  # SegmentBorders of every joint, the latest only (latched, keep-last 1)
+BELIEF = 'jointdep/belief'                 # DependencyBelief, every revision, latched (BELIEF_HISTORY of them)
+BELIEF_LATEST = 'jointdep/belief/latest'   # DependencyBelief, the latest revision only (latched, keep-last 1)
 BELIEF_MARKERS = 'jointdep/belief_markers'  # MarkerArray of the belief, latched
 BELIEF_STATE = 'jointdep/belief_state'     # GetBeliefState service of belief_node
 RESET = 'jointdep/reset'                   # Trigger service of belief_node: a new epoch
 ACTION = 'jointdep/action'                 # ExplorationAction: maxce_node's chosen actions, latched
+PROGRESS = 'jointdep/progress'             # ExplorationProgress of maxce_node, the latest only (latched, keep-last 1)
 ORACLE = 'jointdep/oracle/query'           # QueryLockingState service of oracle_node
 
 # the robot and its simulation

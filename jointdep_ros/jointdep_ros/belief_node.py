@@ -1,4 +1,11 @@
-"""The one owner of the dependency posterior: logs every observation (fsynced) before publishing the belief."""
+"""The one owner of the dependency posterior: logs every observation (fsynced) before publishing the belief.
+
+Every change (an observation, a segmentation, a reset) and the start publish a new revision of the
+belief, numbered by the log's `Revisions` (higher than any published before for the same log, also
+across restarts): on jointdep/belief/latest only the latest (keep-last 1: a late joiner gets the
+current belief at once), on jointdep/belief every revision (BELIEF_HISTORY kept: a recorder that
+matches late still gets the whole run).
+"""
 
 from __future__ import annotations
 
@@ -9,15 +16,15 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
-from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
-                                           observation_identity, observation_key, open_log, read_resets,
-                                           reset_log)
+from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, Revisions,
+                                           append_observations, observation_identity, observation_key, open_log,
+                                           read_resets, reset_log)
 from jointdep_core.observations import Observation, ObservationError
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
 from jointdep_msgs.srv import GetBeliefState
-from jointdep_node.names import BELIEF, BELIEF_MARKERS, BELIEF_STATE, OBSERVATIONS, RESET, SEGMENTS
+from jointdep_node.names import BELIEF, BELIEF_LATEST, BELIEF_MARKERS, BELIEF_STATE, OBSERVATIONS, RESET, SEGMENTS
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -67,13 +74,13 @@ class BeliefNode(Node):
         self._rules = JointRules.from_world(self.world)
         self._observation_topic = OBSERVATIONS
         self._segments_topic = str(params['segments_topic'])
-        self.revision = 0
         self._segmentations: dict[str, Segmentation] = {}
         self._motions: dict[str, int] = {}
         self._belief = Belief(self.world, **self._settings)
         self._seen: set[tuple[str, int, str, str]] = set()     # observation_identity of each one held
         self._bins = {name: self._belief.segmentation(name).bins for name in self.world.names}
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
+        self._latest_pub = self.create_publisher(DependencyBelief, BELIEF_LATEST, state_qos())
         self._marker_pub = self.create_publisher(MarkerArray, BELIEF_MARKERS, state_qos())
         self._load()
         self.create_subscription(JointSegmentation, params['segments_topic'], self._on_segmentation,
@@ -91,6 +98,7 @@ class BeliefNode(Node):
             raise LogWorldError(f'{exc}; give the world it was written for (parameter world), or another log '
                                 '(parameter log) for a new exploration') from exc
         self.epoch = loaded.epoch
+        self._revisions = Revisions(self.log_path)
         self._cleared = set(loaded.cleared)
         if loaded.damage is not None:
             self.get_logger().warning(f'{loaded.damage}; reloaded the log up to it')
@@ -199,12 +207,18 @@ class BeliefNode(Node):
             msg.motions = self._motions.get(msg.joint, 0)
         return response
 
+    @property
+    def revision(self) -> int:
+        """The revision last published."""
+        return self._revisions.last
+
     def _publish(self) -> None:
-        self.revision += 1
+        """A new revision of the belief: on both belief topics, and as markers."""
         stamp = self.get_clock().now().to_msg()
         msg = belief_to_msg(self._belief, stamp)
-        msg.revision, msg.epoch, msg.exploration = self.revision, self.epoch, self.exploration
+        msg.revision, msg.epoch, msg.exploration = self._next_revision(), self.epoch, self.exploration
         self._belief_pub.publish(msg)
+        self._latest_pub.publish(msg)
         self._marker_pub.publish(belief_markers(
             self.world, self._belief.posteriors(), frame=str(self.get_parameter('marker_frame').value),
             stamp=stamp, threshold=float(self.get_parameter('marker_threshold').value)))
@@ -213,6 +227,13 @@ class BeliefNode(Node):
             f'belief after {msg.observations} observations: '
             + ', '.join(f'{n} <- {m} {p:.2f}' for n, (m, p) in top.items())
             + f'; entropy sum {msg.entropy_sum:.3f}')
+
+    def _next_revision(self) -> int:
+        """The next revision; a revision record that cannot be written stops the node (it could go back)."""
+        try:
+            return self._revisions.next()
+        except ObservationLogError as exc:
+            raise StopNode(1, f'{exc}; make {self.log_path.parent} writable and start belief_node again') from exc
 
 
 def main(args: list[str] | None = None) -> int:

@@ -5,7 +5,10 @@ joint states are cut into motions of single joints, and every finished motion of
 more than two bins re-learns that joint's profile. Its segmentation is published on
 jointdep/segments (latched) after every finished motion, with the joint's motion count, so that a
 planner can wait for the borders of the motion it just made. The first segmentations are published
-when the first joint state arrives: a planner that sees them knows no motion will go unseen.
+when the first joint state arrives: a planner that sees them knows no motion will go unseen. With
+them, every joint's latest segmentation goes out at once on jointdep/segments/latest (SegmentBorders,
+latched, keep-last 1), under a revision that increases with every change (from the wall clock: across
+restarts, too): a node that joins late has all borders at once.
 
 The applied force along the joint (`force_mode`): `effort`, the effort of the moving joint on
 joint_states (the wrist wrench projected on the joint by the robot side: fake_pr2, or the
@@ -26,9 +29,10 @@ from sensor_msgs.msg import JointState
 from jointdep_core.changepoint.errors import ChangePointError
 from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJournal, read_journal
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
+from jointdep_core.observation_log import Revisions
 from jointdep_core.world import World, load_world
-from jointdep_msgs.msg import JointSegmentation
-from jointdep_node.names import JOINT_STATES, SEGMENTS, WRENCH
+from jointdep_msgs.msg import JointSegmentation, SegmentBorders
+from jointdep_node.names import JOINT_STATES, SEGMENTS, SEGMENTS_LATEST, WRENCH
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
 from jointdep_node.rejections import WARN_PERIOD, Rejections
@@ -91,6 +95,8 @@ class CpdNode(Node):
         self._moving_speed = float(params['moving_speed'])
         self._moving: str | None = None
         self._journal = MotionJournal(params['journal']) if params['journal'] else None
+        self._revisions = Revisions(None)
+        self._published: dict[str, JointSegmentation] = {}     # the segmentation last published of each joint
         self._names = list(self.world.names)
         self._positions = [joint.lower for joint in self.world.joints]
         self._held: deque[tuple[float, list[float], list[float], list[float]]] = deque()
@@ -100,6 +106,7 @@ class CpdNode(Node):
         if self._journal is not None:
             self._replay()
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
+        self._borders_pub = self.create_publisher(SegmentBorders, SEGMENTS_LATEST, state_qos())
         if self._mode == 'sum':
             self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
                                      sensor_qos(WRENCH_DEPTH))
@@ -158,9 +165,8 @@ class CpdNode(Node):
         if not self._heard:
             self._hear({name: position[index[name]] for name in sample.names})
         elif before is not None:
-            for name in self._count_unheard(before, {name: position[index[name]] for name in sample.names},
-                                            'before the new stream was heard'):
-                self._publish(name)
+            self._publish(*self._count_unheard(before, {name: position[index[name]] for name in sample.names},
+                                               'before the new stream was heard'))
         self._note_start(velocity)
         self._held.append((sample.stamp, position, velocity, effort))
         self._release()
@@ -174,8 +180,7 @@ class CpdNode(Node):
         self._heard = True
         self._count_unheard(self._last_known, positions, 'while cpd_node was down')
         self._write(JournalEntry(EntryKind.HEARD, '', positions=dict(positions)))
-        for name in self.world.names:
-            self._publish(name)
+        self._publish(*self.world.names)
         self.get_logger().info(f'hearing {self._state_topic}: segmentations of {", ".join(self.world.names)} '
                                'published')
 
@@ -290,10 +295,20 @@ class CpdNode(Node):
             self.get_logger().info(f'motion {count} of {learned.joint} not learned from: {learned.reason}')
         self._publish(learned.joint)
 
-    def _publish(self, joint: str) -> None:
-        msg = segmentation_to_msg(self._learning.segmentation(joint), self.get_clock().now().to_msg())
-        msg.motions = self._learning.motions[joint]
-        self._pub.publish(msg)
+    def _publish(self, *joints: str) -> None:
+        """The segmentation of each of `joints` on jointdep/segments, then (if any) every joint's as new borders."""
+        if not joints:
+            return
+        stamp = self.get_clock().now().to_msg()
+        for joint in joints:
+            msg = segmentation_to_msg(self._learning.segmentation(joint), stamp)
+            msg.motions = self._learning.motions[joint]
+            self._pub.publish(msg)
+            self._published[joint] = msg
+        borders = SegmentBorders(revision=self._revisions.next(),
+                                 joints=[self._published[n] for n in self.world.names if n in self._published])
+        borders.header.stamp = stamp
+        self._borders_pub.publish(borders)
 
 
 def main(args: list[str] | None = None) -> int:

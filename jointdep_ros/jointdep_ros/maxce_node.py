@@ -15,6 +15,8 @@ does not count the motion within `rejoin_wait`: it never heard it, and the explo
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
 without them; a reset of the log, seen as a new epoch, ends the wait).
 
+Its progress (starting, the step chosen last, finished; with a belief revision that holds every
+observation recorded) is latched on jointdep/progress, so a monitor sees how far it is at once.
 Restarted over an existing log, it continues after the last step of its exploration found there.
 However it was started (`jointdep explore`, `jointdep run`, the launch file), it stops with an error
 when another graph is on its names (jointdep_ros.crowding), seen for `crowding_wait`.
@@ -42,6 +44,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
+from jointdep_core.observation_log import Revisions
 from jointdep_core.observations import Observation
 from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
                                     MotionOutcome, Move,
@@ -49,11 +52,12 @@ from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, 
 from jointdep_core.strategies import OBJECTIVES, STRATEGIES
 from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import DependencyBelief, ExplorationAction, LockingObservation
+from jointdep_msgs.msg import DependencyBelief, ExplorationAction, ExplorationProgress, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.handshake import Handshake
 from jointdep_node.moves import Refusal, Refusals, ended
-from jointdep_node.names import ACTION, BELIEF, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, SEGMENTS, SIM_MOVE
+from jointdep_node.names import (ACTION, BELIEF_LATEST, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, PROGRESS,
+                                 SEGMENTS, SIM_MOVE)
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
@@ -66,13 +70,13 @@ from jointdep_ros.validation import (JointRules, Rejection, RejectionKind, valid
 
 __all__ = ['PARAMETERS', 'MaxceNode', 'main']
 
-STATE_POLL = 0.5          # [s] re-read belief_node's state this often while waiting for it
 STATE_TIMEOUT = 10.0      # [s] a state request unanswered this long is given up (belief_node died) and asked again
 REPUBLISH_AFTER = 5.0     # [s] an observation belief_node does not hold after this long is published again
 CLOCK_JUMP = 1.0          # [s] ROS time this far behind the time a goal was sent: the simulator restarted
 CANCEL_WAIT = 10.0        # [s, wall] a goal cancelled on its timeout this long without a result: its end is unknown
 LEARN_NOTICE = 10.0       # [s, wall] borders this late: an error, said again at each doubling of the wait
 CROWDING_PERIOD = 1.0     # [s, wall] the graph's names are checked for a second owner this often
+PROGRESS_ACK_WAIT = 2.0   # [s] at most this long for the subscribers to acknowledge the last progress before exiting
 
 
 class _Phase(enum.Enum):
@@ -177,10 +181,8 @@ class MaxceNode(Node):
         self._waiting: _Waiting | None = None
         self._state: GetBeliefState.Response | None = None
         self._state_future: Future | None = None
-        self._state_asked = 0.0      # when the state was last asked for (set to 0 to ask at once)
         self._state_sent = 0.0       # when the request in flight was sent
         self._revision_seen = -1
-        self._state_revision = -2
         self._before: dict[str, int] = {}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
@@ -190,17 +192,22 @@ class MaxceNode(Node):
         self._belief_state = self.create_client(GetBeliefState, BELIEF_STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
         self._observation_pub = self.create_publisher(LockingObservation, OBSERVATIONS, observation_qos())
+        self._progress_pub = self.create_publisher(ExplorationProgress, PROGRESS, state_qos())
+        self._progress = ExplorationProgress(explorer=self.get_fully_qualified_name(),
+                                             exploration=self.settings.exploration, steps=self.settings.actions)
+        self._progress_revisions = Revisions(None)
         self._observers = int(params['observers'])
         # only until the program starts: from then on the configuration comes from motion results and oracle
         # answers, and 100 Hz of joint states (1 kHz at 10 x real time) would only cost CPU
         self._joint_states: Any = None
         self._listen_to_joint_states()
-        self.create_subscription(DependencyBelief, BELIEF, self._on_belief, state_qos())
+        self.create_subscription(DependencyBelief, BELIEF_LATEST, self._on_belief, state_qos())
         self.create_timer(float(params['tick']), self._advance, clock=self._wall)
         self._crowding = Crowding(self, any_graph_names(self._move_name), settle=float(params['crowding_wait']))
         self.create_timer(CROWDING_PERIOD, self._check_alone, clock=self._wall)
         self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
                                f'{self.settings.actions} actions (seed {list(self.settings.seed)})')
+        self._publish_progress(ExplorationProgress.STARTING)
 
     # --- inputs --------------------------------------------------------------------------------
     def _param(self, name: str) -> Any:
@@ -234,12 +241,12 @@ class MaxceNode(Node):
     def _on_belief(self, msg: DependencyBelief) -> None:
         exploration = str(msg.exploration)
         if self.settings.exploration and exploration and exploration != self.settings.exploration:
-            self.rejections.reject(BELIEF, Rejection(
+            self.rejections.reject(BELIEF_LATEST, Rejection(
                 RejectionKind.OTHER_EXPLORATION, f'exploration is {exploration!r}, not {self.settings.exploration!r}'))
             return
         names = [joint.joint for joint in msg.joints]
         if len(names) > len(self.world.names) or any(name not in self.world.names for name in names):
-            self.rejections.reject(BELIEF, Rejection(
+            self.rejections.reject(BELIEF_LATEST, Rejection(
                 RejectionKind.UNKNOWN_NAME, f'joints names {len(names)} joints, not those of {self.world.name}'))
             return
         self._revision_seen = int(msg.revision)
@@ -253,14 +260,13 @@ class MaxceNode(Node):
 
     # --- belief_node's state ---------------------------------------------------------------------
     def _refresh_state(self) -> GetBeliefState.Response | None:
-        """The latest state; asks again when belief_node published a new revision or STATE_POLL has passed."""
+        """The latest state; asks again when belief_node published another revision (no poll: they never repeat)."""
         future = self._state_future
         now = time.monotonic()
         if future is not None and future.done():
             self._state_future = None
             if future.result() is not None:
                 self._state = future.result()
-                self._state_revision = self._state.revision
         elif future is not None and now - self._state_sent > STATE_TIMEOUT:
             # a request to a belief_node that died is never answered: forget it, or nothing is asked again
             self._belief_state.remove_pending_request(future)
@@ -268,9 +274,9 @@ class MaxceNode(Node):
             self.get_logger().warning(f'{self._belief_state.srv_name}: no answer within {STATE_TIMEOUT:g} s '
                                       '(belief_node restarted?): asking again')
         if self._state_future is None:
-            stale = self._state is None or self._revision_seen != self._state_revision
-            if (stale or now - self._state_asked >= STATE_POLL) and self._belief_state.service_is_ready():
-                self._state_asked = self._state_sent = now
+            stale = self._state is None or self._revision_seen != self._state.revision
+            if stale and self._belief_state.service_is_ready():
+                self._state_sent = now
                 self._state_future = self._belief_state.call_async(GetBeliefState.Request())
         return self._state
 
@@ -371,10 +377,23 @@ class MaxceNode(Node):
                 return
             self._waiting = None
 
+    def _publish_progress(self, phase: int, step: int | None = None) -> None:
+        """A new revision of the progress; its belief revision is that of the state the last wait saw."""
+        progress = self._progress
+        progress.revision = self._progress_revisions.next()
+        progress.header.stamp = self.get_clock().now().to_msg()
+        progress.phase = phase
+        progress.step = progress.step if step is None else step
+        progress.belief_revision = self._state.revision if self._state is not None else 0
+        self._progress_pub.publish(progress)
+
     def _finish(self) -> None:
         self._phase = _Phase.DONE
+        self._publish_progress(ExplorationProgress.FINISHED)
         self.get_logger().info(f'exploration finished after {self.settings.actions} steps')
         if bool(self._param('exit_when_done')):
+            # a monitor must see FINISHED: a message not acknowledged when the node ends is lost with it
+            self._progress_pub.wait_for_all_acked(Duration(seconds=PROGRESS_ACK_WAIT))
             raise StopNode(0, 'exploration finished')
 
     # --- commands ----------------------------------------------------------------------------------
@@ -399,7 +418,6 @@ class MaxceNode(Node):
             waiting.published = time.monotonic()
             waiting.keys = frozenset(self._key(o) for o in command.observations)
             waiting.epoch = self._state.epoch if self._state is not None else -1
-            self._state_asked = 0.0
             self._report(command)
         return self._work(waiting)
 
@@ -428,6 +446,7 @@ class MaxceNode(Node):
                                 score=float(action.score))
         msg.header.stamp = self.get_clock().now().to_msg()
         self._action_pub.publish(msg)
+        self._publish_progress(ExplorationProgress.RUNNING, command.step)
         moves = ', '.join(f'{n} to {action.target[n]:.4f}' for n in action.moved) or 'nothing'
         self.get_logger().info(f'step {command.step}: move {moves}, query {action.query_joint} '
                                f'(score {action.score:.4f})')

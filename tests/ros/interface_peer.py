@@ -16,8 +16,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, GoalRefusal, JointDependency, JointSegmentation,
-                               LockingObservation)
+from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, ExplorationProgress, GoalRefusal, JointDependency,
+                               JointSegmentation, LockingObservation, SegmentBorders)
 from jointdep_msgs.srv import QueryLockingState
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -43,8 +43,13 @@ def samples() -> dict[str, object]:
     refusal = GoalRefusal(outcome=MoveJoints.Result.REJECTED_LIMITS, message='target 0.9 of drawer is outside')
     refusal.goal_id.uuid = list(range(16))
     refusal.header.stamp.sec = 5
+    borders = SegmentBorders(revision=12, joints=[seg, JointSegmentation(joint='drawer', motions=3)])
+    borders.header.stamp.sec = 6
+    progress = ExplorationProgress(revision=4, explorer='/cabinet1/maxce_node', exploration='e1',
+                                   phase=ExplorationProgress.FINISHED, step=30, steps=30, belief_revision=77)
     return {'JointSegmentation': seg, 'LockingObservation': obs, 'JointDependency': dep,
-            'DependencyBelief': belief, 'ExplorationAction': action, 'GoalRefusal': refusal}
+            'DependencyBelief': belief, 'ExplorationAction': action, 'GoalRefusal': refusal,
+            'SegmentBorders': borders, 'ExplorationProgress': progress}
 
 
 def answer(joint: str) -> QueryLockingState.Response:

@@ -248,7 +248,7 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
                            name='maxce_node')
     log = LogWatch(processes, proc, ros_probe)
     states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
-    beliefs = ros_probe.node.create_publisher(DependencyBelief, 'jointdep/belief', state_qos())
+    beliefs = ros_probe.node.create_publisher(DependencyBelief, 'jointdep/belief/latest', state_qos())
     assert ros_probe.spin_until(lambda: states.get_subscription_count() and beliefs.get_subscription_count(),
                                 TIMEOUT), log.text()
     for label, msg, text in BAD_JOINT_STATES:
@@ -257,10 +257,10 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
         log.publish_until(lambda: states.publish(msg), 'joint_states: rejected: ' + re.escape(text))
     foreign = DependencyBelief(revision=7, joints=[JointDependency(joint='door', candidates=['independent'],
                                                                    probability=[1.0])])
-    log.publish_until(lambda: beliefs.publish(foreign), r'jointdep/belief: rejected: joints names 1 joints, '
-                                                        'not those of pr2_cabinet')
+    log.publish_until(lambda: beliefs.publish(foreign), r'jointdep/belief/latest: rejected: joints names 1 '
+                                                        'joints, not those of pr2_cabinet')
     crowded = DependencyBelief(revision=8, joints=[JointDependency(joint='key')] * 10_000)
-    log.publish_until(lambda: beliefs.publish(crowded), r'jointdep/belief: rejected: joints names 10000 joints')
+    log.publish_until(lambda: beliefs.publish(crowded), r'jointdep/belief/latest: rejected: joints names 10000 joints')
     # every bad state named the key with a good position: none was taken, so the key is still missing
     drawer_only = JointState(name=['drawer', 'r_elbow_flex_joint'], position=[0.1, 0.3])
     log.publish_until(lambda: states.publish(drawer_only), r'waiting for .*joint states of key[;(\s]')

@@ -167,7 +167,7 @@ def test_jointdep_belief_prints_the_published_belief_as_a_table(processes, ros_p
 def test_jointdep_belief_without_a_belief_node_says_so(ros_namespace) -> None:
     done = subprocess.run(['jointdep', 'belief', '--timeout', '1'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
-    assert f'nothing on {ros_namespace}/jointdep/belief within 1 s' in done.stderr
+    assert f'nothing on {ros_namespace}/jointdep/belief/latest within 1 s' in done.stderr
 
 
 def test_belief_node_writes_its_rejections_per_kind_at_exit(processes, ros_probe, tmp_path) -> None:

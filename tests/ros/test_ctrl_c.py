@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from jointdep_msgs.msg import DependencyBelief, JointDependency
-from jointdep_node.names import BELIEF
+from jointdep_node.names import BELIEF_LATEST
 from jointdep_node.qos import state_qos
 from support import wait_until
 
@@ -75,7 +75,7 @@ def _publishing_until(publisher: Any, message: Any, done: Callable[[], bool], ti
 def test_ctrl_c_while_a_verb_takes_messages_ends_it_quietly(processes, ros_probe, tmp_path: Path) -> None:
     """Ctrl-C lands while rclpy builds a taken message (Python code run from C++) in most of these presses:
     it must still end the verb with 0 or 130 and no traceback, never a RuntimeError out of pybind11."""
-    publisher = ros_probe.node.create_publisher(DependencyBelief, BELIEF, state_qos())
+    publisher = ros_probe.node.create_publisher(DependencyBelief, BELIEF_LATEST, state_qos())
     belief = _large_belief(LARGE_BELIEF)
     publisher.publish(belief)
     for press in range(TAKE_TRIES):

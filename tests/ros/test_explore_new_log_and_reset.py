@@ -120,7 +120,7 @@ def test_jointdep_reset_starts_a_running_graph_in_its_namespace_over(processes: 
                           env=processes.env | {'ROS_NAMESPACE': resetting})
     assert done.returncode == 0, done.stdout + done.stderr + processes.output(proc)
     assert re.match(rf'reset {resetting}/jointdep/reset: \d+ observations cleared(; new log {re.escape(str(log))} '
-                    rf'\(epoch 1\)|; the belief on {resetting}/jointdep/belief is at epoch 1)', done.stdout), \
+                    rf'\(epoch 1\)|; the belief on {resetting}/jointdep/belief/latest is at epoch 1)', done.stdout), \
         done.stdout
     archived = read_observation_log(tmp_path / 'obs.1.jsonl').observations
     assert len(archived) >= 4
