@@ -16,9 +16,16 @@ from jointdep_core.world_types import Joint
 # Expected segment length of the detector, in bin traversals (1 degree / 5 mm bins): a mechanism
 # has a handful of key points over its range.
 EXPECTED_BINS_PER_SEGMENT = 30.0
-# Bins this close to either end of a motion are not merged: a border there has too little of the
-# motion on one side to be seen, so a short motion ending next to a known border would dilute it.
+# Bins this close to the start of a motion are not merged: a border there has too little of the motion
+# on one side to be seen, and the controller still settles after its ramp, so a short motion starting
+# next to a known border would dilute it.
 EDGE_BINS = 3
+# At its end a motion is cut after its last sample at END_FRACTION of the median speed or faster: the
+# deceleration begins there and its inertia would show as a border. Past that cut one bin suffices, and
+# a window edge next to a limit is then learned from the motions that end at the limit too (with three
+# bins and no cut, 9.35 of 10 ten-bolt chain joints correct at 30 actions; with them, 9.70).
+END_FRACTION = 0.98
+END_EDGE_BINS = 1
 # Relative noise floor of the detector (see JointProfileLearner).
 NOISE_FLOOR = 0.1
 # Samples slower than this share of a motion's median speed are left out: while the arm's controller ramps
@@ -45,8 +52,8 @@ class JointProfileLearner:
         """Untraversed bins keep `prior`; the detector settings are those of `detect_motion`.
 
         Samples slower than `steady_fraction` times the motion's median speed (starting and stopping)
-        are left out: there the applied force is mostly inertia, which would show as borders at the ends
-        (STEADY_FRACTION).
+        are left out, and those after the deceleration began (END_FRACTION): there the applied force is
+        mostly inertia, which would show as borders at the ends (STEADY_FRACTION).
         `noise_floor` (relative to the typical resistance): averaged per bin, the friction is almost
         noise-free and a drift of a few percent would count as a change; key points change it several-fold.
         """
@@ -67,14 +74,16 @@ class JointProfileLearner:
         speed = np.abs(np.asarray(velocity, dtype=np.float64))
         moving = speed[np.isfinite(speed) & (speed >= self._min_speed)]
         if moving.size:
-            keep = ~(speed < self._steady_fraction * float(np.median(moving)))  # NaN rows stay for counting
+            median = float(np.median(moving))
+            keep = ~(speed < self._steady_fraction * median)  # NaN rows stay for counting
+            keep[np.flatnonzero(speed >= END_FRACTION * median)[-1] + 1:] = False
             t, position, velocity, force = (np.asarray(c, dtype=np.float64)[keep]
                                             for c in (t, position, velocity, force))
         changes = detect_motion(t, position, velocity, force, bins=(self.joint.lower, self.bin_width),
                                 mass=self._mass, min_speed=self._min_speed,
                                 expected_length=self._expected_length, prior=self._detector_prior,
                                 noise_floor=self._noise_floor)
-        inner = slice(EDGE_BINS, max(EDGE_BINS, changes.position.shape[0] - EDGE_BINS))
+        inner = slice(EDGE_BINS, max(EDGE_BINS, changes.position.shape[0] - END_EDGE_BINS))
         self._builder.add_motion(changes.position[inner], changes.change_probability[inner])
         self.motions += 1
         return changes

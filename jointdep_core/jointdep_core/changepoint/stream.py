@@ -25,7 +25,7 @@ __all__ = ['MIN_LEARNED_BINS', 'MIN_TRACKED_BINS', 'BorderLearning', 'LearnedMot
            'TrackedMotion', 'learned_from', 'tracked']
 
 # A motion is learned from only if its joint moved more than this many bins: shorter motions carry
-# no border information the EDGE_BINS rule of the learner would keep.
+# no border information the edge rules of the learner (EDGE_BINS, END_EDGE_BINS) would keep.
 MIN_LEARNED_BINS = 2.0
 # A motion is counted only if it spans more than this many bins, and a planner waits for the count of
 # every motion whose start and end lie further apart (see `tracked`): both sides apply one threshold to
