@@ -78,6 +78,11 @@ class MotionOutcome(enum.IntEnum):
         return self in (MotionOutcome.REACHED, MotionOutcome.BLOCKED, MotionOutcome.CANCELLED,
                         MotionOutcome.TIMED_OUT)
 
+    @property
+    def label(self) -> str:
+        """How records and episode lines write it: "reached", "blocked", ..."""
+        return self.name.lower()
+
 
 class LearnOutcome(enum.Enum):
     """How the wait for a motion's borders (`Learn`) ended."""

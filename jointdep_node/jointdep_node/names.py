@@ -21,7 +21,7 @@ BELIEF_LATEST = 'jointdep/belief/latest'   # DependencyBelief, the latest revisi
 BELIEF_MARKERS = 'jointdep/belief_markers'  # MarkerArray of the belief, latched
 BELIEF_STATE = 'jointdep/belief_state'     # GetBeliefState service of belief_node
 RESET = 'jointdep/reset'                   # Trigger service of belief_node: a new epoch
-ACTION = 'jointdep/action'                 # ExplorationAction: maxce_node's chosen actions, latched
+ACTION = 'jointdep/action'                 # ExplorationAction: maxce_node's actions, again with the outcome; latched
 PROGRESS = 'jointdep/progress'             # ExplorationProgress of maxce_node, the latest only (latched, keep-last 1)
 ORACLE = 'jointdep/oracle/query'           # QueryLockingState service of oracle_node
 

@@ -12,6 +12,7 @@ from typing import Any, TextIO
 from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from jointdep_core.explorer import MotionOutcome
 from jointdep_core.observation_log import read_observation_log
 from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Observation
 from jointdep_core.world import World, world_to_yaml
@@ -117,6 +118,14 @@ def rejections_at_exit(children: Sequence[Child]) -> dict[str, dict[str, int]]:
                 for kind, count in read.items():
                     counts[kind] = counts.get(kind, 0) + count
     return found
+
+
+def _outcome(action: ExplorationAction | None) -> str | None:
+    """The step's motion outcome as episode lines write it ("reached", ...; "pending": its end was not heard);
+    None: nothing moved."""
+    if action is None or action.outcome == ExplorationAction.OUTCOME_NONE:
+        return None
+    return 'pending' if action.outcome == ExplorationAction.OUTCOME_PENDING else MotionOutcome(action.outcome).label
 
 
 def _top(belief: dict[str, float]) -> tuple[str, float]:
@@ -525,6 +534,10 @@ class Exploration:
             entry: dict[str, Any] = {
                 'step': observation.step, 'query_joint': observation.joint,
                 'target': dict(zip(action.names, action.target)) if action is not None else {},
+                'moved': list(action.moved) if action is not None else [],
+                'outcome': _outcome(action), 'score': action.score if action is not None else None,
+                'plan': ([[j, t] for j, t in zip(action.plan_names, action.plan_targets)] if action is not None
+                         else []),
                 'reached': dict(zip(observation.names, observation.positions)),
                 'locked': observation.locked, 'failed_motion': failed.get(observation.step),
                 'belief': belief, 'entropy_sum': belief_msg.entropy_sum,

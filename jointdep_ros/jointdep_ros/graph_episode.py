@@ -19,7 +19,7 @@ from jointdep_core.measures import opened_joints, truth_kl
 from jointdep_core.world import random_environment
 from jointdep_core.world_types import World
 from jointdep_sim.experiment.configuration import Configuration, profile_seed
-from jointdep_sim.experiment.episode import Episode, episode_settings
+from jointdep_sim.experiment.episode import Episode, episode_settings, step_fields, step_head
 
 from jointdep_ros.explore_run import Exploration, ExploreSettings
 
@@ -67,12 +67,15 @@ def step_lines(record: dict[str, Any], world: World) -> list[dict[str, Any]]:
     labels = world.truth_labels()
     reached = [{joint.name: joint.lower for joint in world.joints}] + [entry['reached'] for entry in record['steps']]
     opened = opened_joints(world, initial['moved_by_sweep'], reached)
-    lines = [{'step': 0, 'joints': len(world.joints), 'correct': initial['correct'],
-              'entropy_sum': initial['entropy_sum'], 'kl_sum': truth_kl(initial['belief'], labels),
-              'opened': opened[0]}]
+    lines = [step_head(step=0, joints=len(world.joints), correct=initial['correct'],
+                       entropy_sum=initial['entropy_sum'], kl_sum=truth_kl(initial['belief'], labels))
+             | {'swept': list(initial['moved_by_sweep']), 'opened': opened[0]}]
     for entry, count in zip(record['steps'], opened[1:]):
-        lines.append({'step': entry['step'], 'joints': len(world.joints), 'correct': entry['correct'],
-                      'entropy_sum': entry['entropy_sum'], 'kl_sum': truth_kl(entry['belief'], labels),
-                      'opened': count, 'query': entry['query_joint'], 'locked': entry['locked'],
-                      'failed_motion': entry['failed_motion'], 'positions': entry['reached']})
+        lines.append(step_head(step=entry['step'], joints=len(world.joints), correct=entry['correct'],
+                               entropy_sum=entry['entropy_sum'], kl_sum=truth_kl(entry['belief'], labels))
+                     | step_fields(moved=entry['moved'], target=entry['target'], outcome=entry['outcome'],
+                                   failed_motion=entry['failed_motion'], query=entry['query_joint'],
+                                   locked=entry['locked'], score=entry['score'], positions=entry['reached'],
+                                   plan=entry['plan'])
+                     | {'opened': count})
     return lines

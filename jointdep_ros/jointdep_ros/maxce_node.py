@@ -15,6 +15,8 @@ does not count the motion within `rejoin_wait`: it never heard it, and the explo
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
 without them; a reset of the log, seen as a new epoch, ends the wait).
 
+Each chosen action (with the rest of its plan) is latched on jointdep/action, and again with the motion's
+outcome when the step is recorded, so a record of the graph holds what the batch runner's step line does.
 Its progress (starting, the step chosen last, finished; with a belief revision that holds every
 observation recorded) is latched on jointdep/progress, so a monitor sees how far it is at once.
 Restarted over an existing log, it continues after the last step of its exploration found there.
@@ -191,6 +193,7 @@ class MaxceNode(Node):
         self._oracle = self.create_client(QueryLockingState, ORACLE)
         self._belief_state = self.create_client(GetBeliefState, BELIEF_STATE)
         self._action_pub = self.create_publisher(ExplorationAction, ACTION, state_qos(ACTION_HISTORY))
+        self._announced: ExplorationAction | None = None     # this step's action until its outcome is published
         self._observation_pub = self.create_publisher(LockingObservation, OBSERVATIONS, observation_qos())
         self._progress_pub = self.create_publisher(ExplorationProgress, PROGRESS, state_qos())
         self._progress = ExplorationProgress(explorer=self.get_fully_qualified_name(),
@@ -442,10 +445,14 @@ class MaxceNode(Node):
     def _announce(self, command: Chosen) -> None:
         action = command.action
         msg = ExplorationAction(step=command.step, strategy=self.settings.strategy, names=list(action.target),
-                                target=list(action.target.values()), query_joint=action.query_joint,
-                                score=float(action.score))
+                                target=[float(t) for t in action.target.values()], moved=list(action.moved),
+                                query_joint=action.query_joint, score=float(action.score),
+                                plan_names=[joint for joint, _ in action.plan],
+                                plan_targets=[float(target) for _, target in action.plan],
+                                outcome=ExplorationAction.OUTCOME_PENDING)
         msg.header.stamp = self.get_clock().now().to_msg()
         self._action_pub.publish(msg)
+        self._announced = msg
         self._publish_progress(ExplorationProgress.RUNNING, command.step)
         moves = ', '.join(f'{n} to {action.target[n]:.4f}' for n in action.moved) or 'nothing'
         self.get_logger().info(f'step {command.step}: move {moves}, query {action.query_joint} '
@@ -642,6 +649,13 @@ class MaxceNode(Node):
         return _PENDING
 
     def _report(self, command: Record) -> None:
+        """Log the step's observations; publish its action again with the motion's outcome (same header)."""
+        report = command.report
+        if report is not None and self._announced is not None and self._announced.step == report.step:
+            self._announced.outcome = (ExplorationAction.OUTCOME_NONE if report.outcome is None
+                                       else int(report.outcome))
+            self._action_pub.publish(self._announced)
+            self._announced = None
         for observation in command.observations:
             self.get_logger().info(f'step {observation.step}: {observation.joint} is '
                                    f'{"locked" if observation.locked else "unlocked"} ({observation.source})')

@@ -38,8 +38,9 @@ def samples() -> dict[str, object]:
                           entropy=0.376)
     belief = DependencyBelief(observations=9, joints=[dep, JointDependency(joint='key')], entropy_sum=1.5)
     belief.header.frame_id = 'map'
-    action = ExplorationAction(step=2, strategy='maxce', names=['key', 'drawer'], target=[1.4, 0.0],
-                               query_joint='drawer', score=0.693)
+    action = ExplorationAction(step=2, strategy='maxce-plan', names=['key', 'drawer'], target=[1.4, 0.0],
+                               moved=['key'], query_joint='drawer', score=0.693, plan_names=['drawer', 'key'],
+                               plan_targets=[0.25, 0.5], outcome=ExplorationAction.OUTCOME_NONE)
     refusal = GoalRefusal(outcome=MoveJoints.Result.REJECTED_LIMITS, message='target 0.9 of drawer is outside')
     refusal.goal_id.uuid = list(range(16))
     refusal.header.stamp.sec = 5

@@ -11,14 +11,16 @@ from jointdep_core.belief import Belief
 from jointdep_core.explorer import Explorer, Record
 from jointdep_core.world import load_world, random_environment
 from jointdep_core.world_types import World
-from jointdep_ros.graph_episode import graph_record
+from jointdep_ros.graph_episode import graph_record, run_graph_episode
 from jointdep_sim.experiment.configuration import Configuration, profile_seed
 from jointdep_sim.experiment.driver import SimulationDriver
-from jointdep_sim.experiment.episode import episode_settings
+from jointdep_sim.experiment.episode import episode_settings, run_episode
 from jointdep_sim.simulation import Simulation
 
 MAXCE = Configuration('maxce', True)
-LOCKBOX_ACTIONS = 20     # the core loop has 5 and 3 of 5 on the two episodes by then: the graph can still fall behind
+PLAN = Configuration('maxce-plan', True)
+POSITION_TOLERANCE = 1e-6     # [rad, m; also nat] floats the two runners compute apart (positions through DDS)
+LOCKBOX_ACTIONS = 20     # enough for a few failed motions and blocked queries on the chain
 LOCKBOX = '''
 name: chain_of_five
 joints:
@@ -73,7 +75,7 @@ def test_batch_and_graph_runners_take_the_same_first_action_and_agree_on_the_bel
     graph = graph_run(world, 0, 10, tmp_path)
     assert len(batch) == len(graph) == 10
     assert graph[0]['query'] == batch[0]['query']
-    assert graph[0]['positions'] == pytest.approx(batch[0]['positions'], abs=1e-6)
+    assert graph[0]['positions'] == pytest.approx(batch[0]['positions'], abs=POSITION_TOLERANCE)
     gaps = [gap(b['belief'], g['belief']) for b, g in zip(batch, graph)]
     print('largest posterior difference per step:', [f'{g:.4f}' for g in gaps])
     assert max(gaps) <= 0.05
@@ -92,20 +94,32 @@ def test_the_same_graph_run_twice_gives_the_same_actions_and_belief(ros_env, tmp
         assert gap(run[-1]['belief'], runs[0][-1]['belief']) <= 1e-9
 
 
-def test_the_graph_solves_a_lockbox_chain_at_least_as_well_as_the_core_loop(ros_env, tmp_path: Path) -> None:
+def same(first: Any, second: Any, tolerance: float) -> bool:
+    """Whether two step-line values are equal, floats within `tolerance`, lists and dicts element for element."""
+    if isinstance(first, float) or isinstance(second, float):
+        return isinstance(first, (int, float)) and isinstance(second, (int, float)) and abs(first - second) <= tolerance
+    if isinstance(first, (list, tuple)) and isinstance(second, (list, tuple)):
+        return len(first) == len(second) and all(same(a, b, tolerance) for a, b in zip(first, second))
+    if isinstance(first, dict) and isinstance(second, dict):
+        return first.keys() == second.keys() and all(same(first[k], second[k], tolerance) for k in first)
+    return first == second
+
+
+@pytest.mark.parametrize(('configuration', 'env'), [(MAXCE, 0), (MAXCE, 1), (PLAN, 0)],
+                         ids=['maxce-0', 'maxce-1', 'maxce-plan-0'])
+def test_the_graph_runner_writes_the_batch_runners_step_lines_on_a_lockbox_chain(
+        ros_env, tmp_path: Path, configuration: Configuration, env: int) -> None:
     path = tmp_path / 'chain.yaml'
     path.write_text(LOCKBOX, encoding='utf-8')
     world = load_world(str(path))
-    truth = world.truth()
-    for env in (0, 1):
-        batch = batch_run(world, env, LOCKBOX_ACTIONS)[-1]['belief']
-        graph = graph_run(world, env, LOCKBOX_ACTIONS, tmp_path)[-1]['belief']
-        correct = [sum(b[j].get(_name(truth[j]), 0.0) >= 0.5 for j in truth) for b in (batch, graph)]
-        print(f'episode {env}: correct of 5, core loop {correct[0]}, graph {correct[1]}')
-        assert correct[1] >= correct[0]
-
-
-def _name(master: object) -> str:
-    if master is None:
-        return 'independent'
-    return master if isinstance(master, str) else '+'.join(sorted(master))  # type: ignore[arg-type]
+    batch = run_episode(env, configuration, seed=0, actions=LOCKBOX_ACTIONS, world=world).steps
+    graph = run_graph_episode(env, configuration, seed=0, actions=LOCKBOX_ACTIONS, world=world,
+                              run_root=tmp_path).steps
+    assert len(graph) == len(batch) == LOCKBOX_ACTIONS + 1
+    for mine, theirs in zip(graph, batch):
+        assert mine.keys() == theirs.keys(), f'step {theirs["step"]}'
+        differing = {k: (mine[k], theirs[k]) for k in theirs if not same(mine[k], theirs[k], POSITION_TOLERANCE)}
+        assert not differing, f'step {theirs["step"]}: (graph, batch) {differing}'
+    planned = sum(bool(line.get('plan')) for line in batch)
+    print(f'{configuration.label} episode {env}: {batch[-1]["correct"]} of 5 correct after {LOCKBOX_ACTIONS} '
+          f'actions, {planned} steps with a plan, both runners')

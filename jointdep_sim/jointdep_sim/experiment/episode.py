@@ -10,7 +10,7 @@ With oracle settings other than the default (the probe, answer noise), the answe
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,7 +28,7 @@ from jointdep_sim.experiment.configuration import (Configuration, OracleSettings
 from jointdep_sim.experiment.driver import SimulationDriver
 from jointdep_sim.simulation import Simulation
 
-__all__ = ['Episode', 'episode_lines', 'episode_settings', 'run_episode']
+__all__ = ['Episode', 'episode_lines', 'episode_settings', 'run_episode', 'step_fields', 'step_head']
 
 SOURCE = 'sim'
 _STRATEGY = {'maxce': ('maxce', 'kl'), 'entropy': ('entropy', 'kl'), 'random': ('random', 'kl'),
@@ -60,6 +60,25 @@ def episode_settings(env: int, configuration: Configuration, *, seed: int, actio
                             source=source, exploration=exploration)
 
 
+def step_head(*, step: int, joints: int, correct: int, entropy_sum: float, kl_sum: float) -> dict[str, Any]:
+    """The first keys of every episodes.jsonl step line (the batch and the graph runner both write them so)."""
+    return {'step': step, 'joints': joints, 'correct': correct, 'entropy_sum': entropy_sum, 'kl_sum': kl_sum}
+
+
+def step_fields(*, moved: Sequence[str], target: Mapping[str, float], outcome: str | None,
+                failed_motion: str | None, query: str | None, locked: bool | None, score: float | None,
+                positions: Mapping[str, float], plan: Sequence[Sequence[Any]]) -> dict[str, Any]:
+    """What a step after the sweep did, as its step line holds it (the batch and the graph runner both write it so).
+
+    `target` [rad or m] may hold every joint; the line keeps the moved joints' targets, in `moved`'s order.
+    `outcome`: a MotionOutcome label (None: nothing moved); `plan`: the (joint, target) motions planned after
+    this one. Followed by `opened`, the last key of every step line.
+    """
+    return {'moved': list(moved), 'target': [float(target[name]) for name in moved], 'outcome': outcome,
+            'failed_motion': failed_motion, 'query': query, 'locked': locked, 'score': score,
+            'positions': dict(positions), 'plan': [[joint, float(value)] for joint, value in plan]}
+
+
 def run_episode(env: int, configuration: Configuration, *, seed: int, actions: int,
                 candidates: int = DEFAULT_CANDIDATES, world: World | None = None,
                 oracle: OracleSettings | None = None, max_masters: int = DEFAULT_MAX_MASTERS) -> Episode:
@@ -73,9 +92,9 @@ def run_episode(env: int, configuration: Configuration, *, seed: int, actions: i
     reached = [{joint.name: joint.lower for joint in world.joints}]
 
     def record(command: Record, belief: Belief) -> None:
-        line = {'step': 0 if command.report is None else command.report.step, 'joints': len(world.joints),
-                'correct': classification_correct(belief, truth), 'entropy_sum': belief.entropy_sum(),
-                'kl_sum': truth_kl(belief.posteriors(), labels)}
+        line = step_head(step=0 if command.report is None else command.report.step, joints=len(world.joints),
+                         correct=classification_correct(belief, truth), entropy_sum=belief.entropy_sum(),
+                         kl_sum=truth_kl(belief.posteriors(), labels))
         report = command.report
         if report is None:
             swept.extend(o.joint for o in command.observations if not o.locked)
@@ -83,12 +102,11 @@ def run_episode(env: int, configuration: Configuration, *, seed: int, actions: i
         else:
             reached.append(report.positions)
             action = report.action
-            line |= {'moved': list(action.moved) if action else [],
-                     'target': [action.target[n] for n in action.moved] if action else [],
-                     'outcome': report.outcome.name.lower() if report.outcome is not None else None,
-                     'failed_motion': report.failed_motion, 'query': report.query, 'locked': report.locked,
-                     'score': action.score if action else None, 'positions': report.positions,
-                     'plan': [[joint, target] for joint, target in action.plan] if action else []}
+            line |= step_fields(moved=action.moved if action else (), target=action.target if action else {},
+                                outcome=report.outcome.label if report.outcome is not None else None,
+                                failed_motion=report.failed_motion, query=report.query,
+                                locked=report.locked, score=action.score if action else None,
+                                positions=report.positions, plan=action.plan if action else ())
             if not oracle.default:
                 answers = [o.p_wrong for o in command.observations if o.joint == report.query and o.step == report.step
                            and o.source == oracle.kind.value]
