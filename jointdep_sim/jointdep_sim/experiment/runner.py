@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import multiprocessing
 import time
@@ -125,7 +126,10 @@ def _executor(jobs: int, cluster: str | None = None) -> Iterator[Executor]:
     """Ray tasks on `cluster`, else worker processes, forked: spawning would re-run the `jointdep` script.
 
     The parent holds no physics client, so nothing pybullet owns is duplicated. The allocator setting
-    of `keep_freed_memory` is made here, so the workers inherit it (a Ray task makes it itself).
+    of `keep_freed_memory` is made here, so the workers inherit it (a Ray task makes it itself). What
+    the parent holds is frozen for the garbage collector while workers fork: a worker must never
+    finalize an inherited object whose owner thread did not come along (a ROS node of the calling
+    program; one such finalizer crashed a worker inside a collection).
     """
     if cluster is not None:
         with ray_executor(cluster, cpus=jobs) as pool:
@@ -135,8 +139,12 @@ def _executor(jobs: int, cluster: str | None = None) -> Iterator[Executor]:
     if jobs == 1:
         yield _InProcess()
         return
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context('fork')) as pool:
-        yield pool
+    gc.freeze()
+    try:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context('fork')) as pool:
+            yield pool
+    finally:
+        gc.unfreeze()
 
 
 def _phase_seconds(timings: Sequence[Mapping[str, Any]]) -> dict[str, float]:
