@@ -12,23 +12,23 @@ rosbag2_bagfile_information:
       key\n  position: [0.62, 0.0, 0.8]\n  approach: [1.0, 0.0, 0.0]\n  up: [0.0,
       0.0, 1.0]\n"
   duration:
-    nanoseconds: 15778942089
+    nanoseconds: 15949909480
   files:
   - duration:
-      nanoseconds: 15778942089
-    message_count: 17360
+      nanoseconds: 15949909480
+    message_count: 17554
     path: pr2_cabinet_sweep.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797891420406637840
-  message_count: 17360
+      nanoseconds_since_epoch: 1798143678425426600
+  message_count: 17554
   relative_file_paths:
   - pr2_cabinet_sweep.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797891420406637840
+    nanoseconds_since_epoch: 1798143678425426600
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 15785
+  - message_count: 15960
     topic_metadata:
       name: /ft/r_gripper_motor
       offered_qos_profiles:
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/WrenchStamped
       type_description_hash: 
         RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 1575
+  - message_count: 1594
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:

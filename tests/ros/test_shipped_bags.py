@@ -28,8 +28,12 @@ SENSORS = {'/joint_states': ('sensor_msgs/msg/JointState', JointState, 100.0),
 GRAPH = {'/jointdep/observations': 'jointdep_msgs/msg/LockingObservation',
          '/jointdep/action': 'jointdep_msgs/msg/ExplorationAction',
          '/jointdep/segments': 'jointdep_msgs/msg/JointSegmentation',
+         '/jointdep/segments/latest': 'jointdep_msgs/msg/SegmentBorders',
          '/jointdep/belief': 'jointdep_msgs/msg/DependencyBelief',
-         '/jointdep/belief_markers': 'visualization_msgs/msg/MarkerArray'}
+         '/jointdep/belief/latest': 'jointdep_msgs/msg/DependencyBelief',
+         '/jointdep/belief_markers': 'visualization_msgs/msg/MarkerArray',
+         '/jointdep/progress': 'jointdep_msgs/msg/ExplorationProgress',
+         '/fake_pr2/move_joints/refusals': 'jointdep_msgs/msg/GoalRefusal'}
 CLOCK = {'/clock': 'rosgraph_msgs/msg/Clock'}     # fake_pr2's simulated time, as `jointdep explore` runs it
 SHIPPED = {'pr2_cabinet_sweep': ('pr2_cabinet', {t: v[0] for t, v in SENSORS.items()}),
            'pr2_cabinet_explore': ('pr2_cabinet', {**{t: v[0] for t, v in SENSORS.items()}, **GRAPH, **CLOCK}),
