@@ -21,7 +21,6 @@ from jointdep_node.qos import state_qos
 from support import wait_until
 
 EXIT_WAIT = 30.0     # [s] at most, for everything to exit after the last SIGINT (only matters when it fails)
-LEAVE_WAIT = 60.0    # [s] at most, for a node that exited to leave the graph: longer than a DDS lease (20 s)
 TAKE_TRIES = 8       # Ctrl-C presses, each to a new `jointdep belief --watch`, while it takes large beliefs
 LARGE_BELIEF = 100   # joints of the belief it takes: building the Python message is most of its time
 # (package, executable, parameters): every node the way `jointdep explore` runs it, minus the others
@@ -54,9 +53,18 @@ def test_ctrl_c_to_the_process_group_ends_jointdep_run_and_its_node_quietly(node
     output = processes.output(proc)
     assert proc.returncode in (0, 130), output
     assert 'Traceback' not in output and 'KeyboardInterrupt' not in output, output
-    # the node itself has left the graph: `jointdep run` did not end before its child. A live node never
-    # leaves; a dead one whose farewell DDS message did not reach the probe leaves when its lease ends
-    assert ros_probe.spin_until(lambda: not running(), LEAVE_WAIT), output
+    # `jointdep run` did not end before its child: no process of the group is left (the graph is no
+    # witness here: a dead node whose farewell DDS message was lost stays in it until its lease ends)
+    assert wait_until(lambda: not _group_alive(proc.pid), EXIT_WAIT), output
+
+
+def _group_alive(pgid: int) -> bool:
+    """Whether a process of the process group `pgid` still exists."""
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def _large_belief(joints: int) -> DependencyBelief:
