@@ -132,6 +132,8 @@ def test_maxce_node_started_by_jointdep_run_beside_two_fake_pr2_stops_naming_the
     rc, output = _ended(processes, maxce)
     assert rc == 1, output
     assert f'{CROWDED} (ROS domain {os.environ["ROS_DOMAIN_ID"]}, namespace {ros_namespace})' in output, output
-    assert f'2 MoveJoints servers on {ros_namespace}/fake_pr2/move_joints' in output, output
+    # the second fake_pr2 shows as a second server and a second joint state publisher: whichever is seen first
+    assert (f'2 MoveJoints servers on {ros_namespace}/fake_pr2/move_joints' in output
+            or f'2 joint state publishers on {ros_namespace}/joint_states' in output), output
     assert '--ros-args -r __ns:=/NAME' in output and 'another ROS_DOMAIN_ID' in output, output
     assert 'Traceback' not in output, output

@@ -192,10 +192,15 @@ def test_player_pauses_for_the_time_taken_before_a_message(tmp_path: Path, ros_p
     assert [gaps[0], *gaps[2:]] == pytest.approx([0.1, 0.1, 0.1], abs=1e-9)  # the spacing after it is kept
 
 
+LEFT_FREE = 16       # private domain ids the test below leaves free for the tests running beside it
+
+
 def test_replay_takes_a_private_domain_no_other_process_holds(tmp_path: Path) -> None:
     """Its random private domain is claimed like a test's: a suite beside it once took its observations."""
     held = []
-    for domain in PRIVATE_DOMAINS[:-1]:          # all but the last (tests beside this one may hold a few more)
+    # all but LEFT_FREE: a replay that ignored the locks would land on a held id 7 times in 8, and the tests
+    # beside this one (each holding one id at a time) still find a free one
+    for domain in PRIVATE_DOMAINS[:-LEFT_FREE]:
         fd = os.open(os.path.join(tempfile.gettempdir(), f'jointdep-ros-domain-{domain}.lock'), os.O_CREAT | os.O_RDWR)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
