@@ -12,252 +12,22 @@ rosbag2_bagfile_information:
       key\n  position: [0.62, 0.0, 0.8]\n  approach: [1.0, 0.0, 0.0]\n  up: [0.0,
       0.0, 1.0]\n"
   duration:
-    nanoseconds: 73312254079
+    nanoseconds: 94405165624
   files:
   - duration:
-      nanoseconds: 73312254079
-    message_count: 80780
+      nanoseconds: 94405165624
+    message_count: 100149
     path: pr2_cabinet_explore.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798143699163915493
-  message_count: 80780
+      nanoseconds_since_epoch: 1798150876902884067
+  message_count: 100149
   relative_file_paths:
   - pr2_cabinet_explore.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1798143699163915493
+    nanoseconds_since_epoch: 1798150876902884067
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 67
-    topic_metadata:
-      name: /jointdep/belief
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/DependencyBelief
-      type_description_hash: 
-        RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
-  - message_count: 65
-    topic_metadata:
-      name: /jointdep/belief/latest
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/DependencyBelief
-      type_description_hash: 
-        RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
-  - message_count: 65
-    topic_metadata:
-      name: /jointdep/belief_markers
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: visualization_msgs/msg/MarkerArray
-      type_description_hash: 
-        RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 2785
-    topic_metadata:
-      name: /clock
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: best_effort
-      serialization_format: cdr
-      type: rosgraph_msgs/msg/Clock
-      type_description_hash: 
-        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 1
-    topic_metadata:
-      name: /fake_pr2/move_joints/refusals
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/GoalRefusal
-      type_description_hash: 
-        RIHS01_9a722f486b336115f9d08f263c918e627d2f2a98f25e0843f1d89fc45f1bd4c9
-  - message_count: 71400
-    topic_metadata:
-      name: /ft/r_gripper_motor
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: geometry_msgs/msg/WrenchStamped
-      type_description_hash: 
-        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-  - message_count: 6209
-    topic_metadata:
-      name: /joint_states
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/JointState
-      type_description_hash: 
-        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 60
-    topic_metadata:
-      name: /jointdep/action
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/ExplorationAction
-      type_description_hash: 
-        RIHS01_4912c6a05b50ab99840e398c48c85d12195e4d8e7ecf910181a3a38d42c3ed8f
-  - message_count: 35
-    topic_metadata:
-      name: /jointdep/observations
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/LockingObservation
-      type_description_hash: 
-        RIHS01_213c786d09dc97a5c86ec5a4b6a2e7923edc4618d614191973004ccdacad7e46
-  - message_count: 32
-    topic_metadata:
-      name: /jointdep/progress
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: transient_local
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: jointdep_msgs/msg/ExplorationProgress
-      type_description_hash: 
-        RIHS01_f9c1e34a6f2b9ed26fc65d97109c8f4bda2c390050427b38f46bf02f6f00f418
   - message_count: 31
     topic_metadata:
       name: /jointdep/segments
@@ -304,4 +74,234 @@ rosbag2_bagfile_information:
       type: jointdep_msgs/msg/SegmentBorders
       type_description_hash: 
         RIHS01_b3643deb80c6cf151024aa8efef5196ddcd510e4f1780aec8b891673650e20b0
+  - message_count: 67
+    topic_metadata:
+      name: /jointdep/belief
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/DependencyBelief
+      type_description_hash: 
+        RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
+  - message_count: 67
+    topic_metadata:
+      name: /jointdep/belief/latest
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/DependencyBelief
+      type_description_hash: 
+        RIHS01_6a8e2705680959323d23950c6f611177b7ff0d11ce7b4f11ed4233b9b233e88a
+  - message_count: 67
+    topic_metadata:
+      name: /jointdep/belief_markers
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: visualization_msgs/msg/MarkerArray
+      type_description_hash: 
+        RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+  - message_count: 60
+    topic_metadata:
+      name: /jointdep/action
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/ExplorationAction
+      type_description_hash: 
+        RIHS01_4912c6a05b50ab99840e398c48c85d12195e4d8e7ecf910181a3a38d42c3ed8f
+  - message_count: 35
+    topic_metadata:
+      name: /jointdep/observations
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/LockingObservation
+      type_description_hash: 
+        RIHS01_c7ce3d64190baae01e0a57d488b80ac44dd389fd734f840ba84370b30f84434f
+  - message_count: 32
+    topic_metadata:
+      name: /jointdep/progress
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/ExplorationProgress
+      type_description_hash: 
+        RIHS01_f9c1e34a6f2b9ed26fc65d97109c8f4bda2c390050427b38f46bf02f6f00f418
+  - message_count: 586
+    topic_metadata:
+      name: /clock
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: best_effort
+      serialization_format: cdr
+      type: rosgraph_msgs/msg/Clock
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+  - message_count: 1
+    topic_metadata:
+      name: /fake_pr2/move_joints/refusals
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: jointdep_msgs/msg/GoalRefusal
+      type_description_hash: 
+        RIHS01_9a722f486b336115f9d08f263c918e627d2f2a98f25e0843f1d89fc45f1bd4c9
+  - message_count: 92710
+    topic_metadata:
+      name: /ft/r_gripper_motor
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/WrenchStamped
+      type_description_hash: 
+        RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+  - message_count: 6463
+    topic_metadata:
+      name: /joint_states
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
   version: 9

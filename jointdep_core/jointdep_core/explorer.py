@@ -24,14 +24,16 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
   when the step queries another joint, since the query would tell the same again; the paper's
   protocol counts queries and blocked motions only); rejected, cancelled and timed-out motions add
   nothing and are reported;
-- the queried joint's answer is an observation at the configuration the oracle reports.
+- the queried joint's answer is an observation at the configuration the oracle reports;
+- the observations of a step are numbered (`index`, 0, 1, ... in the order the step made them) when
+  it records them, so each has its own identity (exploration, step, index).
 """
 
 from __future__ import annotations
 
 import enum
 from collections.abc import Callable, Generator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -264,7 +266,7 @@ class Explorer:
                     break
             if moved is not None:
                 observations.append(self._stamped(sweep_observation(joint.name, moved, start)))
-        yield Record(tuple(observations), None)
+        yield Record(_numbered(observations), None)
         return config
 
     # --- one step ------------------------------------------------------------------------------
@@ -303,7 +305,7 @@ class Explorer:
             raise ExplorerError(f'step {step}: Query must be answered with a QueryResult or None')
         report = StepReport(step, action, outcome, failed, action.query_joint, locked, dict(config),
                             message if answer is not None else f'{message}; the oracle did not answer'.lstrip('; '))
-        yield Record(tuple(evidence), report)
+        yield Record(_numbered(evidence), report)
         return config
 
     def _move(self, targets: dict[str, float], step: int, *, sweep: bool,
@@ -351,6 +353,10 @@ class Explorer:
 
     def _stamped(self, observation: Observation) -> Observation:
         """The observation with this exploration's id and the simulator's certainty."""
-        return Observation(observation.step, observation.joint, observation.locked, observation.positions,
-                           observation.source, self.settings.exploration, 0.0)
+        return replace(observation, exploration=self.settings.exploration, p_wrong=0.0)
+
+
+def _numbered(observations: Sequence[Observation]) -> tuple[Observation, ...]:
+    """The observations of one step with their index within it, in the order the step made them."""
+    return tuple(replace(observation, index=index) for index, observation in enumerate(observations))
 

@@ -2,16 +2,21 @@
 
 Files next to a log `obs.jsonl`:
 
-- `obs.jsonl`: one observation per line, the current epoch's evidence.
+- `obs.jsonl`: one observation per line, the current epoch's evidence. A line without "index" (written
+  before observations had one) is numbered by the reader: the observations of one (exploration, step)
+  in the order of the file, an exact copy of an earlier line getting that line's index.
 - `obs.<n>.jsonl`: the log as it was when reset number n archived it.
 - `obs.jsonl.world`: the world the log was written for, `{"world": name, "digest": "sha256:...",
   "joints": [...]}` (the digest is that of the world's canonical YAML), written when the log is
   made. A log without it (written before it existed) is still read; only its joint names can then
   be checked against a world.
 - `obs.jsonl.resets`: one JSON line per reset, `{"epoch": n, "archive": "obs.<n>.jsonl", "keys": [...]}`,
-  written (fsynced) before the archive is made. The keys are the cleared observations, so a
-  restarted belief node can refuse them when a publisher's history offers them again, and the epoch
-  (the number of resets) survives restarts. A reset interrupted by a crash is finished by `open_log`.
+  written (fsynced) before the archive is made. The keys are the identities of the cleared
+  observations (`"exploration/step/index"`), so a restarted belief node can refuse them when a
+  publisher's history offers them again, and the epoch (the number of resets) survives restarts.
+  Keys of older ledgers are the observations' JSON lines; they are numbered within their step in
+  their order, which gives the identities the log had, since a reset clears whole steps. A reset
+  interrupted by a crash is finished by `open_log`.
 - `obs.jsonl.revision`: `{"reserved": n}`, the highest belief revision the log's belief node may publish
   before it writes a higher one (see `Revisions`), so that a restarted node never publishes a revision
   lower than one published before, for the same log.
@@ -29,18 +34,18 @@ import json
 import os
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from jointdep_core.observations import Observation, ObservationError
+from jointdep_core.observations import Identity, Observation, ObservationError, format_identity, observation_identity
 from jointdep_core.world_io import world_to_yaml
 from jointdep_core.world_types import World
 
 __all__ = ['REVISION_BLOCK', 'LoadedLog', 'LogDamage', 'LogWorld', 'LogWorldError', 'ObservationLog',
            'ObservationLogError', 'Reset', 'ResetLedger', 'Revisions', 'append_observations', 'archive_name',
-           'check_log_world', 'check_writable', 'holds_observations', 'observation_identity', 'observation_key',
-           'open_log', 'read_log_world', 'read_observation_log', 'read_resets', 'repair_log', 'reset_log',
-           'resets_path', 'revision_path', 'world_path', 'write_log_world']
+           'check_log_world', 'check_writable', 'holds_observations', 'open_log', 'read_log_world',
+           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'resets_path', 'revision_path',
+           'world_path', 'write_log_world']
 
 # How much of a damaged line a report shows.
 PREVIEW = 60
@@ -102,12 +107,12 @@ class ObservationLog:
 
 @dataclass(frozen=True)
 class ResetLedger:
-    """What the resets of a log left: how many there were and the keys of every observation they cleared."""
+    """What the resets of a log left: how many there were and the identities of every observation they cleared."""
 
     epoch: int
-    cleared: frozenset[str]
+    cleared: frozenset[Identity]
     archives: tuple[Path, ...] = ()
-    last_keys: frozenset[str] = frozenset()
+    last_keys: frozenset[Identity] = frozenset()
 
 
 @dataclass(frozen=True)
@@ -128,19 +133,18 @@ class LoadedLog:
     problems: tuple[str, ...]
     damage: LogDamage | None
     epoch: int
-    cleared: frozenset[str]
+    cleared: frozenset[Identity]
     created: bool
     finished_reset: Reset | None = None
 
 
-def observation_key(observation: Observation) -> str:
-    """The identity of an observation in the log and in the reset ledger (its canonical JSON line)."""
-    return observation.to_json()
-
-
-def observation_identity(observation: Observation) -> tuple[str, int, str, str]:
-    """What makes an observation one and not another: (exploration, step, joint, source); a second is a copy."""
-    return observation.exploration, observation.step, observation.joint, observation.source
+def _parse_identity(key: str) -> Identity | None:
+    """The identity a ledger key names (see observations.format_identity); None for a key that is not one."""
+    exploration, _, rest = key.rpartition('/')
+    exploration, slash, step = exploration.rpartition('/')
+    if not slash or not step.isdigit() or not rest.isdigit():
+        return None
+    return exploration, int(step), int(rest)
 
 
 def resets_path(path: str | Path) -> Path:
@@ -328,16 +332,42 @@ def check_writable(path: str | Path) -> None:
             raise ObservationLogError(f'{log}: cannot be opened for appending: {exc}') from exc
 
 
-def _parse(path: Path, number: int, raw: bytes) -> Observation | str:
-    """The observation of one line, or the problem `path:LINE: ...`."""
+def _parse(path: Path, number: int, raw: bytes) -> tuple[Observation, bool] | str:
+    """The observation of one line and whether the line gives its index, or the problem `path:LINE: ...`."""
     try:
         text = raw.decode('utf-8')
     except UnicodeDecodeError as exc:
         return f'{path}:{number}: not valid UTF-8: {exc}'
     try:
-        return Observation.from_json(text)
+        data = json.loads(text)
+        return Observation.from_dict(data), isinstance(data, dict) and 'index' in data
+    except json.JSONDecodeError as exc:
+        return f'{path}:{number}: not valid JSON: {exc}'
     except ObservationError as exc:
         return f'{path}:{number}: {exc}'
+
+
+class _Numbering:
+    """Indexes for observations written without one: per (exploration, step), in the order they come."""
+
+    def __init__(self) -> None:
+        self._given: dict[tuple[str, int], dict[str, int]] = {}     # group -> JSON line -> index given to it
+        self._count: dict[tuple[str, int], int] = {}
+
+    def number(self, observation: Observation, indexed: bool) -> Observation:
+        """The observation with its index: its own if `indexed`, else the next of its step (an exact copy of an
+        earlier one gets that one's)."""
+        group = observation.exploration, observation.step
+        if not indexed:
+            given = self._given.setdefault(group, {})
+            text = observation.to_json()
+            if text not in given:
+                given[text] = self._count.get(group, 0)
+                self._count[group] = given[text] + 1
+            observation = replace(observation, index=given[text])
+        else:
+            self._count[group] = max(self._count.get(group, 0), observation.index + 1)
+        return observation
 
 
 def _split(data: bytes) -> tuple[list[bytes], bytes]:
@@ -350,8 +380,9 @@ def read_observation_log(path: str | Path) -> ObservationLog:
     """Read a JSON-lines log; bad lines are reported as `path:LINE: problem` and skipped, blank lines ignored.
 
     An observation whose identity (`observation_identity`) an earlier line already has is a copy:
-    the first is kept, the copy reported as a problem. An unterminated last line is kept if it is a
-    complete observation, else it is reported as `damage` (a cut write), not as a problem.
+    the first is kept, the copy reported as a problem. Lines without an index are numbered (see the
+    module docstring). An unterminated last line is kept if it is a complete observation, else it is
+    reported as `damage` (a cut write), not as a problem.
     """
     log = Path(path)
     try:
@@ -361,12 +392,14 @@ def read_observation_log(path: str | Path) -> ObservationLog:
     lines, tail = _split(data)
     observations: list[Observation] = []
     problems: list[str] = []
-    first_line: dict[tuple[str, int, str, str], int] = {}
+    first_line: dict[Identity, int] = {}
+    numbering = _Numbering()
 
-    def take(number: int, observation: Observation) -> None:
+    def take(number: int, parsed: tuple[Observation, bool]) -> None:
+        observation = numbering.number(*parsed)
         identity = observation_identity(observation)
         if identity in first_line:
-            problems.append(f'{log}:{number}: observation of step {observation.step} ({observation.joint}, '
+            problems.append(f'{log}:{number}: observation {format_identity(observation)} ({observation.joint}, '
                             f'{observation.source}) is already on line {first_line[identity]}: the copy is skipped')
             return
         first_line[identity] = number
@@ -404,7 +437,7 @@ def repair_log(path: str | Path) -> LogDamage | None:
         lines, tail = _split(data)
         if not tail:
             return None
-        if not tail.strip(b' \t\r') or isinstance(_parse(log, len(lines) + 1, tail), Observation):
+        if not tail.strip(b' \t\r') or not isinstance(_parse(log, len(lines) + 1, tail), str):
             with open(log, 'ab') as stream:
                 stream.write(b'\n')
                 stream.flush()
@@ -454,9 +487,9 @@ def read_resets(path: str | Path) -> ResetLedger:
         raise ObservationLogError(f'{ledger}: cannot read: {exc}') from exc
     lines, _ = _split(data)
     epoch = 0
-    cleared: set[str] = set()
+    cleared: set[Identity] = set()
     archives: list[Path] = []
-    keys: list[str] = []
+    identities: set[Identity] = set()
     # a cut last record (the tail) is a reset that never happened: its archive was not made yet
     for number, raw in enumerate(lines, start=1):
         if not raw.strip():
@@ -473,8 +506,26 @@ def read_resets(path: str | Path) -> ResetLedger:
                                       f'a list of keys')
         epoch = number_of_reset
         archives.append(ledger.with_name(archive))
-        cleared.update(keys)
-    return ResetLedger(epoch, frozenset(cleared), tuple(archives), frozenset(keys))
+        identities = _identities(f'{ledger}:{number}', keys)
+        cleared.update(identities)
+    return ResetLedger(epoch, frozenset(cleared), tuple(archives), frozenset(identities))
+
+
+def _identities(where: str, keys: Sequence[str]) -> set[Identity]:
+    """The identities a reset record's keys name: `exploration/step/index`, or (older ledgers) JSON lines of
+    observations, numbered within their step in their order."""
+    identities: set[Identity] = set()
+    numbering = _Numbering()
+    for key in keys:
+        identity = _parse_identity(key)
+        if identity is None:
+            try:
+                identity = observation_identity(numbering.number(Observation.from_json(key), False))
+            except ObservationError as exc:
+                raise ObservationLogError(f'{where}: key {key[:PREVIEW]!r} is neither exploration/step/index nor '
+                                          f'an observation: {exc}') from exc
+        identities.add(identity)
+    return identities
 
 
 def _finish_reset(path: Path, ledger: ResetLedger) -> Reset | None:
@@ -490,7 +541,7 @@ def _finish_reset(path: Path, ledger: ResetLedger) -> Reset | None:
         archive.touch()
     else:
         content = read_observation_log(path)
-        if content.problems or any(observation_key(o) not in ledger.last_keys for o in content.observations):
+        if content.problems or any(observation_identity(o) not in ledger.last_keys for o in content.observations):
             return None
         os.replace(path, archive)
     path.touch()
@@ -499,7 +550,7 @@ def _finish_reset(path: Path, ledger: ResetLedger) -> Reset | None:
 
 
 def reset_log(path: str | Path) -> Reset:
-    """Archive the log and start an empty one, durably: the cleared keys are in the ledger before the move.
+    """Archive the log and start an empty one, durably: the cleared identities are in the ledger before the move.
 
     After a crash at any point a restarted `open_log` sees either the old epoch with its log intact or
     the new epoch with an empty log, and never takes a cleared observation again.
@@ -508,7 +559,7 @@ def reset_log(path: str | Path) -> Reset:
     try:
         ledger = read_resets(log)
         current = read_observation_log(log).observations if log.exists() else ()
-        keys = sorted({observation_key(observation) for observation in current})
+        keys = [format_identity(o) for o in sorted(current, key=observation_identity)]
         archive = archive_name(log)
         record = {'epoch': ledger.epoch + 1, 'archive': archive.name, 'keys': keys}
         with open(resets_path(log), 'a+b') as stream:
@@ -559,7 +610,7 @@ def open_log(path: str | Path, world: LogWorld | None = None) -> LoadedLog:
         check_log_world(log, world, content.observations)
         if not world_path(log).exists():
             write_log_world(log, world)
-    kept = tuple(o for o in content.observations if observation_key(o) not in ledger.cleared)
+    kept = tuple(o for o in content.observations if observation_identity(o) not in ledger.cleared)
     problems = list(content.problems)
     if len(kept) != len(content.observations):
         problems.append(f'{log}: {len(content.observations) - len(kept)} observations cleared by a reset '

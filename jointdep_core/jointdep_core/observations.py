@@ -6,17 +6,34 @@ import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from jointdep_core.errors import JointdepError
 
-__all__ = ['FAILED_MOTION', 'MOTION_SOURCES', 'REACHED_MOTION', 'SWEEP', 'Observation', 'ObservationError',
-           'failed_motion_observation', 'reached_motion_observation', 'sweep_observation']
+__all__ = ['FAILED_MOTION', 'MOTION_SOURCES', 'REACHED_MOTION', 'SWEEP', 'Identified', 'Identity', 'Observation',
+           'ObservationError', 'failed_motion_observation', 'format_identity', 'observation_identity',
+           'reached_motion_observation', 'sweep_observation']
 
 FAILED_MOTION = 'failed_motion'
 REACHED_MOTION = 'reached_motion'
 SWEEP = 'sweep'
 MOTION_SOURCES = (FAILED_MOTION, REACHED_MOTION)     # what a step's motion, not its query, showed
+_KEYS = ('step', 'joint', 'locked', 'positions', 'source', 'exploration', 'p_wrong', 'index')
+
+Identity = tuple[str, int, int]
+
+
+class Identified(Protocol):
+    """What carries an observation's identity: a core Observation or a LockingObservation message."""
+
+    @property
+    def exploration(self) -> str: ...
+
+    @property
+    def step(self) -> int: ...
+
+    @property
+    def index(self) -> int: ...
 
 
 class ObservationError(JointdepError):
@@ -28,7 +45,9 @@ class Observation:
     """Joint `joint` was found `locked` (or not) at the configuration `positions` [rad | m].
 
     `exploration` names the exploration that made it ('' = none given); `p_wrong` is the probability
-    that the answer is flipped (0 for the simulator's ground truth).
+    that the answer is flipped (0 for the simulator's ground truth); `index` numbers the observations
+    of one step (0, 1, ... in the order the step made them), so (exploration, step, index) is the
+    observation's identity (`observation_identity`).
     """
 
     step: int
@@ -38,11 +57,13 @@ class Observation:
     source: str = ''
     exploration: str = ''
     p_wrong: float = 0.0
+    index: int = 0
 
     def __post_init__(self) -> None:
         """Check the fields so a stored observation can always be written and read back."""
-        if isinstance(self.step, bool) or not isinstance(self.step, int) or self.step < 0:
-            raise ObservationError(f'step: expected an integer >= 0, got {self.step!r}')
+        for label, count in (('step', self.step), ('index', self.index)):
+            if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+                raise ObservationError(f'{label}: expected an integer >= 0, got {count!r}')
         if not isinstance(self.joint, str) or not self.joint:
             raise ObservationError(f'joint: expected a non-empty string, got {self.joint!r}')
         if not isinstance(self.locked, bool):
@@ -67,7 +88,7 @@ class Observation:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of one log line."""
-        data = {'step': self.step, 'joint': self.joint, 'locked': self.locked,
+        data = {'step': self.step, 'index': self.index, 'joint': self.joint, 'locked': self.locked,
                 'positions': dict(self.positions), 'source': self.source}
         if self.exploration:
             data['exploration'] = self.exploration
@@ -81,17 +102,21 @@ class Observation:
 
     @classmethod
     def from_dict(cls, data: Any) -> Observation:
-        """Parse the JSON object of one log line; a missing or wrong key raises ObservationError."""
+        """Parse the JSON object of one log line; a missing or wrong key raises ObservationError.
+
+        A line without "index" (written before observations had one) gets index 0; the log reader
+        numbers such lines itself.
+        """
         if not isinstance(data, Mapping):
             raise ObservationError(f'expected a JSON object, got {type(data).__name__}')
-        missing = [key for key in ('step', 'joint', 'locked', 'positions') if key not in data]
+        missing = [key for key in _KEYS[:4] if key not in data]
         if missing:
             raise ObservationError(f'missing key {missing[0]!r}')
-        unknown = sorted(set(data) - {'step', 'joint', 'locked', 'positions', 'source', 'exploration', 'p_wrong'})
+        unknown = sorted(set(data) - set(_KEYS))
         if unknown:
             raise ObservationError(f'unknown key {unknown[0]!r}')
         return cls(data['step'], data['joint'], data['locked'], data['positions'], data.get('source', ''),
-                   data.get('exploration', ''), data.get('p_wrong', 0.0))
+                   data.get('exploration', ''), data.get('p_wrong', 0.0), data.get('index', 0))
 
     @classmethod
     def from_json(cls, line: str) -> Observation:
@@ -101,6 +126,16 @@ class Observation:
         except json.JSONDecodeError as exc:
             raise ObservationError(f'not valid JSON: {exc}') from exc
         return cls.from_dict(data)
+
+
+def observation_identity(observation: Identified) -> Identity:
+    """What makes an observation one and not another: (exploration, step, index); a second one is a copy."""
+    return str(observation.exploration), int(observation.step), int(observation.index)
+
+
+def format_identity(observation: Identified) -> str:
+    """`exploration/step/index`: how the reset ledger, log lines and progress name an observation."""
+    return f'{observation.exploration}/{observation.step}/{observation.index}'
 
 
 def failed_motion_observation(step: int, moved_joint: str, start: Mapping[str, float]) -> Observation:

@@ -17,9 +17,9 @@ from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
 from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, Revisions,
-                                           append_observations, observation_identity, observation_key, open_log,
-                                           read_resets, reset_log)
-from jointdep_core.observations import Observation, ObservationError
+                                           append_observations, open_log, read_resets, reset_log)
+from jointdep_core.observations import (Identity, Observation, ObservationError, format_identity,
+                                        observation_identity)
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation
@@ -77,7 +77,7 @@ class BeliefNode(Node):
         self._segmentations: dict[str, Segmentation] = {}
         self._motions: dict[str, int] = {}
         self._belief = Belief(self.world, **self._settings)
-        self._seen: set[tuple[str, int, str, str]] = set()     # observation_identity of each one held
+        self._seen: set[Identity] = set()     # observation_identity of each one held
         self._bins = {name: self._belief.segmentation(name).bins for name in self.world.names}
         self._belief_pub = self.create_publisher(DependencyBelief, BELIEF, state_qos(BELIEF_HISTORY))
         self._latest_pub = self.create_publisher(DependencyBelief, BELIEF_LATEST, state_qos())
@@ -109,7 +109,8 @@ class BeliefNode(Node):
         for observation in loaded.observations:
             problem = self._problem(observation)
             if problem is not None:
-                self.get_logger().warning(f'{self.log_path}: skipped observation of step {observation.step}: {problem}')
+                self.get_logger().warning(f'{self.log_path}: skipped observation {format_identity(observation)}: '
+                                          f'{problem}')
                 continue
             self._belief.add(observation)
             self._seen.add(observation_identity(observation))
@@ -135,28 +136,29 @@ class BeliefNode(Node):
                 RejectionKind.OTHER_EXPLORATION, f'exploration: observation of step {observation.step} belongs to '
                 f'exploration {observation.exploration!r}, not {self.exploration!r}'))
             return
-        if observation_identity(observation) in self._seen:
-            self.get_logger().debug(f'observation of step {observation.step} is already in the log')
+        identity = observation_identity(observation)
+        if identity in self._seen:
+            self.get_logger().debug(f'observation {format_identity(observation)} is already in the log')
             return
-        if observation_key(observation) in self._cleared:
+        if identity in self._cleared:
             self.rejections.reject(self._observation_topic, Rejection(
-                RejectionKind.CLEARED, f'observation of step {observation.step} was cleared by a reset: '
+                RejectionKind.CLEARED, f'observation {format_identity(observation)} was cleared by a reset: '
                 'not used again'))
             return
         problem = self._problem(observation)
         if problem is not None:
             self.rejections.reject(self._observation_topic, Rejection(
-                RejectionKind.OUT_OF_RANGE, f'observation of step {observation.step}: {problem}'))
+                RejectionKind.OUT_OF_RANGE, f'observation {format_identity(observation)}: {problem}'))
             return
         try:
             append_observations(self.log_path, [observation])
         except ObservationError as exc:
             # evidence that is not logged would be lost on a restart: the exploration stops here, and goes on
             # (--resume) from the log once it can be written again
-            raise StopNode(1, f'observation of step {observation.step} not logged, so not used: {exc}; make '
+            raise StopNode(1, f'observation {format_identity(observation)} not logged, so not used: {exc}; make '
                            f'{self.log_path.parent} writable (free space, remount read-write) and continue the '
                            'exploration from its log (jointdep explore --resume)') from exc
-        self._seen.add(observation_identity(observation))
+        self._seen.add(identity)
         self._belief.add(observation)
         self._publish()
 

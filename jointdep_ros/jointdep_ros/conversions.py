@@ -20,7 +20,8 @@ __all__ = ['belief_from_msg', 'belief_to_msg', 'observation_from_msg', 'observat
 
 def observation_to_msg(observation: Observation, stamp: Time | None = None) -> LockingObservation:
     """The LockingObservation of a core observation; names and positions in the mapping's order."""
-    msg = LockingObservation(step=observation.step, joint=observation.joint, locked=observation.locked,
+    msg = LockingObservation(step=observation.step, index=observation.index, joint=observation.joint,
+                             locked=observation.locked,
                              names=list(observation.positions),
                              positions=[float(p) for p in observation.positions.values()],
                              source=observation.source, exploration=observation.exploration,
@@ -49,7 +50,7 @@ def observation_from_msg(msg: LockingObservation, known: Collection[str] | None 
             raise ConversionError(f'observation of {msg.joint!r}: no position for {", ".join(missing)}')
     try:
         return Observation(int(msg.step), msg.joint, bool(msg.locked), dict(zip(names, positions)), msg.source,
-                           msg.exploration, float(msg.p_wrong))
+                           msg.exploration, float(msg.p_wrong), int(msg.index))
     except ObservationError as exc:
         raise ConversionError(f'observation of {msg.joint!r}: {exc}') from exc
 

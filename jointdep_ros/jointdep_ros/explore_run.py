@@ -14,7 +14,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_core.explorer import MotionOutcome
 from jointdep_core.observation_log import read_observation_log
-from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Observation
+from jointdep_core.observations import FAILED_MOTION, MOTION_SOURCES, SWEEP, Identity, Observation, observation_identity
 from jointdep_core.world import World, world_to_yaml
 from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmentation, LockingObservation
 from jointdep_node.context import PrivateNode
@@ -102,11 +102,6 @@ def _seconds(stamp: Any) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
-def _key(observation: LockingObservation | Observation) -> tuple[int, str, str, bool]:
-    """What tells one observation of an exploration from another (a republished one has the same key)."""
-    return observation.step, observation.joint, observation.source, observation.locked
-
-
 def rejections_at_exit(children: Sequence[Child]) -> dict[str, dict[str, int]]:
     """node -> kind -> inputs refused, summed over the logs of `children` (every run of a respawned node)."""
     found: dict[str, dict[str, int]] = {}
@@ -159,7 +154,7 @@ class ExploreMonitor(PrivateNode):
         self.node.create_subscription(JointSegmentation, SEGMENTS,
                                       lambda m: self.segments.__setitem__(m.joint, m), state_qos(64))
         self.segments: dict[str, JointSegmentation] = {}
-        self._keys: set[tuple[int, str, str, bool]] = set()
+        self._identities: set[Identity] = set()
         self.arrivals: list[float | None] = []     # monotonic arrival of each observation; None: taken from the log
         # loggers of nodes in this namespace are `<ns with dots>.<node>`
         self._logger_prefix = ''.join(part + '.' for part in namespace.strip('/').split('/') if part)
@@ -194,9 +189,9 @@ class ExploreMonitor(PrivateNode):
         """Keep each observation once (maxce_node publishes again what belief_node did not take)."""
         if self._foreign(msg.exploration, OBSERVATIONS):
             return
-        key = _key(msg)
-        if key not in self._keys:
-            self._keys.add(key)
+        identity = observation_identity(msg)
+        if identity not in self._identities:
+            self._identities.add(identity)
             self.observations.append(msg)
             self.arrivals.append(time.monotonic())
 
@@ -221,14 +216,14 @@ class ExploreMonitor(PrivateNode):
         A publisher that dies (a killed maxce_node) may have delivered its last observation to belief_node but
         not to this reader, and the restarted one does not publish again what belief_node holds.
         """
-        received = {_key(m): (m, t) for m, t in zip(self.observations, self.arrivals)}
+        received = {observation_identity(m): (m, t) for m, t in zip(self.observations, self.arrivals)}
         run = logged[self.base:]
-        taken = [o for o in run if _key(o) not in received]
+        taken = [o for o in run if observation_identity(o) not in received]
         if taken:
-            pairs = [received.get(_key(o), (observation_to_msg(o), None)) for o in run]
+            pairs = [received.get(observation_identity(o), (observation_to_msg(o), None)) for o in run]
             self.observations = [m for m, _ in pairs]
             self.arrivals = [t for _, t in pairs]
-            self._keys = {_key(o) for o in run}
+            self._identities = {observation_identity(o) for o in run}
         return taken
 
 
@@ -365,11 +360,11 @@ class Exploration:
         monitor = self._monitor
         if monitor is None or monitor.reset_seen or not monitor.beliefs:    # no belief yet: where this run starts
             return                                                             # in a resumed log is not known
-        printed = {_key(m) for m in monitor.observations[:self._printed]}
+        printed = {observation_identity(m) for m in monitor.observations[:self._printed]}
         taken = monitor.complete_from(logged)
         if not taken:
             return
-        self._printed = next((i for i, m in enumerate(monitor.observations) if _key(m) not in printed),
+        self._printed = next((i for i, m in enumerate(monitor.observations) if observation_identity(m) not in printed),
                              len(monitor.observations))
         steps = ', '.join(str(o.step) for o in taken)
         self.out.write(f'note       {len(taken)} observation(s) (step {steps}) reached belief_node but not this '
@@ -497,7 +492,7 @@ class Exploration:
             pass
         monitor = self._monitor
         observations = [] if monitor is None else [
-            {'step': o.step, 'joint': o.joint, 'locked': o.locked, 'source': o.source,
+            {'step': o.step, 'index': o.index, 'joint': o.joint, 'locked': o.locked, 'source': o.source,
              'positions': dict(zip(o.names, o.positions))} for o in monitor.observations]
         last = None if monitor is None or not monitor.beliefs else monitor.beliefs[max(monitor.beliefs)]
         return {'world': self.world.name, 'strategy': self.settings.strategy, 'seed': self.settings.seed,

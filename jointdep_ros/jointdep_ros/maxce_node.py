@@ -47,7 +47,7 @@ from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.observation_log import Revisions
-from jointdep_core.observations import Observation
+from jointdep_core.observations import Identity, Observation, format_identity, observation_identity
 from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
                                     MotionOutcome, Move,
                                     MoveResult, Query, QueryResult, Record, resume_point)
@@ -143,7 +143,7 @@ class _Waiting:
     attempts: int = 0
     retry_at: float = 0.0
     published: float = 0.0
-    keys: frozenset[str] = frozenset()
+    identities: frozenset[Identity] = frozenset()
     epoch: int = -1
     cancelled: float | None = None      # when the goal was cancelled on its timeout [s, monotonic]
     rereading: float | None = None      # since when the configuration is read again from joint states [s, monotonic]
@@ -297,11 +297,6 @@ class MaxceNode(Node):
         belief.extend(self._held_observations(state))
         return belief
 
-    def _key(self, observation: Observation) -> str:
-        """The observation as belief_node will hold it (checked and clipped into the limits, as it checks)."""
-        checked = validate_observation(observation_to_msg(observation), self._rules)
-        return (checked if isinstance(checked, Observation) else observation).to_json()
-
     def _held_observations(self, state: GetBeliefState.Response) -> list[Observation]:
         """The observations of belief_node's state that pass the checks (others are warned about, left out)."""
         held = []
@@ -419,7 +414,7 @@ class MaxceNode(Node):
             for observation in command.observations:
                 self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
             waiting.published = time.monotonic()
-            waiting.keys = frozenset(self._key(o) for o in command.observations)
+            waiting.identities = frozenset(observation_identity(o) for o in command.observations)
             waiting.epoch = self._state.epoch if self._state is not None else -1
             self._report(command)
         return self._work(waiting)
@@ -635,15 +630,14 @@ class MaxceNode(Node):
         if waiting.epoch >= 0 and state.epoch != waiting.epoch:
             self.get_logger().warning('the observation log was reset: going on from the new log')
             return None
-        held = {observation.to_json() for observation in self._held_observations(state)}
-        missing = waiting.keys - held
+        missing = waiting.identities - {observation_identity(m) for m in state.observations}
         if not missing:
             return None
         if time.monotonic() - waiting.published > REPUBLISH_AFTER:
             self.get_logger().warning(f'belief_node does not hold {len(missing)} observations of step '
                                       f'{_step(command)} yet: publishing them again')
             for observation in command.observations:
-                if self._key(observation) in missing:
+                if observation_identity(observation) in missing:
                     self._observation_pub.publish(observation_to_msg(observation, self.get_clock().now().to_msg()))
             waiting.published = time.monotonic()
         return _PENDING
@@ -657,7 +651,7 @@ class MaxceNode(Node):
             self._action_pub.publish(self._announced)
             self._announced = None
         for observation in command.observations:
-            self.get_logger().info(f'step {observation.step}: {observation.joint} is '
+            self.get_logger().info(f'observation {format_identity(observation)}: {observation.joint} is '
                                    f'{"locked" if observation.locked else "unlocked"} ({observation.source})')
 
 

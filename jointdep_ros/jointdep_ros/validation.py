@@ -323,7 +323,7 @@ def validate_observation(msg: Any, rules: JointRules = JointRules()) -> Observat
         return Rejection(RejectionKind.BAD_PROBABILITY, f'p_wrong is {p_wrong}, outside [0, 0.5)')
     try:
         return Observation(int(msg.step), joint, bool(msg.locked), dict(zip(names, clipped.tolist())),
-                           str(msg.source), str(msg.exploration), p_wrong)
+                           str(msg.source), str(msg.exploration), p_wrong, int(msg.index))
     except ObservationError as exc:  # every field was checked above; kept so a new rule cannot crash a node
         return Rejection(RejectionKind.OUT_OF_RANGE, f"observation of '{joint}': {exc}")
 

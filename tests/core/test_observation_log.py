@@ -13,10 +13,10 @@ import pytest
 
 from jointdep_core import observation_log as log_module
 from jointdep_core.observation_log import (
-    ObservationLogError, append_observations, archive_name, check_writable, observation_key, open_log,
-    read_observation_log, read_resets, repair_log, reset_log, resets_path,
+    ObservationLogError, append_observations, archive_name, check_writable, open_log, read_observation_log,
+    read_resets, repair_log, reset_log, resets_path,
 )
-from jointdep_core.observations import Observation, ObservationError
+from jointdep_core.observations import Observation, ObservationError, format_identity, observation_identity
 
 EXAMPLE = '{"step": 3, "joint": "drawer", "locked": true, "positions": {"key": 1.4, "drawer": 0.0}, "source": "sim"}'
 
@@ -24,7 +24,7 @@ EXAMPLE = '{"step": 3, "joint": "drawer", "locked": true, "positions": {"key": 1
 def test_the_issue_example_line_parses() -> None:
     observation = Observation.from_json(EXAMPLE)
     assert observation == Observation(3, 'drawer', True, {'key': 1.4, 'drawer': 0.0}, 'sim')
-    assert json.loads(observation.to_json()) == json.loads(EXAMPLE)
+    assert json.loads(observation.to_json()) == {**json.loads(EXAMPLE), 'index': 0}
 
 
 def test_append_then_read_round_trips(tmp_path: Path) -> None:
@@ -76,6 +76,7 @@ def test_appending_to_an_unwritable_place_raises(tmp_path: Path) -> None:
     ((0, 'drawer', 1, {}, ''), 'locked: expected true or false, got 1'),
     ((0, 'drawer', True, {'key': float('inf')}, ''), 'positions.key: expected a finite number, got inf'),
     ((0, 'drawer', True, {}, 3), 'source: expected a string, got 3'),
+    ((0, 'drawer', True, {}, '', '', 0.0, -1), 'index: expected an integer >= 0, got -1'),
 ])
 def test_malformed_observation_raises(fields: tuple[object, ...], message: str) -> None:
     with pytest.raises(ObservationError, match=message):
@@ -244,11 +245,12 @@ def test_reset_archives_the_log_and_records_the_cleared_keys(tmp_path: Path) -> 
     assert reset.epoch == 1 and reset.archive == tmp_path / 'obs.1.jsonl' and reset.cleared == 2
     assert path.read_text() == '' and read_observation_log(reset.archive).observations == tuple(OBSERVATIONS[:2])
     ledger = read_resets(path)
-    assert ledger.epoch == 1 and ledger.cleared == {observation_key(o) for o in OBSERVATIONS[:2]}
+    assert ledger.epoch == 1 and ledger.cleared == {observation_identity(o) for o in OBSERVATIONS[:2]}
+    assert json.loads(resets_path(path).read_text())['keys'] == ['/0/0', 'run1/1/0']
     append_observations(path, OBSERVATIONS[2:])
     second = reset_log(path)
     assert second.epoch == 2 and second.archive == tmp_path / 'obs.2.jsonl'
-    assert read_resets(path).cleared == {observation_key(o) for o in OBSERVATIONS}
+    assert read_resets(path).cleared == {observation_identity(o) for o in OBSERVATIONS}
     assert archive_name(path) == tmp_path / 'obs.3.jsonl'
 
 
@@ -260,8 +262,8 @@ def test_after_a_reset_a_restart_does_not_take_the_cleared_observations_again(tm
     # the ledger makes harmless) or checks them against `cleared` first (what belief_node does)
     opened = open_log(path)
     assert opened.epoch == 1 and opened.observations == ()
-    assert all(observation_key(o) in opened.cleared for o in OBSERVATIONS[:2])
-    assert observation_key(OBSERVATIONS[2]) not in opened.cleared
+    assert all(observation_identity(o) in opened.cleared for o in OBSERVATIONS[:2])
+    assert observation_identity(OBSERVATIONS[2]) not in opened.cleared
     append_observations(path, OBSERVATIONS)
     reopened = open_log(path)
     assert reopened.observations == (OBSERVATIONS[2],)
@@ -271,7 +273,7 @@ def test_after_a_reset_a_restart_does_not_take_the_cleared_observations_again(tm
 def test_a_reset_interrupted_after_its_record_is_finished_at_start_up(tmp_path: Path) -> None:
     path = tmp_path / 'obs.jsonl'
     append_observations(path, OBSERVATIONS[:2])
-    keys = sorted(observation_key(o) for o in OBSERVATIONS[:2])
+    keys = [format_identity(o) for o in OBSERVATIONS[:2]]
     resets_path(path).write_text(json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': keys}) + '\n')
     opened = open_log(path)                 # the crash came before the rename
     assert opened.finished_reset is not None and opened.finished_reset.epoch == 1
@@ -293,7 +295,7 @@ def test_an_interrupted_reset_never_moves_newer_evidence(tmp_path: Path) -> None
 def test_a_reset_record_cut_by_a_crash_is_a_reset_that_did_not_happen(tmp_path: Path) -> None:
     path = tmp_path / 'obs.jsonl'
     append_observations(path, OBSERVATIONS[:2])
-    record = json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': [observation_key(OBSERVATIONS[0])]})
+    record = json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': [format_identity(OBSERVATIONS[0])]})
     resets_path(path).write_text(record[:25])
     opened = open_log(path)
     assert opened.epoch == 0 and opened.observations == tuple(OBSERVATIONS[:2])
@@ -328,6 +330,62 @@ def test_a_copied_line_is_taken_once_and_the_first_of_an_identity_is_kept(tmp_pa
     log = read_observation_log(path)
     assert log.observations == (first, other, of_another_run)
     assert len(log.problems) == 2
-    assert all(f'{path}:{line}: observation of step 1 (drawer, sim) is already on line 1' in problem
+    assert all(f'{path}:{line}: observation run-a/1/0 (drawer, sim) is already on line 1' in problem
                for line, problem in zip((3, 4), log.problems))
     assert open_log(path).observations == (first, other, of_another_run)
+
+
+def test_an_exact_copy_of_a_line_is_counted_once(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    line = Observation(4, 'key', False, {'key': 0.5, 'drawer': 0.0}, 'sim', 'run-a', index=1).to_json()
+    path.write_text(f'{line}\n{line}\n', encoding='utf-8')
+    log = read_observation_log(path)
+    assert [observation_identity(o) for o in log.observations] == [('run-a', 4, 1)]
+    assert log.problems == (f'{path}:2: observation run-a/4/1 (key, sim) is already on line 1: the copy is skipped',)
+
+
+def test_two_observations_of_one_step_joint_and_source_are_two_by_their_index(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    twice = [Observation(3, 'drawer', True, {'key': 0.0, 'drawer': 0.0}, 'sim', 'run-a', index=index)
+             for index in (0, 1)]
+    append_observations(path, twice)
+    log = read_observation_log(path)
+    assert log.observations == tuple(twice) and log.problems == ()
+
+
+def test_a_log_written_without_indexes_loads_every_observation_numbered_within_its_step(tmp_path: Path) -> None:
+    path = tmp_path / 'log.jsonl'
+    old = [{'step': 0, 'joint': 'drawer', 'locked': True, 'positions': {'key': 0.0, 'drawer': 0.0}, 'source': 'sweep'},
+           {'step': 0, 'joint': 'key', 'locked': False, 'positions': {'key': 0.0, 'drawer': 0.0}, 'source': 'sweep'},
+           {'step': 1, 'joint': 'drawer', 'locked': True, 'positions': {'key': 0.0, 'drawer': 0.0},
+            'source': 'failed_motion', 'exploration': 'x1'},
+           {'step': 1, 'joint': 'drawer', 'locked': True, 'positions': {'key': 0.0, 'drawer': 0.0}, 'source': 'sim',
+            'exploration': 'x1'},
+           {'step': 1, 'joint': 'key', 'locked': False, 'positions': {'key': 0.2, 'drawer': 0.0}, 'source': 'sim',
+            'exploration': 'x2'}]
+    lines = [json.dumps(record) for record in old]
+    path.write_text('\n'.join([*lines, lines[3]]) + '\n', encoding='utf-8')      # the last line: a copy
+    log = read_observation_log(path)
+    assert [observation_identity(o) for o in log.observations] == [('', 0, 0), ('', 0, 1), ('x1', 1, 0),
+                                                                   ('x1', 1, 1), ('x2', 1, 0)]
+    assert [o.source for o in log.observations] == [record['source'] for record in old]
+    assert len(log.problems) == 1 and log.problems[0].startswith(f'{path}:6: observation x1/1/1 (drawer, sim)')
+    opened = open_log(path)
+    assert len(opened.observations) == 5
+    append_observations(path, [Observation(2, 'key', True, {'key': 0.3, 'drawer': 0.0}, 'sim', 'x1')])
+    assert len(read_observation_log(path).observations) == 6      # a new line after the old ones
+
+
+def test_a_ledger_of_json_line_keys_clears_the_identities_the_log_had(tmp_path: Path) -> None:
+    path = tmp_path / 'obs.jsonl'
+    step = [{'step': 1, 'joint': joint, 'locked': True, 'positions': {'key': 0.0, 'drawer': 0.0}, 'source': source,
+             'exploration': 'x1'} for joint, source in (('drawer', 'failed_motion'), ('key', 'sim'))]
+    keys = sorted(json.dumps(record) for record in step)
+    resets_path(path).write_text(json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': keys}) + '\n')
+    (tmp_path / 'obs.1.jsonl').write_text(''.join(json.dumps(record) + '\n' for record in step))
+    assert read_resets(path).cleared == {('x1', 1, 0), ('x1', 1, 1)}
+    assert open_log(path).cleared == {observation_identity(o)
+                                      for o in read_observation_log(tmp_path / 'obs.1.jsonl').observations}
+    resets_path(path).write_text(json.dumps({'epoch': 1, 'archive': 'obs.1.jsonl', 'keys': ['nonsense']}) + '\n')
+    with pytest.raises(ObservationLogError, match=r"resets:1: key 'nonsense' is neither exploration/step/index"):
+        read_resets(path)

@@ -185,3 +185,23 @@ def test_belief_node_writes_its_rejections_per_kind_at_exit(processes, ros_probe
     output = processes.output(proc)
     line = next((line for line in output.splitlines() if 'rejected inputs at exit:' in line), output)
     assert line.endswith('rejected inputs at exit: length_mismatch 1, unknown_name 2'), line
+
+
+def test_an_observation_published_twice_is_taken_once_and_one_of_another_index_is_another(
+        processes, ros_probe, tmp_path) -> None:
+    log = tmp_path / 'obs.jsonl'
+    _start(processes, log)
+    peer = _Peer(ros_probe, log)
+    # the failed motion and the query answer of one step: same step, joint and exploration, told apart by index
+    motion = Observation(1, 'drawer', True, {'drawer': 0.0, 'key': 0.2}, 'sim', 'x1', index=0)
+    query = Observation(1, 'drawer', True, {'drawer': 0.0, 'key': 0.3}, 'sim', 'x1', index=1)
+    peer.send(observation_to_msg(motion), 1)        # published until taken: maybe several times already
+    for _ in range(3):
+        peer.pub.publish(observation_to_msg(motion))
+    peer.send(observation_to_msg(query), 2)          # one reliable publisher: the copies arrived before it
+    latest: list[DependencyBelief] = []
+    ros_probe.node.create_subscription(DependencyBelief, 'jointdep/belief/latest', latest.append, state_qos())
+    assert ros_probe.spin_until(lambda: bool(latest), 20.0)
+    assert latest[-1].observations == 2 and latest[-1].revision == max(b.revision for b in peer.beliefs)
+    assert max(b.observations for b in peer.beliefs) == 2
+    assert read_observation_log(log).observations == (motion, query)

@@ -18,9 +18,9 @@ KNOWN = ('drawer', 'key')
 
 
 def test_observation_round_trip_keeps_every_field_and_the_order() -> None:
-    obs = Observation(3, 'drawer', True, {'key': 1.25, 'drawer': 0.01}, 'sim')
+    obs = Observation(3, 'drawer', True, {'key': 1.25, 'drawer': 0.01}, 'sim', 'x1', 0.1, index=2)
     msg = observation_to_msg(obs)
-    assert list(msg.names) == ['key', 'drawer'] and list(msg.positions) == [1.25, 0.01]
+    assert list(msg.names) == ['key', 'drawer'] and list(msg.positions) == [1.25, 0.01] and msg.index == 2
     back = observation_from_msg(msg, KNOWN)
     assert back == obs
     assert list(back.positions) == ['key', 'drawer']

@@ -13,6 +13,7 @@ from std_srvs.srv import Trigger
 
 from jointdep_core.explorer import MotionOutcome
 from jointdep_core.observation_log import read_observation_log
+from jointdep_core.observations import observation_identity
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.moves import MoveServer, Refusal
 from jointdep_node.processes import find_executable
@@ -84,8 +85,8 @@ def test_a_second_run_over_the_log_of_a_first_one_continues_after_its_last_step(
                      '--resume')
     record = _finished(processes, again, tmp_path, 'resume')
     observations = list(read_observation_log(log).observations)
-    keys = [o.to_json() for o in observations]
-    assert len(keys) == len(set(keys)) and observations[:len(before)] == before
+    identities = [observation_identity(o) for o in observations]
+    assert len(identities) == len(set(identities)) and observations[:len(before)] == before
     assert [o.step for o in observations if o.source == 'sweep'] == [0, 0]          # one sweep, by the first run
     assert sorted({o.step for o in observations if o.source == 'sim'}) == list(range(1, 9))
     assert {o.exploration for o in observations} == {before[0].exploration} == {record['exploration']}

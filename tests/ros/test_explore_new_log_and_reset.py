@@ -19,7 +19,7 @@ from support import ProcessGroup, wait_until
 
 CABINET = resolve_world('pr2_cabinet')
 LOGGED = [Observation(0, 'drawer', True, {'drawer': 0.0, 'key': 0.0}, 'sweep', 'xfirst'),
-          Observation(0, 'key', False, {'drawer': 0.0, 'key': 0.0}, 'sweep', 'xfirst')]
+          Observation(0, 'key', False, {'drawer': 0.0, 'key': 0.0}, 'sweep', 'xfirst', index=1)]
 RTF = re.compile(r'^real-time factor reached: (\d+\.\d\d) \(asked 10\)$', re.MULTILINE)
 
 

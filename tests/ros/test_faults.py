@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 
 from jointdep_core.belief import Belief
-from jointdep_core.observation_log import observation_key
-from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, observation_identity, read_observation_log
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import load_world
 from support import wait_until
@@ -76,8 +75,8 @@ def _check_log_and_belief(log: Path, record: dict) -> None:
     """Every observation once, one query answer per step, and the final belief recomputed from the log."""
     logged = read_observation_log(log)
     assert logged.problems == ()
-    keys = [observation_key(o) for o in logged.observations]
-    assert len(set(keys)) == len(keys), 'an observation was logged twice'
+    identities = [observation_identity(o) for o in logged.observations]
+    assert len(set(identities)) == len(identities), 'an observation was logged twice'
     assert sorted(o.joint for o in logged.observations if o.source == SWEEP) == ['drawer', 'key']
     steps = [o.step for o in logged.observations if o.source not in (SWEEP, *MOTION_SOURCES)]
     assert sorted(steps) == list(range(1, ACTIONS + 1)), steps

@@ -14,8 +14,7 @@ import signal
 import subprocess
 from pathlib import Path
 
-from jointdep_core.observation_log import observation_identity
-from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, observation_identity, read_observation_log
 from jointdep_ros.explore_run import motion_journal
 from support import wait_until
 
@@ -76,9 +75,9 @@ def test_a_log_that_turns_read_only_ends_the_run_at_once_and_resume_loses_nothin
     record = json.loads(record_path.read_text())
     assert record['status'] == 'failed' and str(log) in record['error']
     # the observation belief_node could not log is in the record, and not in the log
-    seen = {(o['step'], o['joint'], o['source']) for o in record['observations']}
-    in_log = {(o.step, o.joint, o.source) for o in read_observation_log(log).observations}
-    assert in_log == {(o.step, o.joint, o.source) for o in logged}
+    seen = {(o['step'], o['index']) for o in record['observations']}
+    in_log = {(o.step, o.index) for o in read_observation_log(log).observations}
+    assert in_log == {(o.step, o.index) for o in logged}
     assert seen > in_log, (seen, in_log)
 
     resumed = processes.start(_explore(tmp_path, log, tmp_path / 'resumed.json', '--resume'), name='resume')

@@ -34,8 +34,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from jointdep_core.observation_log import observation_key
-from jointdep_core.observations import MOTION_SOURCES, SWEEP, read_observation_log
+from jointdep_core.observations import MOTION_SOURCES, SWEEP, observation_identity, read_observation_log
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, claim_domain, wait_until
 
@@ -262,8 +261,8 @@ def _two_hosts(hosts: Hosts, processes: ProcessGroup, ros_env: Mapping[str, str]
 
 
 def _assert_every_observation_once(run: Run) -> None:
-    keys = [observation_key(o) for o in run.observations]
-    assert len(set(keys)) == len(keys), 'an observation was logged twice'
+    identities = [observation_identity(o) for o in run.observations]
+    assert len(set(identities)) == len(identities), 'an observation was logged twice'
     assert sorted(o.joint for o in run.observations if o.source == SWEEP) == ['drawer', 'key']
     steps = [o.step for o in run.observations if o.source not in (SWEEP, *MOTION_SOURCES)]
     assert sorted(steps) == list(range(1, ACTIONS + 1)), steps

@@ -206,8 +206,8 @@ def _observation(**fields: Any) -> LockingObservation:
 
 
 def test_a_good_observation_becomes_the_core_observation() -> None:
-    observation = validate_observation(_observation(p_wrong=0.1), RULES)
-    assert observation == Observation(3, 'drawer', True, {'key': 1.4, 'drawer': 0.0}, 'sim', 'run1', 0.1)
+    observation = validate_observation(_observation(p_wrong=0.1, index=1), RULES)
+    assert observation == Observation(3, 'drawer', True, {'key': 1.4, 'drawer': 0.0}, 'sim', 'run1', 0.1, 1)
 
 
 def test_observation_positions_within_the_tolerance_are_clipped() -> None:
