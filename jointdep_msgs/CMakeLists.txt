@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GoalRefusal.msg"
   "msg/ExplorationProgress.msg"
   "msg/SegmentBorders.msg"
+  "msg/Readiness.msg"
   "srv/QueryLockingState.srv"
   "srv/GetBeliefState.srv"
   "action/MoveJoints.action"

@@ -1,8 +1,8 @@
 """Waiting for observable state instead of sleeping: a log line, a repeated publish until a node reports it.
 
 Tests never sleep a fixed time and then assume a message arrived: they wait until the receiving
-side shows it did (a log line, a service answer, a feedback value), with a generous limit that
-only matters when the test fails.
+side shows it did (its latched readiness, a service answer, a feedback value, a log line), with a
+generous limit that only matters when the test fails.
 """
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ['publish_until', 'wait_for_log']
+from jointdep_node.readiness import ReadinessWatch
+
+__all__ = ['publish_until', 'publish_until_ready', 'wait_for_log']
 
 # Generous limits: on a loaded 2-core machine DDS discovery alone can take seconds.
 DEFAULT_TIMEOUT = 30.0
@@ -60,3 +62,13 @@ def publish_until(probe: Any, publish: Callable[[], None], seen: Callable[[], ob
             return
     if not seen():
         raise AssertionError(f'not seen after publishing for {timeout:g} s')
+
+
+def publish_until_ready(probe: Any, publish: Callable[[], None], node: str, timeout: float = DEFAULT_TIMEOUT) -> None:
+    """`publish_until` the node `node` (its name relative to `probe`'s namespace) says it is ready on its latched
+    ~/ready (jointdep_node.readiness)."""
+    watch = ReadinessWatch(probe.node, [node])
+    try:
+        publish_until(probe, publish, lambda: watch.ready, timeout)
+    finally:
+        watch.close()

@@ -8,9 +8,9 @@ default.
 from __future__ import annotations
 
 __all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_LATEST', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK',
-           'FELT', 'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'PROGRESS', 'RESET',
-           'ROBOT_DESCRIPTION', 'SEGMENTS', 'SEGMENTS_LATEST', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH',
-           'refusals_of']
+           'FELT', 'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'PROGRESS', 'READY',
+           'RESET', 'ROBOT_DESCRIPTION', 'SEGMENTS', 'SEGMENTS_LATEST', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH',
+           'readiness_of', 'refusals_of']
 
 # jointdep's own graph
 OBSERVATIONS = 'jointdep/observations'     # LockingObservation: maxce_node -> belief_node
@@ -24,6 +24,7 @@ RESET = 'jointdep/reset'                   # Trigger service of belief_node: a n
 ACTION = 'jointdep/action'                 # ExplorationAction: maxce_node's actions, again with the outcome; latched
 PROGRESS = 'jointdep/progress'             # ExplorationProgress of maxce_node, the latest only (latched, keep-last 1)
 ORACLE = 'jointdep/oracle/query'           # QueryLockingState service of oracle_node
+READY = '~/ready'                          # Readiness of every node of the graph, private, latched (keep-last 1)
 
 # the robot and its simulation
 JOINT_STATES = 'joint_states'              # sensor_msgs/JointState: the furniture (gripper) or the robot (pr2)
@@ -42,3 +43,8 @@ HUMAN_MOVE = 'human_mover/move_joints'     # MoveJoints action served by a perso
 def refusals_of(action: str) -> str:
     """The topic next to a MoveJoints action on which its server publishes the goals it rejected (GoalRefusal)."""
     return f'{action}/refusals'
+
+
+def readiness_of(node: str) -> str:
+    """The topic on which node `node` (a name relative to its namespace) publishes its READY, seen from there."""
+    return node + READY[1:]

@@ -78,6 +78,7 @@ from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import ARM_MOVE, ARM_TRAJECTORY
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import sensor_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
@@ -166,7 +167,6 @@ class ArmMover(Node):
         self._rest = ArmRest(_STARTED)     # on robot states received after the last trajectory or hold sent
         self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
         self._felt: dict[str, float] = {}
-        self._announced = False            # the "ready" line was logged
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
         self._accepted = False             # a goal was accepted and has no handle yet
@@ -194,6 +194,10 @@ class ArmMover(Node):
                                                      callback_group=sensing).topic_name
         self._felt_topic = self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
                                                     sensor_qos(1000), callback_group=sensing).topic_name
+        self._readiness = Readiness(
+            self, description=f"robot_description on {self.resolve_topic_name(params['robot_description_topic'])}",
+            robot=f'robot joint states on {self._robot_topic}',
+            felt=f'furniture joint states of {", ".join(self._chain.names)} on {self._felt_topic}')
         self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
                                   handle_accepted_callback=self._on_accepted, callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"serving {params['action_name']} for {', '.join(self._chain.names)} of "
@@ -224,6 +228,7 @@ class ArmMover(Node):
             return
         with self._lock:
             self._sense, self._planner = sense, planner
+            self._readiness.met('description')
             self._sensed.notify_all()
 
     def _on_joint_state(self, message: JointState, info: Mapping[str, int | None]) -> None:
@@ -250,7 +255,7 @@ class ArmMover(Node):
                 self.rejections.reject(self._robot_topic, Rejection(RejectionKind.UNUSABLE, str(exc)))
                 return
             self._robot, self._robot_stamp = robot, float(sample.stamp)
-            self._note_ready()
+            self._readiness.met('robot')
             self._rest.observe(self._robot_stamp, received, {name: robot[name] for name in self._arm if name in robot})
             self._sensed.notify_all()
             motion = self._motion
@@ -270,7 +275,8 @@ class ArmMover(Node):
         with self._lock:
             self._felt = sample.as_dict()
             self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
-            self._note_ready()
+            if set(self._felt) == set(self._chain.names):
+                self._readiness.met('felt')
             self._sensed.notify_all()
             motion = self._motion
             if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
@@ -288,17 +294,6 @@ class ArmMover(Node):
             motion.watch.status = ArmStatus.TIMED_OUT
             motion.watch.message = 'the robot clock jumped during the motion (robot restart?)'
             motion.done.set()
-
-    def _ready(self) -> bool:
-        """Robot joint states, robot_description and furniture joint states have been seen (call under the lock)."""
-        return self._robot is not None and self._planner is not None and set(self._felt) == set(self._chain.names)
-
-    def _note_ready(self) -> None:
-        """Say once that goals can be taken (a client may wait for this line); call under the lock."""
-        if self._announced or not self._ready():
-            return
-        self._announced = True
-        self.get_logger().info('ready: robot joint states, robot_description and furniture joint states seen')
 
     # ------------------------------------------------------------------ MoveJoints
 
@@ -324,10 +319,10 @@ class ArmMover(Node):
 
     def _wait_ready(self) -> str | None:
         """Wait (at most `timeout`) for the inputs a plan needs; why not, if they did not come (under the lock)."""
-        if self._sensed.wait_for(lambda: self._stopping or self._ready(), self._param('timeout')) and self._ready():
+        ready = self._readiness
+        if self._sensed.wait_for(lambda: self._stopping or ready.ready, self._param('timeout')) and ready.ready:
             return None
-        return (f"no robot joint state, robot_description and furniture joint state seen within "
-                f"{self._param('timeout'):g} s")
+        return f"not ready within {self._param('timeout'):g} s: waiting for {'; '.join(ready.waiting)}"
 
     def _at_rest(self) -> bool:
         """The arm has been still for rest_time of robot time in states received after the last command (call

@@ -27,6 +27,7 @@ from jointdep_msgs.srv import GetBeliefState
 from jointdep_node.names import BELIEF, BELIEF_LATEST, BELIEF_MARKERS, BELIEF_STATE, OBSERVATIONS, RESET, SEGMENTS
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, positive, topic_name
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, service_qos, state_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg, same_segmentation, segmentation_to_msg
@@ -89,6 +90,7 @@ class BeliefNode(Node):
         self.create_service(Trigger, RESET, self._on_reset, qos_profile=service_qos())
         self.create_service(GetBeliefState, BELIEF_STATE, self._on_state, qos_profile=service_qos())
         self._publish()
+        self._readiness = Readiness(self)      # its log loaded and its belief out: nothing else to wait for
 
     def _load(self) -> None:
         """Open the log durably; a folder that cannot be written, or a log of another world, stops the start."""

@@ -35,6 +35,7 @@ from jointdep_msgs.msg import JointSegmentation, SegmentBorders
 from jointdep_node.names import JOINT_STATES, SEGMENTS, SEGMENTS_LATEST, WRENCH
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_ros.conversions import segmentation_to_msg
@@ -113,6 +114,7 @@ class CpdNode(Node):
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                  sensor_qos(JOINT_STATE_DEPTH))
         self._heard = False
+        self._readiness = Readiness(self, states=f'joint states on {self.resolve_topic_name(self._state_topic)}')
         self.get_logger().info(f"learning segments of {', '.join(self.world.names)} from "
                                f"{params['joint_states_topic']} (force {self._mode})")
 
@@ -181,8 +183,7 @@ class CpdNode(Node):
         self._count_unheard(self._last_known, positions, 'while cpd_node was down')
         self._write(JournalEntry(EntryKind.HEARD, '', positions=dict(positions)))
         self._publish(*self.world.names)
-        self.get_logger().info(f'hearing {self._state_topic}: segmentations of {", ".join(self.world.names)} '
-                               'published')
+        self._readiness.met('states')
 
     def _count_unheard(self, last: dict[str, float], now: dict[str, float], when: str) -> list[str]:
         """Count as lost each motion this node could not hear: a joint now away from where it was last heard (a

@@ -22,6 +22,7 @@ from jointdep_node.interrupts import held
 from jointdep_node.names import ACTION, BELIEF, CLOCK, OBSERVATIONS, SEGMENTS
 from jointdep_node.processes import Child, ProcessGroup
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_node.readiness import ReadinessWatch
 from jointdep_node.rejections import read_exit_line
 from jointdep_ros.conversions import belief_from_msg, observation_to_msg
 from jointdep_ros.crowding import Crowding, crowded_message, owned_names
@@ -238,6 +239,8 @@ class Exploration:
         self.graph = ProcessGroup(settings.run_dir)
         self._monitor: ExploreMonitor | None = None
         self._crowding: Crowding | None = None
+        self._readiness: ReadinessWatch | None = None
+        self._readiness_shown: dict[str, tuple[bool, tuple[str, ...]]] = {}
         self._printed = 0
         self._errors_printed = 0
         self.restarts: list[dict[str, Any]] = []
@@ -292,11 +295,13 @@ class Exploration:
         self._started = time.monotonic()
         try:
             maxce = self._start_graph()
+            self._readiness = readiness = ReadinessWatch(self._monitor.node, [c.name for c in self.graph.children])
             deadline = time.monotonic() + self.settings.timeout
             while True:
                 with held():        # a Ctrl-C ends the pass first: graph queries are rclpy calls too
                     self._monitor.spin(0.1)
                     self._catch_up()
+                    self._print_readiness()
                     self._print_progress()
                     self._check_alone()
                     self._print_node_errors()
@@ -304,8 +309,10 @@ class Exploration:
                 if maxce.process.poll() is not None:
                     break
                 if time.monotonic() > deadline:
+                    waiting = readiness.describe()
                     raise ExploreError(f'the exploration did not finish within {self.settings.timeout:g} s; '
-                                       f'node logs in {self.settings.run_dir}')
+                                       f'node logs in {self.settings.run_dir}'
+                                       + (f'; not ready:\n{waiting}' if waiting else ''))
             if maxce.process.returncode != 0:
                 raise ExploreError(f'maxce_node failed (exit status {maxce.process.returncode}):\n{maxce.tail()}')
             self._await_final_belief()
@@ -433,6 +440,19 @@ class Exploration:
             self._monitor = None
 
     # --- showing -------------------------------------------------------------------------------
+    def _print_readiness(self) -> None:
+        """Say each change of a node's readiness (its latched ~/ready): ready, or what it waits for."""
+        watch = self._readiness
+        if watch is None:
+            return
+        for name, msg in watch.latest.items():
+            if msg is None or self._readiness_shown.get(name) == (msg.ready, tuple(msg.waiting_for)):
+                continue
+            self._readiness_shown[name] = (msg.ready, tuple(msg.waiting_for))
+            waiting = '; '.join(msg.waiting_for)
+            self.out.write(f'ready      {name}\n' if msg.ready else f'waiting    {name}: {waiting}\n')
+            self.out.flush()
+
     def _print_progress(self) -> None:
         monitor = self._monitor
         if monitor is None:

@@ -27,6 +27,7 @@ from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import HUMAN_MOVE, JOINT_STATES
 from jointdep_node.parameters import Spec, at_least, declare_all, positive, topic_name
 from jointdep_node.qos import latest_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, stop_at_end_of_input
@@ -78,6 +79,7 @@ class HumanMover(Node):
         self._accepted = False     # a goal was accepted: others are refused busy until it has ended
         self._terminal = Terminal(sys.stdin, sys.stdout)
         self._in_flight = InFlight()
+        self._readiness = Readiness(self, states=f'joint states on {self._states_topic}')
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                  latest_qos(), callback_group=group)
         self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
@@ -93,10 +95,8 @@ class HumanMover(Node):
             self.rejections.reject(self._states_topic, sample)
             return
         with self._lock:
-            first = not self._state
             self._state.update(sample.as_dict())
-        if first:
-            self.get_logger().info(f'joint states received: {", ".join(sample.names)}')
+        self._readiness.met('states')
 
     def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
         """Why a goal cannot be given to the person (jointdep_node.moves.refusal), or None: then it is accepted."""

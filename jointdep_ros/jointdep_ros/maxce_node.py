@@ -63,6 +63,7 @@ from jointdep_node.names import (ACTION, BELIEF_LATEST, BELIEF_STATE, JOINT_STAT
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import StopNode, spin_node
 from jointdep_ros.conversions import observation_to_msg
@@ -211,6 +212,7 @@ class MaxceNode(Node):
         self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
                                f'{self.settings.actions} actions (seed {list(self.settings.seed)})')
         self._publish_progress(ExplorationProgress.STARTING)
+        self._readiness = Readiness(self, graph='its first look at the graph (a tick)')
 
     # --- inputs --------------------------------------------------------------------------------
     def _param(self, name: str) -> Any:
@@ -337,6 +339,9 @@ class MaxceNode(Node):
             deaf = sorted(set(self.world.names) - {m.joint for m in state.segmentations})
             if deaf:
                 missing.append('cpd_node to hear the joint states of ' + ', '.join(deaf))
+        if state is None and not missing:
+            missing.append(f'the state of belief_node ({self._belief_state.srv_name})')
+        self._readiness.waiting_for(missing)
         now = time.monotonic()
         if not missing and state is not None:
             observations = self._held_observations(state)
@@ -351,10 +356,10 @@ class MaxceNode(Node):
             return
         waited = now - self._started
         if waited > float(self._param('server_wait')):
-            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing) or "belief_node"}')
+            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing)}')
         if now - self._last_note >= 5.0:
             self._last_note = now
-            self.get_logger().info(f'waiting for {"; ".join(missing) or "the state of belief_node"} '
+            self.get_logger().info(f'waiting for {"; ".join(missing)} '
                                    f'({waited:.0f} s of {float(self._param("server_wait")):.0f} s)')
 
     def _configuration(self) -> dict[str, float]:

@@ -37,6 +37,7 @@ from jointdep_node.handshake import is_refused_query
 from jointdep_node.names import JOINT_STATES, ORACLE, SIM_LOCKING_STATE, SIM_MOVE
 from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positive, topic_name
 from jointdep_node.qos import latest_qos, service_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import InFlight, spin_node
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
@@ -125,6 +126,9 @@ class OracleNode(Node):
         self._in_flight = InFlight()
         self._asking = threading.Event()
         self._probe: ProbeBackend | None = None
+        # the sim backend needs nothing at its start (the simulator is waited for per query); the others the joints
+        self._readiness = (Readiness(self) if self.backend == 'sim' else
+                           Readiness(self, states=f'joint states on {self._states_topic}'))
         if self.backend == 'probe':
             if world is None:
                 raise ProbeError('backend probe: the world parameter must name the world (its joints\' types and '
@@ -165,10 +169,8 @@ class OracleNode(Node):
         if self._probe is not None:
             self._probe.on_joint_state(sample)
         with self._state_lock:
-            first = not self._state
             self._state.update(sample.as_dict())
-        if first:
-            self.get_logger().info(f'joint states received: {", ".join(sample.names)}')
+        self._readiness.met('states')
 
     def _configuration(self) -> tuple[list[str], list[float]]:
         """The last known position of every joint (world order with a world, else first-seen order)."""

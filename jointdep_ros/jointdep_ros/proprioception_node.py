@@ -44,6 +44,7 @@ from jointdep_core.world import World, load_world
 from jointdep_node.names import FELT, JOINT_STATES, ROBOT_DESCRIPTION, WRENCH
 from jointdep_node.parameters import Spec, declare_all, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_ros.cpd_node import PARAMETERS as CPD_PARAMETERS
@@ -283,6 +284,8 @@ class ProprioceptionNode(Node):
         self._wrench_topic = self._wrench_subscription.topic_name
         self._state_topic = self.create_subscription(JointState, params['robot_joint_states_topic'],
                                                      self._on_joint_state, sensor_qos(JOINT_STATE_DEPTH)).topic_name
+        self._readiness = Readiness(self, description=f'robot_description on {self._description_topic}',
+                                    robot=f'robot joint states on {self._state_topic}')
         self.create_timer(0.05, self._flush)
         self.get_logger().info(f"feeling {', '.join(self._chain.names)} of {self.world.name} through "
                                f"{self._hand.tool}; publishing {self._pub.topic_name}")
@@ -316,6 +319,7 @@ class ProprioceptionNode(Node):
             self.get_logger().error(f'{self._description_topic}: robot_description unusable: {exc}')
             return
         self._stream = FeltStream(sense, self._start)
+        self._readiness.met('description')
         self.get_logger().info(f'robot description: {sense.robot}')
 
     def _on_wrench(self, data: bytes) -> None:
@@ -377,6 +381,7 @@ class ProprioceptionNode(Node):
             return
         if not calibrated:
             self.get_logger().info(f'calibrated: {self._start or "lower limits"} at this arm posture')
+            self._readiness.met('robot')
         if residual > 1e-3:
             self._warn(self._state_topic, f'the tool frame is {residual:.3g} away from any pose the held part can '
                        'take: has the grasp slipped, or is the calibration wrong?', 'residual')

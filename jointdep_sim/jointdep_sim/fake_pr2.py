@@ -46,6 +46,7 @@ from jointdep_node.moves import GoalRules, MoveServer, Refusal, finish, refusal
 from jointdep_node.names import CLOCK, JOINT_STATES, SIM_LOCKING_STATE, SIM_MOVE, WRENCH
 from jointdep_node.parameters import Spec, at_least, declare_all, finite, non_empty, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, service_qos
+from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
 from jointdep_node.spinning import spin_node
 from jointdep_sim.errors import SimulationError
@@ -153,6 +154,7 @@ class FakePr2(Node):
         self._clock_sent = -math.inf
         self.create_timer(float(values['physics_period']), self._tick, callback_group=MutuallyExclusiveCallbackGroup(),
                           clock=self._wall)
+        self._readiness = Readiness(self)      # the world is loaded and the servers are up: nothing to wait for
         self.get_logger().info(
             f"world {world.name} ({len(world.names)} joints) at {self._rate:g} x real time"
             f"{' from ' + str(self._state_file) if start else ''}: publishing {self._joint_states.topic_name} "

@@ -21,7 +21,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_node.processes import find_executable
 from pr2_robot import POSTURE, URDF, Robot
 from std_msgs.msg import String
-from waits import publish_until
+from waits import publish_until, publish_until_ready
 
 ARM_MOVER = str(find_executable('jointdep_ros', 'arm_mover'))
 ROLL = 'r_wrist_roll_joint'
@@ -52,7 +52,7 @@ def test_a_goal_is_planned_from_the_robot_state_at_rest_not_from_a_stale_felt_st
     def resting() -> None:
         state(POSTURE[ROLL])
 
-    publish_until(ros_probe, resting, lambda: 'ready: ' in log.text())
+    publish_until_ready(ros_probe, resting, 'arm_mover')
     assert ros_probe.spin_until(lambda: subscription.get_publisher_count(), TIMEOUT), log.text()
     assert client.wait_for_server(timeout_sec=TIMEOUT), log.text()
     ros_probe.goal_responses_reach(client, TIMEOUT)  # an empty goal moves nothing

@@ -33,11 +33,12 @@ from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.moves import Refusals
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import observation_qos, state_qos
+from jointdep_node.readiness import ReadinessWatch
 from jointdep_ros.conversions import observation_to_msg, segmentation_to_msg
 from jointdep_node.qos import service_qos
 from bad_messages import (BAD_JOINT_STATES, BAD_WRENCHES, HUGE, INF, NAN, TIMEOUT, LogWatch, set_stamp, state_msg,
                           wrench_msg)
-from waits import publish_until
+from waits import publish_until, publish_until_ready
 
 CPD = str(find_executable('jointdep_ros', 'cpd_node'))
 BELIEF_NODE = str(find_executable('jointdep_ros', 'belief_node'))
@@ -95,7 +96,7 @@ def test_cpd_node_drops_every_bad_sample_and_learns_the_good_motions_also_after_
 
     def good_state() -> None:
         stream.still(0.01)
-    log.publish_until(good_state, 'hearing joint_states: segmentations of drawer, key published')
+    publish_until_ready(ros_probe, good_state, 'cpd_node')
     assert ros_probe.spin_until(lambda: {'drawer', 'key'} <= set(segments), TIMEOUT)
 
     last = stream.t - 0.011           # the stamp of the last accepted joint state (and wrench)
@@ -247,6 +248,7 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
     proc = processes.start([MAXCE, '--ros-args', '-p', 'server_wait:=600.0', '-p', 'warn_period:=0.001'],
                            name='maxce_node')
     log = LogWatch(processes, proc, ros_probe)
+    readiness = ReadinessWatch(ros_probe.node, ['maxce_node'])
     states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
     beliefs = ros_probe.node.create_publisher(DependencyBelief, 'jointdep/belief/latest', state_qos())
     assert ros_probe.spin_until(lambda: states.get_subscription_count() and beliefs.get_subscription_count(),
@@ -263,7 +265,8 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
     log.publish_until(lambda: beliefs.publish(crowded), r'jointdep/belief/latest: rejected: joints names 10000 joints')
     # every bad state named the key with a good position: none was taken, so the key is still missing
     drawer_only = JointState(name=['drawer', 'r_elbow_flex_joint'], position=[0.1, 0.3])
-    log.publish_until(lambda: states.publish(drawer_only), r'waiting for .*joint states of key[;(\s]')
+    publish_until(ros_probe, lambda: states.publish(drawer_only),
+                  lambda: 'joint states of key' in readiness.waiting().get('maxce_node', ()))
     assert proc.poll() is None
 
 

@@ -19,6 +19,7 @@ from std_msgs.msg import String
 from bad_messages import BAD_JOINT_STATES, BAD_WRENCHES, TIMEOUT, LogWatch, set_stamp, state_msg, wrench_msg
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import JOINT_STATE_DEPTH, sensor_qos
+from jointdep_node.readiness import ReadinessWatch
 from pr2_robot import URDF, Robot, good_robot
 from waits import publish_until
 
@@ -111,6 +112,7 @@ def test_proprioception_node_drops_bad_states_and_wrenches_and_feels_again_after
 def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_good_ones(processes, ros_probe) -> None:
     proc = processes.start([ARM_MOVER, '--ros-args', '-p', 'warn_period:=0.001'], name='arm_mover')
     log = LogWatch(processes, proc, ros_probe)
+    readiness = ReadinessWatch(ros_probe.node, ['arm_mover'])
     robot = Robot(ros_probe)
     robot.description.publish(String(data=URDF))
     assert ros_probe.spin_until(lambda: robot.states.get_subscription_count()
@@ -122,14 +124,16 @@ def test_arm_mover_drops_bad_robot_and_furniture_states_and_is_ready_only_on_goo
     for label, msg, text in BAD_JOINT_STATES:
         bad = set_stamp(msg, robot.t) if label != 'negative stamp' else msg
         log.publish_until(lambda: robot.felt.publish(bad), '/furniture/joint_states: rejected: ' + re.escape(text))
-    ready = 'ready: robot joint states, robot_description and furniture joint states seen'
-    assert ready not in log.text()
+    assert ros_probe.spin_until(lambda: readiness.latest['arm_mover'] is not None, TIMEOUT)
+    waiting = readiness.waiting()['arm_mover']        # not ready: still waiting for good robot and furniture states
+    assert [w.split(' on ')[0] for w in waiting if 'joint states' in w] == [
+        'robot joint states', 'furniture joint states of drawer, key'], waiting
 
     def good_pair() -> None:
         robot.step()
         robot.felt.publish(state_msg(['drawer', 'key'], [0.0, 0.0], t=robot.t))
 
-    publish_until(ros_probe, good_pair, lambda: ready in log.text())
+    publish_until(ros_probe, good_pair, lambda: readiness.ready)
     _stray_stamps(log, lambda t: robot.states.publish(robot.state(t)), robot.t - 0.01, '/joint_states')
     _stray_stamps(log, lambda t: robot.felt.publish(state_msg(['drawer', 'key'], [0.0, 0.0], t=t)), robot.t,
                   '/furniture/joint_states')

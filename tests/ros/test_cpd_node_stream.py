@@ -15,6 +15,7 @@ from jointdep_msgs.msg import JointSegmentation
 from jointdep_node.processes import find_executable
 from jointdep_ros.conversions import segmentation_from_msg
 from jointdep_node.qos import state_qos
+from jointdep_node.readiness import wait_ready
 from waits import publish_until
 
 CPD = str(find_executable('jointdep_ros', 'cpd_node'))
@@ -110,7 +111,7 @@ def test_cpd_node_learns_the_feedback_band_and_counts_what_it_drops(processes, r
     assert ros_probe.spin_until(lambda: len(seen.get('key', ())) >= 2, 30.0), processes.output(proc)
     # the first joint state made it publish the initial, constant segmentations of both joints (latched)
     assert seen['key'][0].samples == 0 and set(seen) == {'drawer', 'key'}
-    assert 'segmentations of drawer, key published' in processes.output(proc)
+    wait_ready(ros_probe, ['cpd_node'], 30.0)        # and it says so on its latched ~/ready
     _assert_the_band_was_learned(seen)
 
     # the old sample was published last on its topic: once it is counted, the node has worked through the

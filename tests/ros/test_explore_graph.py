@@ -19,6 +19,8 @@ from jointdep_node.moves import MoveServer, Refusal
 from jointdep_node.processes import find_executable
 from support import ProcessGroup, RosProbe, wait_until
 
+GRAPH = ('fake_pr2', 'cpd_node', 'belief_node', 'oracle_node', 'maxce_node')
+
 
 def _explore(processes: ProcessGroup, tmp_path: Path, name: str, *args: str):
     """Start `jointdep explore` at 10 x real time with its record in `<name>.json`."""
@@ -44,6 +46,9 @@ def test_two_graphs_in_two_namespaces_on_one_domain_each_learn_their_own_world(
                       '--namespace', f'{ros_namespace}/cupboard')
     records = {'cabinet': _finished(processes, first, tmp_path, 'cabinet'),
                'cupboard': _finished(processes, second, tmp_path, 'cupboard')}
+    for proc in (first, second):        # `jointdep explore` says when each node of its graph is ready (~/ready)
+        output = processes.output(proc)
+        assert all(f'ready      {node}\n' in output for node in GRAPH), output[-3000:]
     for name, record in records.items():
         joints = set(record['truth'])
         assert set(record['final']['belief']) == joints

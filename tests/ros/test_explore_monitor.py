@@ -20,6 +20,7 @@ from jointdep_core.world import load_world
 from jointdep_msgs.msg import DependencyBelief, LockingObservation
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
+from jointdep_node.readiness import NOT_HEARD, ReadinessWatch
 from jointdep_ros.conversions import belief_to_msg, observation_to_msg
 from jointdep_ros.explore_run import Exploration, ExploreMonitor, ExploreSettings
 from jointdep_ros.errors import ExploreError
@@ -108,19 +109,21 @@ def test_maxce_node_waits_for_as_many_observation_subscribers_as_it_is_told(proc
     proc = processes.start([str(find_executable('jointdep_ros', 'maxce_node')), '--ros-args',
                             '-p', 'observers:=2', '-p', 'server_wait:=600.0'], name='maxce_node')
 
-    def says(pattern: str, after: int = 0) -> bool:
-        return re.search(pattern, processes.output(proc)[after:]) is not None
+    readiness = ReadinessWatch(ros_probe.node, ['maxce_node'])
+
+    def waits_for_subscribers(count: str) -> bool:
+        waiting = readiness.waiting().get('maxce_node', [])
+        return NOT_HEARD not in waiting and any(re.fullmatch(rf'2 subscribers of \S*/jointdep/observations \(has '
+                                                             rf'{count}\)', what) for what in waiting)
 
     ros_probe.node.create_subscription(LockingObservation, 'jointdep/observations', lambda _: None,
                                        observation_qos())
-    assert ros_probe.spin_until(lambda: says(r'waiting for .*2 subscribers of \S*/jointdep/observations \(has 1\)'),
-                                60.0), processes.output(proc)
-    mark = len(processes.output(proc))
+    assert ros_probe.spin_until(lambda: waits_for_subscribers('1'), 60.0), readiness.describe()
     ros_probe.node.create_subscription(LockingObservation, 'jointdep/observations', lambda _: None,
                                        observation_qos())
-    # a later note (every 5 s) waits only for the rest of the graph
-    assert ros_probe.spin_until(lambda: says(r'waiting for (?:(?!subscribers of)[^\n])*\n', mark), 60.0), \
-        processes.output(proc)
+    # then it waits only for the rest of the graph
+    assert ros_probe.spin_until(lambda: 'maxce_node' in readiness.waiting() and not waits_for_subscribers(r'\d+'),
+                                60.0), readiness.describe()
     assert proc.poll() is None
 
 

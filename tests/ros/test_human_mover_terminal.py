@@ -14,7 +14,7 @@ from jointdep_msgs.action import MoveJoints
 from jointdep_node.moves import Refusal, Refusals, ended
 from jointdep_node.processes import find_executable
 from support import wait_until
-from waits import publish_until, wait_for_log
+from waits import publish_until, publish_until_ready, wait_for_log
 
 MOVER = str(find_executable('jointdep_ros', 'human_mover'))
 
@@ -24,7 +24,7 @@ def _state(drawer: float, key: float) -> JointState:
 
 
 def _setup(processes, ros_probe, *ros_args: str, prefix: str = ''):
-    """A human_mover that has reported receiving joint states (drawer 0, key 0), a publisher and a client.
+    """A human_mover ready (it heard joint states: drawer 0, key 0), a publisher and a client.
 
     `prefix` ('cabinet1/') is where the mover's names are, relative to the test's namespace.
     """
@@ -33,8 +33,7 @@ def _setup(processes, ros_probe, *ros_args: str, prefix: str = ''):
     client = ActionClient(ros_probe.node, MoveJoints, f'{prefix}human_mover/move_joints')
     assert client.wait_for_server(timeout_sec=30.0), processes.output(proc)
     ros_probe.goal_responses_reach(client, 30.0)   # refused: no joint named
-    publish_until(ros_probe, lambda: states.publish(_state(0.0, 0.0)),
-                  lambda: 'joint states received: drawer, key' in processes.output(proc))
+    publish_until_ready(ros_probe, lambda: states.publish(_state(0.0, 0.0)), f'{prefix}human_mover')
     return proc, states, client
 
 

@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.processes import find_executable
 from support import wait_until
-from waits import publish_until
+from waits import publish_until_ready
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 END = 'the input ended (EOF)'
@@ -27,8 +27,8 @@ def test_human_oracle_answers_from_a_pipe_in_order_then_stops_once_it_ended(proc
     client = ros_probe.node.create_client(QueryLockingState, 'jointdep/oracle/query')
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
-    publish_until(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 1.5])),
-                  lambda: 'joint states received' in processes.output(proc))
+    publish_until_ready(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 1.5])),
+                        'oracle_node')
     answers = [ros_probe.wait_future(client.call_async(QueryLockingState.Request(joint=joint)), 30.0)
                for joint in ('drawer', 'key', 'drawer')]
     assert [(a.success, a.locked) for a in answers[:2]] == [(True, True), (True, False)], processes.output(proc)

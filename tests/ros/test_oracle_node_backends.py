@@ -16,7 +16,7 @@ from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.qos import service_qos
 from jointdep_node.processes import find_executable
 from support import wait_until
-from waits import publish_until, wait_for_log
+from waits import publish_until, publish_until_ready, wait_for_log
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 
@@ -47,8 +47,7 @@ def _human_with_configuration(processes, ros_probe, *params: str, state: JointSt
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(proc)
     ros_probe.responses_reach(client, 30.0)
-    publish_until(ros_probe, lambda: states.publish(state),
-                  lambda: 'joint states received' in processes.output(proc))
+    publish_until_ready(ros_probe, lambda: states.publish(state), 'oracle_node')
     return proc, states, client
 
 
@@ -90,8 +89,7 @@ def test_human_oracle_without_a_configuration_says_so_instead_of_asking(processe
     assert "is joint 'drawer' locked?" not in processes.output(proc)
     # the observable state to retry on: once the oracle has a configuration, it asks
     states = ros_probe.node.create_publisher(JointState, 'joint_states', 10)
-    publish_until(ros_probe, lambda: states.publish(CONFIGURATION),
-                  lambda: 'joint states received: drawer, key' in processes.output(proc))
+    publish_until_ready(ros_probe, lambda: states.publish(CONFIGURATION), 'oracle_node')
     future = _query(client, 'drawer')
     _asked(processes, proc, ros_probe, 'drawer')
     _say(proc, 'l\n')

@@ -21,6 +21,7 @@ from jointdep_core.explorer import MotionOutcome
 from jointdep_msgs.action import MoveJoints
 from jointdep_node.moves import Refusals
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos
+from jointdep_node.readiness import ReadinessWatch
 from support import ProcessGroup, RosProbe
 
 RESULT = MoveJoints.Result
@@ -52,7 +53,7 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
     fake = processes.start([_exe('jointdep_sim', 'fake_pr2'), '--ros-args', '-p', 'world:=pr2_cabinet',
                             '-p', 'robot:=pr2', '-p', 'rate:=1.0'], name='fake_pr2')
     processes.start([_exe('jointdep_ros', 'proprioception_node')], name='proprioception_node')
-    mover = processes.start([_exe('jointdep_ros', 'arm_mover')], name='arm_mover')
+    processes.start([_exe('jointdep_ros', 'arm_mover')], name='arm_mover')
     robot: list[JointState] = []
     felt: list[JointState] = []
     truth: dict[float, dict[str, float]] = {}
@@ -70,11 +71,11 @@ def test_the_whole_pr2_is_felt_and_moved_through_its_own_joints(processes: Proce
             node.create_subscription(String, 'robot_description', lambda m: description.append(m.data), LATCHED)]
     client = ActionClient(node, MoveJoints, 'arm_mover/move_joints')
     refusals = Refusals(node, 'arm_mover/move_joints')
+    readiness = ReadinessWatch(node, ['fake_pr2', 'proprioception_node', 'arm_mover'])
     assert client.wait_for_server(timeout_sec=30.0), processes.output(fake)
     probe.goal_responses_reach(client, 30.0)       # an empty goal moves nothing
-    ready = 'ready: robot joint states, robot_description and furniture joint states seen'
     assert probe.spin_until(lambda: len(felt) > 20 and description and len(wrenches) >= 500
-                            and ready in processes.output(mover), 120.0), processes.output(mover)
+                            and readiness.ready, 120.0), readiness.describe()
     # what a PR2 publishes: its own joints, the wrist wrench with the hand's weight, its URDF
     names = set(robot[-1].name)
     assert {'torso_lift_joint', 'r_shoulder_pan_joint', 'r_wrist_roll_joint', 'r_gripper_l_finger_joint'} <= names

@@ -11,8 +11,9 @@ from sensor_msgs.msg import JointState
 from jointdep_core.probe import ProbeSettings
 from jointdep_msgs.srv import QueryLockingState
 from jointdep_node.processes import find_executable
+from jointdep_node.readiness import wait_ready
 from support import wait_until
-from waits import publish_until
+from waits import publish_until_ready
 
 ORACLE = str(find_executable('jointdep_ros', 'oracle_node'))
 FAKE_PR2 = str(Path(get_package_prefix('jointdep_sim')) / 'lib' / 'jointdep_sim' / 'fake_pr2')
@@ -45,7 +46,7 @@ def test_probe_oracle_agrees_with_the_truth_and_puts_the_furniture_back(processe
         processes.output(oracle)
     ros_probe.responses_reach(client, 30.0)
     ros_probe.responses_reach(truth, 30.0)
-    assert wait_until(lambda: 'joint states received' in processes.output(oracle), 30.0), processes.output(oracle)
+    wait_ready(ros_probe, ['oracle_node'], 30.0)
     assert ros_probe.spin_until(lambda: bool(states), 30.0)
     for joint in ('drawer', 'key'):
         answer = _ask(ros_probe, client, joint)
@@ -66,7 +67,7 @@ def test_probe_oracle_finds_the_drawer_locked_at_the_start(processes, ros_probe,
     client = ros_probe.node.create_client(QueryLockingState, SERVICE)
     assert client.wait_for_service(timeout_sec=30.0), processes.output(oracle)
     ros_probe.responses_reach(client, 30.0)
-    assert wait_until(lambda: 'joint states received' in processes.output(oracle), 30.0), processes.output(oracle)
+    wait_ready(ros_probe, ['oracle_node'], 30.0)
     answer = _ask(ros_probe, client, 'drawer')
     assert answer.success and answer.locked, answer.message
     answer = _ask(ros_probe, client, 'key')
@@ -82,8 +83,8 @@ def test_probe_oracle_without_a_motion_server_answers_failure_with_the_reason(pr
     ros_probe.responses_reach(client, 30.0)
     answer = _ask(ros_probe, client, 'drawer')
     assert not answer.success and answer.message.startswith('probe of drawer rejected: no joint state of it yet')
-    publish_until(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 0.2])),
-                  lambda: 'joint states received' in processes.output(oracle))
+    publish_until_ready(ros_probe, lambda: states.publish(JointState(name=['drawer', 'key'], position=[0.1, 0.2])),
+                        'oracle_node')
     answer = _ask(ros_probe, client, 'drawer')
     assert not answer.success
     assert answer.message == 'probe of drawer rejected: /nobody/moves not available after 0.5 s'
