@@ -52,7 +52,7 @@ class Readiness:
             return list(self._waiting.values())
 
     def met(self, key: str) -> None:
-        """Condition `key` holds from now on; published (and logged, when it was the last) if it was waited for."""
+        """Condition `key` holds from now on; published (and logged) if it was waited for."""
         with self._lock:
             if self._waiting.pop(key, None) is not None:
                 self._publish()
@@ -70,8 +70,7 @@ class Readiness:
                            waiting_for=list(self._waiting.values()))
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(msg)
-        if not self._waiting:
-            self._node.get_logger().info(f'ready (published on {self._publisher.topic_name})')
+        self._node.get_logger().info(f'waiting for {"; ".join(msg.waiting_for)}' if self._waiting else 'ready')
 
 
 class ReadinessWatch:

@@ -179,7 +179,6 @@ class MaxceNode(Node):
         self._phase = _Phase.STARTING
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = time.monotonic()
-        self._last_note = self._started
         self._program: Generator[Command, object, None] | None = None
         self._waiting: _Waiting | None = None
         self._state: GetBeliefState.Response | None = None
@@ -212,7 +211,7 @@ class MaxceNode(Node):
         self.get_logger().info(f'exploring {self.world.name} with {self.settings.strategy} for '
                                f'{self.settings.actions} actions (seed {list(self.settings.seed)})')
         self._publish_progress(ExplorationProgress.STARTING)
-        self._readiness = Readiness(self, graph='its first look at the graph (a tick)')
+        self._readiness = Readiness(self, graph='a first check of the graph')
 
     # --- inputs --------------------------------------------------------------------------------
     def _param(self, name: str) -> Any:
@@ -342,7 +341,6 @@ class MaxceNode(Node):
         if state is None and not missing:
             missing.append(f'the state of belief_node ({self._belief_state.srv_name})')
         self._readiness.waiting_for(missing)
-        now = time.monotonic()
         if not missing and state is not None:
             observations = self._held_observations(state)
             first = resume_point(observations, self.settings.exploration)
@@ -354,13 +352,9 @@ class MaxceNode(Node):
             self._phase = _Phase.RUNNING
             self._next(None)
             return
-        waited = now - self._started
+        waited = time.monotonic() - self._started
         if waited > float(self._param('server_wait')):
             raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing)}')
-        if now - self._last_note >= 5.0:
-            self._last_note = now
-            self.get_logger().info(f'waiting for {"; ".join(missing)} '
-                                   f'({waited:.0f} s of {float(self._param("server_wait")):.0f} s)')
 
     def _configuration(self) -> dict[str, float]:
         return {name: self._config[name] for name in self.world.names}
