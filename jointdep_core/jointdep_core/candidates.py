@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jointdep_core.belief import Belief, BeliefError
+from jointdep_core.segments import AMBIGUOUS_BORDER
 
 __all__ = ['candidate_configurations']
 
@@ -14,9 +15,6 @@ __all__ = ['candidate_configurations']
 KIND_SHARES = (0.1, 0.2, 0.3, 0.4)
 NEAR_LIMIT_SHARE = 0.1
 BORDER_SPREAD_BINS = (1.0, 3.5)
-# A target in a bin more likely than this to hold a border is on an unknown side of that border at
-# the model's resolution (the physical border lies somewhere inside the bin): such candidates stay put.
-AMBIGUOUS_BORDER = 0.5
 
 
 def candidate_configurations(belief: Belief, current: NDArray[np.float64], *, count: int,

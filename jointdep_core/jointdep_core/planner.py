@@ -33,7 +33,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jointdep_core.belief import Belief
-from jointdep_core.candidates import AMBIGUOUS_BORDER, candidate_configurations
+from jointdep_core.candidates import candidate_configurations
+from jointdep_core.segments import AMBIGUOUS_BORDER
 from jointdep_core.strategies import (answered, expect_motion_failures, motion_failure_probability,
                                       objective_from_locked, score_candidates)
 
@@ -145,11 +146,8 @@ def representative_targets(belief: Belief, joint: int, position: float) -> list[
     width = segmentation.bin_width
     targets = [spec.lower, spec.upper]
     if belief.learned(spec.name):
-        border = np.flatnonzero(segmentation.border_probability > AMBIGUOUS_BORDER)
-        edges = np.concatenate([[-1], border, [segmentation.bins - 1]])
-        spans = [(int(start) + 1, int(end)) for start, end in zip(edges[:-1], edges[1:])
-                 if int(end) - int(start) - 1 >= MIN_SEGMENT_BINS]
-        spans.sort(key=lambda span: span[0] - span[1])
+        spans = sorted((span for span in segmentation.spans() if span[1] - span[0] + 1 >= MIN_SEGMENT_BINS),
+                       key=lambda span: span[0] - span[1])
         targets += [segmentation.lower + 0.5 * (first + last + 1) * width for first, last in spans[:MAX_TARGETS - 2]]
     else:
         targets.append(0.5 * (spec.lower + spec.upper))

@@ -13,6 +13,11 @@ from numpy.typing import NDArray
 from jointdep_core.errors import JointdepError
 
 
+# A bin more likely than this to hold a border splits a joint's range into believed segments; a target
+# inside such a bin is on an unknown side of that border at the model's resolution.
+AMBIGUOUS_BORDER = 0.5
+
+
 class SegmentationError(JointdepError):
     """A segmentation is inconsistent (bins, probabilities outside [0, 1], NaN)."""
 
@@ -69,6 +74,13 @@ class Segmentation:
         """Index of the bin holding each position, clipped to the joint's range."""
         index = np.floor((np.asarray(positions, dtype=np.float64) - self.lower) / self.bin_width)
         return np.clip(index, 0, self.bins - 1).astype(np.intp)
+
+    def spans(self) -> list[tuple[int, int]]:
+        """(first, last) bin of every believed segment, in order: bins more likely than AMBIGUOUS_BORDER to
+        hold a border end one."""
+        border = np.flatnonzero(self.border_probability > AMBIGUOUS_BORDER)
+        edges = np.concatenate([[-1], border[border < self.bins - 1], [self.bins - 1]])
+        return [(int(start) + 1, int(end)) for start, end in zip(edges[:-1], edges[1:])]
 
     def to_dict(self) -> dict[str, Any]:
         """The `SEG.json` entry of this joint."""
