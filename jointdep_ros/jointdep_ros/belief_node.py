@@ -16,6 +16,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
+from jointdep_core.explorer import resume_point
 from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, Revisions,
                                            append_observations, open_log, read_resets, reset_log)
 from jointdep_core.observations import (Identity, Observation, ObservationError, format_identity,
@@ -201,6 +202,7 @@ class BeliefNode(Node):
                   response: GetBeliefState.Response) -> GetBeliefState.Response:
         """Everything the belief is computed from, at the revision last published."""
         response.revision, response.epoch, response.exploration = self.revision, self.epoch, self.exploration
+        response.next_step = resume_point(self._belief.observations, self.exploration, self._cleared) or 0
         response.use_changepoints = bool(self._settings['use_changepoints'])
         response.alpha_unlocked, response.alpha_locked = self._belief.alpha
         response.max_masters = int(self._settings['max_masters'])

@@ -347,6 +347,10 @@ class MaxceNode(Node):
             if first is not None:
                 self.get_logger().info(f'belief_node holds {len(observations)} observations: continuing at step '
                                        f'{first}')
+            elif state.next_step:          # a reset cleared this exploration's steps: their identities are taken
+                first = int(state.next_step)
+                self.get_logger().info(f'the observation log was reset (epoch {state.epoch}): continuing at step '
+                                       f'{first}')
             self._program = self.explorer.program(self._configuration(), first_step=first)
             self._stop_listening()
             self._phase = _Phase.RUNNING
