@@ -18,7 +18,7 @@ Files next to a log `obs.jsonl`:
   their order, which gives the identities the log had, since a reset clears whole steps. A reset
   interrupted by a crash is finished by `open_log`.
 - `obs.jsonl.revision`: `{"reserved": n}`, the highest belief revision the log's belief node may publish
-  before it writes a higher one (see `Revisions`), so that a restarted node never publishes a revision
+  before it writes a higher one (see jointdep_core.revisions), so that a restarted node never publishes a revision
   lower than one published before, for the same log.
 
 Power loss can cut the last line short: `repair_log` removes such a tail and reports the line; a
@@ -32,7 +32,6 @@ import errno
 import hashlib
 import json
 import os
-import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -41,16 +40,15 @@ from jointdep_core.observations import Identity, Observation, ObservationError, 
 from jointdep_core.world_io import world_to_yaml
 from jointdep_core.world_types import World
 
-__all__ = ['REVISION_BLOCK', 'LoadedLog', 'LogDamage', 'LogWorld', 'LogWorldError', 'ObservationLog',
-           'ObservationLogError', 'Reset', 'ResetLedger', 'Revisions', 'append_observations', 'archive_name',
+__all__ = ['LoadedLog', 'LogDamage', 'LogWorld', 'LogWorldError', 'ObservationLog',
+           'ObservationLogError', 'Reset', 'ResetLedger', 'append_observations', 'archive_name',
            'check_log_world', 'check_writable', 'holds_observations', 'open_log', 'read_log_world',
-           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'resets_path', 'revision_path',
+           'read_observation_log', 'read_resets', 'repair_log', 'reset_log', 'replace_durably', 'resets_path',
            'world_path', 'write_log_world']
 
 # How much of a damaged line a report shows.
 PREVIEW = 60
 # Belief revisions reserved by one write of the revision record: one fsync per this many publications.
-REVISION_BLOCK = 1000
 
 
 class ObservationLogError(ObservationError):
@@ -178,10 +176,10 @@ def read_log_world(path: str | Path) -> LogWorld | None:
 def write_log_world(path: str | Path, world: LogWorld) -> None:
     """Write the world record of the log at `path` durably."""
     payload = {'world': world.name, 'digest': world.digest, 'joints': list(world.joints)}
-    _replace_durably(world_path(path), payload, 'the world record')
+    replace_durably(world_path(path), payload, 'the world record')
 
 
-def _replace_durably(record: Path, payload: Mapping[str, object], what: str) -> None:
+def replace_durably(record: Path, payload: Mapping[str, object], what: str) -> None:
     """Write `payload` as one JSON line to `record` through a temporary file, fsynced, then renamed."""
     temporary = record.with_name(f'.{record.name}.tmp-{os.getpid()}')
     try:
@@ -193,53 +191,6 @@ def _replace_durably(record: Path, payload: Mapping[str, object], what: str) -> 
         _fsync_dir(record.parent)
     except OSError as exc:
         raise ObservationLogError(f'{record}: cannot write {what}: {exc}') from exc
-
-
-def revision_path(path: str | Path) -> Path:
-    """The revision record next to a log: `<log>.revision`."""
-    log = Path(path)
-    return log.with_name(log.name + '.revision')
-
-
-class Revisions:
-    """The revisions of a published state (a belief of its log, segment borders, progress): increasing across
-    restarts of the node that publishes them.
-
-    The record next to the file reserves revisions a block (REVISION_BLOCK) at a time, written durably
-    before the first of the block is handed out; a restart starts above the reserved ones. So every
-    revision is higher than any handed out before for the same file, at one fsync per block. Without
-    a file (None) they follow the wall clock (ns since the epoch, at least one more each time): above
-    those of an earlier run too, unless the clock was set back.
-    """
-
-    def __init__(self, path: str | Path | None) -> None:
-        self._record = revision_path(Path(path).expanduser()) if path is not None else None
-        self.last = self._read()
-        self._reserved = self.last
-
-    def _read(self) -> int:
-        """The reserved revision of the record, 0 without one; ObservationLogError for a bad record."""
-        if self._record is None or not self._record.exists():
-            return 0
-        try:
-            reserved = json.loads(self._record.read_text(encoding='utf-8'))['reserved']
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
-            raise ObservationLogError(f'{self._record}: not a revision record of an observation log: {exc}; '
-                                      'remove it to count revisions from 1 again') from exc
-        if not isinstance(reserved, int) or isinstance(reserved, bool) or reserved < 0:
-            raise ObservationLogError(f'{self._record}: "reserved" must be a whole number >= 0, not {reserved!r}')
-        return reserved
-
-    def next(self) -> int:
-        """The next revision (reserving a new block first when the reserved ones are used up)."""
-        if self._record is None:
-            self.last = max(self.last + 1, time.time_ns())
-            return self.last
-        if self.last >= self._reserved:
-            self._reserved = self.last + REVISION_BLOCK
-            _replace_durably(self._record, {'reserved': self._reserved}, 'the revision record')
-        self.last += 1
-        return self.last
 
 
 def check_log_world(path: str | Path, world: LogWorld, observations: Sequence[Observation] | None = None) -> None:

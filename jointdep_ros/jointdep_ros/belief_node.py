@@ -17,10 +17,11 @@ from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
 from jointdep_core.explorer import resume_point
-from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, Revisions,
-                                           append_observations, open_log, read_resets, reset_log)
+from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
+                                           open_log, read_resets, reset_log)
 from jointdep_core.observations import (Identity, Observation, ObservationError, format_identity,
                                         observation_identity)
+from jointdep_core.revisions import Revisions
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, JointSegmentation, LockingObservation

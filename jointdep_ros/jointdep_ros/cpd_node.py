@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.changepoint.errors import ChangePointError
 from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJournal, read_journal
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
-from jointdep_core.observation_log import Revisions
+from jointdep_core.revisions import Revisions
 from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import JointSegmentation, SegmentBorders
 from jointdep_node.names import JOINT_STATES, SEGMENTS, SEGMENTS_LATEST, WRENCH

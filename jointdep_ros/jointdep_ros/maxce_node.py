@@ -46,7 +46,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
-from jointdep_core.observation_log import Revisions
+from jointdep_core.revisions import Revisions
 from jointdep_core.observations import Identity, Observation, format_identity, observation_identity
 from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
                                     MotionOutcome, Move,

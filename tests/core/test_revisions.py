@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from jointdep_core.observation_log import REVISION_BLOCK, ObservationLogError, Revisions, revision_path
+from jointdep_core.observation_log import ObservationLogError
+from jointdep_core.revisions import REVISION_BLOCK, Revisions, revision_path
 
 
 def test_revisions_count_from_one_and_reserve_a_block_per_write(tmp_path: Path) -> None:
