@@ -46,8 +46,8 @@ def test_a_goal_is_planned_from_the_robot_state_at_rest_not_from_a_stale_felt_st
         stale[0] += 1e-3
         robot.felt.publish(state_msg(['drawer', 'key'], [0.0, 0.3], t=stale[0]))
 
-    def moving() -> None:                   # the wrist roll jitters by 1 mrad: never at rest
-        state(POSTURE[ROLL] + (1e-3 if len(robot.stamps) % 2 else 0.0))
+    def moving() -> None:                   # the wrist roll turns 1 mrad per state: never at rest, even in
+        state(POSTURE[ROLL] + 1e-3 * len(robot.stamps))     # the states arm_mover takes after dropping some
 
     def resting() -> None:
         state(POSTURE[ROLL])
@@ -74,7 +74,7 @@ def test_a_goal_is_planned_from_the_robot_state_at_rest_not_from_a_stale_felt_st
 
     # sent with the arm at rest: planned from the robot's posture (key 0), not from the felt key (0.3)
     sent = client.send_goal_async(MoveJoints.Goal(names=['key'], positions=[1.0]))
-    publish_until(ros_probe, resting, lambda: trajectories)
+    publish_until(ros_probe, resting, lambda: trajectories and sent.done())   # two topics: either may come first
     assert sent.result().accepted
     assert len(trajectories) == 1, 'the cancelled goal moved the arm too'
     trajectory = trajectories[0]
