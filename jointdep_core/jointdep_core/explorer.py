@@ -32,7 +32,7 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -41,15 +41,15 @@ from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.changepoint.stream import tracked
 from jointdep_core.errors import JointdepError
-from jointdep_core.observations import (Identity, Observation, failed_motion_observation, observation_identity,
-                                        reached_motion_observation, sweep_observation)
+from jointdep_core.observations import (Observation, failed_motion_observation, reached_motion_observation,
+                                        sweep_observation)
 from jointdep_core.strategies import (COUNTS_REACHED_MOTIONS, DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action,
                                      choose_action)
 from jointdep_core.world_types import World
 
 __all__ = ['REPEATS', 'Chosen', 'Command', 'Decide', 'Explorer', 'ExplorerError', 'ExplorerSettings', 'Learn',
            'LearnOutcome', 'MotionOutcome', 'Move', 'MoveResult', 'Query', 'QueryResult', 'Record', 'StepReport',
-           'drive', 'resume_point']
+           'drive']
 
 REPEATS = 2     # a motion whose borders the border learning missed is repeated at most this often
 
@@ -215,15 +215,6 @@ def drive(program: Generator[Command, object, None], execute: Callable[[Command]
         except StopIteration:
             return
         answer = execute(command)
-
-
-def resume_point(observations: Sequence[Observation], exploration: str = '',
-                 cleared: Iterable[Identity] = ()) -> int | None:
-    """The first step still to do after `observations` of this exploration and the `cleared` identities a
-    reset took (their step numbers are used: reusing one would be refused); None: nothing done, sweep first."""
-    steps = [step for expl, step, _ in (*(observation_identity(o) for o in observations), *cleared)
-             if not exploration or expl in ('', exploration)]
-    return max(steps) + 1 if steps else None
 
 
 class Explorer:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -12,7 +12,7 @@ from jointdep_core.errors import JointdepError
 
 __all__ = ['FAILED_MOTION', 'MOTION_SOURCES', 'REACHED_MOTION', 'SWEEP', 'Identified', 'Identity', 'Observation',
            'ObservationError', 'failed_motion_observation', 'format_identity', 'observation_identity',
-           'reached_motion_observation', 'sweep_observation']
+           'reached_motion_observation', 'resume_point', 'sweep_observation']
 
 FAILED_MOTION = 'failed_motion'
 REACHED_MOTION = 'reached_motion'
@@ -131,6 +131,15 @@ class Observation:
 def observation_identity(observation: Identified) -> Identity:
     """What makes an observation one and not another: (exploration, step, index); a second one is a copy."""
     return str(observation.exploration), int(observation.step), int(observation.index)
+
+
+def resume_point(observations: Sequence[Observation], exploration: str = '',
+                 cleared: Iterable[Identity] = ()) -> int | None:
+    """The first step still to do after `observations` of this exploration and the `cleared` identities a
+    reset took (their step numbers are used: reusing one would be refused); None: nothing done, sweep first."""
+    steps = [step for expl, step, _ in (*(observation_identity(o) for o in observations), *cleared)
+             if not exploration or expl in ('', exploration)]
+    return max(steps) + 1 if steps else None
 
 
 def format_identity(observation: Identified) -> str:

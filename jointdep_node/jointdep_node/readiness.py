@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import functools
 import threading
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping
 
 from rclpy.node import Node
 
@@ -57,11 +57,12 @@ class Readiness:
             if self._waiting.pop(key, None) is not None:
                 self._publish()
 
-    def waiting_for(self, conditions: Sequence[str]) -> None:
-        """What the node waits for now, for a node that checks its conditions afresh; published if it changed."""
+    def waiting_for(self, conditions: Mapping[str, str]) -> None:
+        """All the node waits for now (key -> text, as at the start), for a node that checks its conditions
+        afresh; published if a condition or its text changed."""
         with self._lock:
-            if list(conditions) != list(self._waiting.values()):
-                self._waiting = {text: text for text in conditions}
+            if dict(conditions) != self._waiting:
+                self._waiting = dict(conditions)
                 self._publish()
 
     def _publish(self) -> None:

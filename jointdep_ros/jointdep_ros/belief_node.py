@@ -16,11 +16,10 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from jointdep_core.belief import DEFAULT_ALPHA, Belief, BeliefError
-from jointdep_core.explorer import resume_point
 from jointdep_core.observation_log import (LogWorld, LogWorldError, ObservationLogError, append_observations,
                                            open_log, read_resets, reset_log)
 from jointdep_core.observations import (Identity, Observation, ObservationError, format_identity,
-                                        observation_identity)
+                                        observation_identity, resume_point)
 from jointdep_core.revisions import Revisions
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import World, load_world

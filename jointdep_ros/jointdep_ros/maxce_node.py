@@ -47,10 +47,9 @@ from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
 from jointdep_core.revisions import Revisions
-from jointdep_core.observations import Identity, Observation, format_identity, observation_identity
+from jointdep_core.observations import Identity, Observation, format_identity, observation_identity, resume_point
 from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
-                                    MotionOutcome, Move,
-                                    MoveResult, Query, QueryResult, Record, resume_point)
+                                    MotionOutcome, Move, MoveResult, Query, QueryResult, Record)
 from jointdep_core.strategies import OBJECTIVES, STRATEGIES
 from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
@@ -321,25 +320,25 @@ class MaxceNode(Node):
                 self._next(answer)
 
     def _start(self) -> None:
-        missing = [what for what, ready in (
-            (f'action server {self._move_name} to answer a goal', self._handshake.answered()),
-            (f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
-            (f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
-            ('joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),
+        missing = {key: what for key, what, ready in (
+            ('move', f'action server {self._move_name} to answer a goal', self._handshake.answered()),
+            ('oracle', f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
+            ('belief_service', f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
+            ('states', 'joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),
              all(n in self._config for n in self.world.names)),
-            ('the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
-            (f'{self._observers} subscribers of {self._observation_pub.topic_name} (has '
+            ('clock', 'the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
+            ('observers', f'{self._observers} subscribers of {self._observation_pub.topic_name} (has '
              f'{self._observation_pub.get_subscription_count()})',
              self._observation_pub.get_subscription_count() >= self._observers),
-        ) if not ready]
+        ) if not ready}
         state = self._refresh_state() if not missing else None
         if state is not None and state.use_changepoints and self.settings.learn_borders:
             # cpd_node publishes its segmentations once it hears joint states: until then it would miss motions
             deaf = sorted(set(self.world.names) - {m.joint for m in state.segmentations})
             if deaf:
-                missing.append('cpd_node to hear the joint states of ' + ', '.join(deaf))
+                missing['cpd'] = 'cpd_node to hear the joint states of ' + ', '.join(deaf)
         if state is None and not missing:
-            missing.append(f'the state of belief_node ({self._belief_state.srv_name})')
+            missing['belief_state'] = f'the state of belief_node ({self._belief_state.srv_name})'
         self._readiness.waiting_for(missing)
         if not missing and state is not None:
             observations = self._held_observations(state)
