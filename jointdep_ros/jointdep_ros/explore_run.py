@@ -30,7 +30,8 @@ from jointdep_ros.errors import ExploreError
 from jointdep_ros.robots import Robot, robot_nodes, wiring
 from jointdep_sim.ticks import QUIET_IDLE_RATE
 
-__all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps', 'rejections_at_exit']
+__all__ = ['Exploration', 'ExploreSettings', 'count_correct', 'graph_remaps', 'rejections_at_exit',
+           'robot_side_parameters']
 
 SIM_PACKAGE = 'jointdep_sim'
 ROS_PACKAGE = 'jointdep_ros'
@@ -63,6 +64,7 @@ class ExploreSettings:
     resume: bool = False
     max_masters: int = 2
     robot: Robot = Robot.GRIPPER
+    attach: bool = False      # the robot side (fake_pr2 or a robot's drivers) runs already: not started here
 
 
 def motion_journal(log: Path) -> Path:
@@ -92,6 +94,14 @@ def graph_remaps(namespace: str) -> dict[str, str]:
         return {}
     ns = '/' + namespace.strip('/')
     return {'__ns': ns, CLOCK: ns + CLOCK}
+
+
+def robot_side_parameters(world: str, rate: float, run_dir: Path, robot: Robot = Robot.GRIPPER,
+                          seed: int = 0) -> dict[str, Any]:
+    """The parameters of the fake_pr2 an exploration runs on `world` (a world file or name) at `rate`: the one
+    `jointdep explore` starts, or one started on the robot's host before `jointdep explore --attach`."""
+    return ({'world': world, 'rate': rate, 'seed': seed, 'idle_state_rate': QUIET_IDLE_RATE,
+             'state_file': str(run_dir / 'fake_pr2_state.json')} | wiring(robot, 'fake_pr2'))
 
 
 def count_correct(belief: Mapping[str, Mapping[str, float]], truth: Mapping[str, str]) -> int:
@@ -256,10 +266,9 @@ class Exploration:
         remaps = graph_remaps(s.namespace)
         sim_time = {'use_sim_time': True}
         try:
-            self.graph.start_node(SIM_PACKAGE, 'fake_pr2', {'world': world, 'rate': s.rate, 'seed': s.sim_seed,
-                                                            'idle_state_rate': QUIET_IDLE_RATE,
-                                                            'state_file': str(s.run_dir / 'fake_pr2_state.json')}
-                                  | wiring(s.robot, 'fake_pr2'), remaps=remaps)
+            if not s.attach:
+                robot_side = robot_side_parameters(world, s.rate, s.run_dir, s.robot, s.sim_seed)
+                self.graph.start_node(SIM_PACKAGE, 'fake_pr2', robot_side, remaps=remaps)
             for node in robot_nodes(s.robot):      # pr2: proprioception_node, arm_mover (robot stamps, wall timers)
                 self.graph.start_node(ROS_PACKAGE, node, {'world': world}, remaps=remaps)
             if s.use_changepoints:

@@ -2,14 +2,14 @@
 
 Each test makes two network namespaces of its own (names with this process's id) joined by a veth pair
 with 10.231.0.1/30 (robot) and 10.231.0.2/30 (workstation), and removes them at the end, failed or not;
-no traffic goes anywhere else. The workstation runs `jointdep explore` (cpd_node, belief_node,
-maxce_node, oracle_node and the monitor); the fake_pr2 it starts is routed to the robot's namespace by
-an overlay prefix whose `lib/jointdep_sim/fake_pr2` is `ip netns exec <robot> ... fake_pr2 "$@"` (what
-`ros2 run --prefix` does), so explore_run.py is the one a user runs.
+no traffic goes anywhere else. As on a robot, whose drivers run before a workstation graph is started,
+the robot side comes first: fake_pr2 with the parameters `jointdep explore` would give it
+(robot_side_parameters), waited for from the robot's namespace (wait_ready.py); then the workstation runs
+`jointdep explore --attach` (cpd_node, belief_node, maxce_node, oracle_node and the monitor).
 
-DDS settings on both sides (the README's "Robot and workstation"): the same ROS_DOMAIN_ID,
-ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, ROS_STATIC_PEERS=<the other side>, FASTDDS_BUILTIN_TRANSPORTS=UDPv4
-(two network namespaces share /dev/shm, which two real hosts do not: only UDP may cross the link).
+DDS settings on both sides (docs/two-hosts.md): the same ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET,
+ROS_STATIC_PEERS=<the other side>, FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (two network namespaces share /dev/shm,
+which two real hosts do not: only UDP may cross the link).
 
 Every run must give the exploration of the one-host run of the same seed: the same actions, answers,
 reached configurations, segment-border learning, observation log and final belief. Needs root and
@@ -22,9 +22,9 @@ import itertools
 import json
 import os
 import re
-import shlex
 import shutil
 import subprocess
+import sys
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -35,14 +35,16 @@ import numpy as np
 import pytest
 
 from jointdep_core.observations import MOTION_SOURCES, SWEEP, observation_identity, read_observation_log
-from jointdep_node.processes import find_executable
+from jointdep_node.processes import ros_arguments
+from jointdep_ros.explore_run import graph_remaps, robot_side_parameters
 from support import ProcessGroup, claim_domain, wait_until
 
 ROBOT_ADDRESS = '10.231.0.1'
 WORKSTATION_ADDRESS = '10.231.0.2'
+WORLD = 'pr2_cabinet'
 ACTIONS = 6
 RATE = 4                # simulated seconds per wall second, as test_faults (10 stalls the stream on a busy machine)
-EXPLORE = ('--world', 'pr2_cabinet', '--actions', str(ACTIONS), '--rate', str(RATE), '--candidates', '1000',
+EXPLORE = ('--world', WORLD, '--actions', str(ACTIONS), '--rate', str(RATE), '--candidates', '1000',
            '--seed', '3')
 RUN_LIMIT = 300.0       # [s] generous: a run takes about 30 s on a loaded 2-core machine
 PARTITION = 5.0         # [s] the link is down this long, mid-exploration (the fault itself)
@@ -50,6 +52,8 @@ PARTITION_AT = 4        # observation-log lines (2 of the sweep, then steps) whe
 LIMIT = ('rate', '2mbit', 'burst', '32kbit', 'latency', '400ms')     # tbf, on both ends of the link
 MOTION = re.compile(r'motion (\d+) of (\w+)(?:: (\d+) samples, (\d+) change points| not learned from: (.*))$', re.M)
 NODE_LOGS = ('cpd_node', 'belief_node', 'maxce_node', 'oracle_node', 'fake_pr2')
+READY_WAIT = 60.0       # [s] for fake_pr2 to say it is ready (it takes about 2 s)
+WAIT_READY = Path(__file__).with_name('wait_ready.py')
 
 _namespaces = itertools.count()
 
@@ -150,22 +154,6 @@ def _side_env(base: Mapping[str, str], peer: str) -> dict[str, str]:
     return env
 
 
-def _robot_overlay(prefix: Path, hosts: Hosts, robot_env: Mapping[str, str]) -> Path:
-    """An ament prefix whose jointdep_sim `fake_pr2` runs the real one in the robot's namespace with its env."""
-    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'jointdep_sim'
-    marker.parent.mkdir(parents=True, exist_ok=True)
-    marker.write_text('')
-    script = prefix / 'lib' / 'jointdep_sim' / 'fake_pr2'
-    script.parent.mkdir(parents=True, exist_ok=True)
-    settings = ' '.join(f'{name}={shlex.quote(robot_env[name])}' for name in
-                        ('AMENT_PREFIX_PATH', 'ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS'))
-    real = find_executable('jointdep_sim', 'fake_pr2')
-    script.write_text('#!/bin/sh\n# fake_pr2 on the robot side of the link (test_two_hosts)\n'
-                      f'exec ip netns exec {shlex.quote(hosts.robot)} env {settings} {shlex.quote(str(real))} "$@"\n')
-    script.chmod(0o755)
-    return prefix
-
-
 # --- one run ---------------------------------------------------------------------------------------------
 
 @dataclass
@@ -189,13 +177,17 @@ class Run:
         return [(o.step, o.joint, o.locked, dict(o.positions), o.source, o.p_wrong) for o in self.observations]
 
 
-def _finish(processes: ProcessGroup, proc: Any, run_dir: Path) -> Run:
+def _finish(processes: ProcessGroup, proc: Any, run_dir: Path, robot_log: str | None = None) -> Run:
+    """The run of `jointdep explore` `proc`; `robot_log`: fake_pr2's, when the test started it (else in run_dir)."""
     assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
     assert proc.returncode == 0, processes.output(proc)
     record = json.loads((run_dir / 'record.json').read_text())
     logged = read_observation_log(run_dir / 'observations.jsonl')
     assert logged.problems == ()
-    logs = {node: (run_dir / f'{node}.log').read_text(errors='replace') for node in NODE_LOGS}
+    logs = {node: (run_dir / f'{node}.log').read_text(errors='replace') for node in NODE_LOGS
+            if robot_log is None or node != 'fake_pr2'}
+    if robot_log is not None:
+        logs['fake_pr2'] = robot_log
     motions = [tuple(m.groups(default='')) for m in MOTION.finditer(logs['cpd_node'])]
     return Run(record, list(logged.observations), motions, logs)
 
@@ -241,20 +233,32 @@ def one_host(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Reference]:
         os.close(lock)
 
 
+def _start_robot(hosts: Hosts, processes: ProcessGroup, robot_env: Mapping[str, str], run_dir: Path) -> Any:
+    """fake_pr2 in the robot's namespace with the parameters `jointdep explore` gives it, once it says it is ready."""
+    parameters = robot_side_parameters(WORLD, float(RATE), run_dir)
+    remaps = graph_remaps(robot_env['ROS_NAMESPACE'])
+    robot = processes.start(['ip', 'netns', 'exec', hosts.robot, 'jointdep', 'run', 'jointdep_sim', 'fake_pr2',
+                             *ros_arguments(parameters, remaps)], name='fake_pr2', env=dict(robot_env))
+    waiter = processes.start(['ip', 'netns', 'exec', hosts.robot, sys.executable, str(WAIT_READY), str(READY_WAIT),
+                              'fake_pr2'], name='wait_fake_pr2', env=dict(robot_env))
+    assert wait_until(lambda: waiter.poll() is not None, 2 * READY_WAIT), processes.output(waiter)
+    assert waiter.returncode == 0, processes.output(waiter) + processes.output(robot)
+    return robot
+
+
 def _two_hosts(hosts: Hosts, processes: ProcessGroup, ros_env: Mapping[str, str], tmp_path: Path,
                fault: Any = None) -> Run:
     """The exploration with fake_pr2 on the robot side, the rest on the workstation side; `fault(log)` meanwhile."""
     robot_env = _side_env(ros_env, WORKSTATION_ADDRESS)
     workstation_env = _side_env(ros_env, ROBOT_ADDRESS)
-    overlay = _robot_overlay(tmp_path / 'robot_prefix', hosts, robot_env)
-    workstation_env['AMENT_PREFIX_PATH'] = f'{overlay}:{workstation_env.get("AMENT_PREFIX_PATH", "")}'
     run_dir = tmp_path / 'run'
+    robot = _start_robot(hosts, processes, robot_env, run_dir)
     started = time.monotonic()
-    explore = processes.start(['ip', 'netns', 'exec', hosts.workstation, *_explore_args(run_dir)], name='explore',
-                              env=workstation_env)
+    explore = processes.start(['ip', 'netns', 'exec', hosts.workstation, *_explore_args(run_dir), '--attach'],
+                              name='explore', env=workstation_env)
     if fault is not None:
         fault(explore, run_dir / 'observations.jsonl')
-    run = _finish(processes, explore, run_dir)
+    run = _finish(processes, explore, run_dir, robot_log=processes.output(robot))
     wall = time.monotonic() - started
     print(f'\ntwo hosts: {wall:.1f} s wall (record {run.record["final"]["wall_time_s"]:.1f} s)')
     return run

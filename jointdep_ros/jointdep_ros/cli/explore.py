@@ -56,6 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--respawn', type=int, nargs='?', const=3, default=0, metavar='N',
                         help='restart a node that dies, up to N times per node (default without the flag: 0, the '
                              'run fails; --respawn alone: 3)')
+    parser.add_argument('--attach', action='store_true',
+                        help='do not start fake_pr2: use the robot side already running (fake_pr2 started on the '
+                             "robot's host, or the real robot's drivers; docs/two-hosts.md)")
     parser.add_argument('--max-masters', type=int, choices=(1, 2), default=2,
                         help="largest master set of a hypothesis: 1 = the paper's model, 2 = pairs too (default)")
     parser.add_argument('--resume', action='store_true',
@@ -156,6 +159,7 @@ def main(args: argparse.Namespace) -> int:
                                oracle=args.oracle, log=log,
                                run_dir=run_dir.resolve(), timeout=args.timeout, rate=args.rate,
                                namespace=args.namespace, respawn=args.respawn, resume=args.resume, robot=args.robot,
+                               max_masters=args.max_masters, attach=args.attach,
                                exploration=_exploration_id(log) if args.resume else _new_exploration_id())
     print(f'exploring {world.name} ({", ".join(world.names)}) with {args.strategy}'
           f'{" on the whole PR2" if args.robot is Robot.PR2 else ""}'
