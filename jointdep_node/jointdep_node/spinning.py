@@ -8,14 +8,16 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Awaitable, Callable, Iterator
 from contextlib import contextmanager
+from typing import TypeVar
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Task
 
 from jointdep_core.errors import JointdepError
 from jointdep_node.rejections import Rejections
@@ -27,6 +29,7 @@ EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take
 SIGNAL_PERIOD = 0.1          # [s] the longest a stop signal waits for the main thread to run its handler
 ANSWER_WAIT = 5.0            # [s] the longest stop_when_answered waits for the running callbacks to return
 ANSWER_GRACE = 1.0           # [s] after they returned, for the executor to send their answers (a loaded machine)
+N = TypeVar('N', bound=Node)
 # What stops a node cleanly: Ctrl-C (the terminal sends it to the whole foreground process group) and SIGTERM.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 # The spin of this process's node (spin_node runs one node per process): what stop_when_answered stops.
@@ -99,14 +102,23 @@ class _SpinThread:
         self._stop = (stop, in_flight)
         self._wake.set()
 
-    def run(self, executor: Executor) -> None:
-        """Spin `executor` until it stops or a stop signal arrives; re-raise here what ended the spin."""
+    def run(self, executor: Executor, answer: Callable[[], Task] | None = None) -> None:
+        """Spin `executor` until it stops or a stop signal arrives; re-raise here what ended the spin.
+
+        After a stop signal, `answer()` (a task on the executor, which still spins) has ANSWER_WAIT to end.
+        """
         if self.signalled:
             return          # signalled while the node was being built
         self._started = True
         threading.Thread(target=self._spin, args=(executor,), name='spin', daemon=True).start()
         while not self._wake.wait(SIGNAL_PERIOD) and not self.signalled:
             pass
+        if self.signalled and answer is not None and not self.spun:
+            task, deadline = answer(), time.monotonic() + ANSWER_WAIT
+            while not task.done() and not self.spun and time.monotonic() < deadline:
+                self._spun.wait(SIGNAL_PERIOD)
+            if task.done() and task.exception() is None and task.result():
+                time.sleep(ANSWER_GRACE)
         if self._raised:
             raise self._raised[0]
         if self._stop is not None and not self.signalled:
@@ -129,15 +141,18 @@ class _SpinThread:
             self._spun.wait(timeout)
 
 
-def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, *, threads: int = 1,
-              on_interrupt: Callable[[Node], None] | None = None) -> int:
+def spin_node(name: str, make_node: Callable[[], N], args: list[str] | None, *, threads: int = 1,
+              on_interrupt: Callable[[N], None] | None = None,
+              on_stop: Callable[[N], Awaitable[bool]] | None = None) -> int:
     """Run one node until a stop signal, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
 
     The stop signals (STOP_SIGNALS) are handled here instead of by rclpy, whose handler shut the context
     down on a thread of its own, racing the teardown here; they stay handled until the process exits, so
     one arriving late finds nothing to interrupt. `on_interrupt` runs after the spin ends and before the
     node is destroyed (e.g. to answer a pending request with a failure); the executor's worker threads
-    are joined after it.
+    are joined after it. `on_stop`, for a node whose callbacks await instead of blocking, runs on the
+    executor when a stop signal arrives, before the context goes down: it ends what is pending so the
+    answers are sent, and returns whether it answered anything (then ANSWER_GRACE lets them leave).
     """
     spinner = _SpinThread()
     _RUNNING[:] = [spinner]
@@ -145,12 +160,12 @@ def spin_node(name: str, make_node: Callable[[], Node], args: list[str] | None, 
         signal.signal(sig, spinner.on_signal)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
-    node: Node | None = None
+    node: N | None = None
     code = 0
     try:
         node = make_node()
         executor.add_node(node)
-        spinner.run(executor)
+        spinner.run(executor, None if on_stop is None else lambda: executor.create_task(on_stop, node))
     except ExternalShutdownException:
         pass
     except StopNode as stop:

@@ -52,14 +52,12 @@ yet is cancelled. An accepted goal ends REACHED, BLOCKED, CANCELLED or TIMED_OUT
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration
 from rclpy.action.server import ServerGoalHandle
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -80,7 +78,8 @@ from jointdep_node.parameters import Spec, declare_all, non_empty, positive, top
 from jointdep_node.qos import sensor_qos
 from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import Rejections
-from jointdep_node.spinning import InFlight, spin_node
+from jointdep_node.spinning import spin_node
+from jointdep_node.waits import Waits
 from jointdep_ros.proprioception_node import PARAMETERS as SENSE_PARAMETERS
 from jointdep_ros.proprioception_node import description_qos, parse_calibration
 from jointdep_ros.validation import (JointRules, NearLimits, Rejection, RejectionKind, StampVerdict, StreamClock,
@@ -95,6 +94,7 @@ _RELEASE_PERIOD = 0.05  # robot seconds between them (a 440 N push in the simula
 # robot joint states queued for this node: it plans from the newest one, and a deep queue only lets it fall seconds
 # behind the robot (a busy machine: 10 s of 100 Hz states queued, every release waiting that long for a fresh one)
 _ROBOT_STATE_DEPTH = 10
+_STOPPING = 'arm_mover is shutting down'
 _OUTCOMES = {ArmStatus.REACHED: MotionOutcome.REACHED, ArmStatus.BLOCKED: MotionOutcome.BLOCKED,
              ArmStatus.TIMED_OUT: MotionOutcome.TIMED_OUT}
 
@@ -135,7 +135,7 @@ class _Motion:
 
     watch: MotionWatch
     first: dict[str, float]
-    done: threading.Event
+    done: bool
     handle: ServerGoalHandle
     start: float | None = None
     ending: bool = False       # the goal's loop is over: the arm is being released
@@ -143,7 +143,7 @@ class _Motion:
     @property
     def over(self) -> bool:
         """Whether the motion is ending: its outcome decided, its cancel asked for, or its arm being released."""
-        return self.ending or self.done.is_set() or self.handle.is_cancel_requested
+        return self.ending or self.done or self.handle.is_cancel_requested
 
 
 class ArmMover(Node):
@@ -158,14 +158,13 @@ class ArmMover(Node):
         self._hand = HandFrames(params['tool_frame'], params['sensor_frame'], params['hand_joint'])
         self._arm = tuple(params['arm_joints'])
         self._roll = params['roll_joint']
-        self._lock = threading.Lock()
         self._sense: Proprioception | None = None
         self._planner: ArmPlanner | None = None
         self._robot: dict[str, float] | None = None
         self._robot_stamp = 0.0
         self._robot_streams = 0            # robot clock jumps seen: robot time does not run across one
         self._rest = ArmRest(_STARTED)     # on robot states received after the last trajectory or hold sent
-        self._sensed = threading.Condition(self._lock)     # notified at every robot and furniture state
+        self._waits = Waits(self)          # checked at every robot and furniture state
         self._felt: dict[str, float] = {}
         self._efforts: dict[str, float] = {}
         self._motion: _Motion | None = None
@@ -180,26 +179,22 @@ class ArmMover(Node):
         self._felt_rules = JointRules(known=frozenset(self._chain.names),
                                       limits={name: self._chain.limits(name) for name in self._chain.names},
                                       near_limits=NearLimits.KEEP)
-        self._in_flight = InFlight()
         self.rejections = Rejections.of(self)
         self._robot_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._felt_clock = StreamClock(horizon=float(params['stamp_horizon']))
         self._feedback_period = float(params['feedback_period'])
-        sensing = MutuallyExclusiveCallbackGroup()
         self._trajectories = self.create_publisher(JointTrajectory, params['trajectory_topic'], 10)
-        self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos(),
-                                 callback_group=sensing)
+        self.create_subscription(String, params['robot_description_topic'], self._on_description, description_qos())
         self._robot_topic = self.create_subscription(JointState, params['robot_joint_states_topic'],
-                                                     self._on_joint_state, sensor_qos(_ROBOT_STATE_DEPTH),
-                                                     callback_group=sensing).topic_name
+                                                     self._on_joint_state, sensor_qos(_ROBOT_STATE_DEPTH)).topic_name
         self._felt_topic = self.create_subscription(JointState, params['furniture_joint_states_topic'], self._on_felt,
-                                                    sensor_qos(1000), callback_group=sensing).topic_name
+                                                    sensor_qos(1000)).topic_name
         self._readiness = Readiness(
             self, description=f"robot_description on {self.resolve_topic_name(params['robot_description_topic'])}",
             robot=f'robot joint states on {self._robot_topic}',
             felt=f'furniture joint states of {", ".join(self._chain.names)} on {self._felt_topic}')
         self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
-                                  handle_accepted_callback=self._on_accepted, callback_group=ReentrantCallbackGroup())
+                                  handle_accepted_callback=self._on_accepted)
         self.get_logger().info(f"serving {params['action_name']} for {', '.join(self._chain.names)} of "
                                f"{self.world.name}: trajectories on {self._trajectories.topic_name}")
 
@@ -226,10 +221,9 @@ class ArmMover(Node):
         except KinematicsError as exc:
             self.get_logger().error(f'robot_description unusable: {exc}')
             return
-        with self._lock:
-            self._sense, self._planner = sense, planner
-            self._readiness.met('description')
-            self._sensed.notify_all()
+        self._sense, self._planner = sense, planner
+        self._readiness.met('description')
+        self._waits.check()
 
     def _on_joint_state(self, message: JointState, info: Mapping[str, int | None]) -> None:
         """The robot's joints: where trajectories start from (and, the first time, the calibration)."""
@@ -238,30 +232,29 @@ class ArmMover(Node):
         if isinstance(sample, Rejection):
             self.rejections.reject(self._robot_topic, sample)
             return
-        with self._lock:
-            if self._sense is None:
+        if self._sense is None:
+            return
+        robot = sample.as_dict()
+        try:
+            self._sense.require(robot)         # before its stamp counts: an unusable state is not the stream's
+            verdict = self._take(self._robot_clock, self._robot_topic, float(sample.stamp))
+            if verdict is None:
                 return
-            robot = sample.as_dict()
-            try:
-                self._sense.require(robot)         # before its stamp counts: an unusable state is not the stream's
-                verdict = self._take(self._robot_clock, self._robot_topic, float(sample.stamp))
-                if verdict is None:
-                    return
-                if verdict is StampVerdict.NEW_STREAM:
-                    self._clock_jumped()
-                if not self._sense.calibrated:
-                    self._sense.calibrate(robot, self._start)
-            except KinematicsError as exc:
-                self.rejections.reject(self._robot_topic, Rejection(RejectionKind.UNUSABLE, str(exc)))
-                return
-            self._robot, self._robot_stamp = robot, float(sample.stamp)
-            self._readiness.met('robot')
-            self._rest.observe(self._robot_stamp, received, {name: robot[name] for name in self._arm if name in robot})
-            self._sensed.notify_all()
-            motion = self._motion
-            if motion is not None and motion.start is None and any(
-                    abs(robot.get(name, value) - value) > _STARTED for name, value in motion.first.items()):
-                motion.start = float(sample.stamp)
+            if verdict is StampVerdict.NEW_STREAM:
+                self._clock_jumped()
+            if not self._sense.calibrated:
+                self._sense.calibrate(robot, self._start)
+        except KinematicsError as exc:
+            self.rejections.reject(self._robot_topic, Rejection(RejectionKind.UNUSABLE, str(exc)))
+            return
+        self._robot, self._robot_stamp = robot, float(sample.stamp)
+        self._readiness.met('robot')
+        self._rest.observe(self._robot_stamp, received, {name: robot[name] for name in self._arm if name in robot})
+        motion = self._motion
+        if motion is not None and motion.start is None and any(
+                abs(robot.get(name, value) - value) > _STARTED for name, value in motion.first.items()):
+            motion.start = float(sample.stamp)
+        self._waits.check()
 
     def _on_felt(self, message: JointState) -> None:
         """The held furniture as proprioception_node feels it: the motion's watch sees each state."""
@@ -272,82 +265,78 @@ class ArmMover(Node):
         if self._take(self._felt_clock, self._felt_topic, float(sample.stamp)) is None:
             return
         efforts = sample.efforts if sample.efforts is not None else [0.0] * len(sample.names)
-        with self._lock:
-            self._felt = sample.as_dict()
-            self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
-            if set(self._felt) == set(self._chain.names):
-                self._readiness.met('felt')
-            self._sensed.notify_all()
-            motion = self._motion
-            if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
-                    motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
-                    is not ArmStatus.MOVING:
-                motion.done.set()
+        self._felt = sample.as_dict()
+        self._efforts = dict(zip(sample.names, [float(value) for value in efforts]))
+        if set(self._felt) == set(self._chain.names):
+            self._readiness.met('felt')
+        motion = self._motion
+        if motion is not None and motion.start is not None and float(sample.stamp) >= motion.start and \
+                motion.watch.update(float(sample.stamp) - motion.start, self._felt, self._efforts) \
+                is not ArmStatus.MOVING:
+            motion.done = True
+        self._waits.check()
 
     def _clock_jumped(self) -> None:
         """The robot's clock jumped: robot time since a motion began or the arm came to rest means nothing now,
-        so a motion underway ends TIMED_OUT and rest is measured again (call under the lock)."""
+        so a motion underway ends TIMED_OUT and rest is measured again."""
         self._rest.restart()
         self._robot_streams += 1
         motion = self._motion
         if motion is not None and not motion.over:
             motion.watch.status = ArmStatus.TIMED_OUT
             motion.watch.message = 'the robot clock jumped during the motion (robot restart?)'
-            motion.done.set()
+            motion.done = True
 
     # ------------------------------------------------------------------ MoveJoints
 
     def _busy(self) -> bool:
         """A goal is underway: accepted, preparing (unless its cancel was asked for: a goal sent right after it
-        waits for it) or moving (not ending); under the lock."""
+        waits for it) or moving (not ending)."""
         preparing = self._preparing is not None and not self._preparing.is_cancel_requested
         return self._accepted or preparing or (self._motion is not None and not self._motion.over)
 
     def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
         """Why a goal is rejected (jointdep_node.moves.refusal), or None: then it is accepted and others are busy."""
-        with self._lock:
-            refused = refusal(goal, self._goal_rules, busy=self._busy())
-            if refused is None:
-                self._accepted = True
+        refused = refusal(goal, self._goal_rules, busy=self._busy())
+        if refused is None:
+            self._accepted = True
         return refused
 
     def _on_accepted(self, handle: ServerGoalHandle) -> None:
         """The accepted goal is preparing from now on (its cancel, however soon, frees the server), and runs."""
-        with self._lock:
-            self._accepted, self._preparing = False, handle
+        self._accepted, self._preparing = False, handle
         handle.execute()
 
-    def _wait_ready(self) -> str | None:
-        """Wait (at most `timeout`) for the inputs a plan needs; why not, if they did not come (under the lock)."""
+    async def _wait_ready(self) -> str | None:
+        """Wait (at most `timeout`) for the inputs a plan needs; why not, if they did not come."""
         ready = self._readiness
-        if self._sensed.wait_for(lambda: self._stopping or ready.ready, self._param('timeout')) and ready.ready:
+        if await self._waits.until(lambda: self._stopping or ready.ready, self._param('timeout')) and ready.ready:
             return None
         return f"not ready within {self._param('timeout'):g} s: waiting for {'; '.join(ready.waiting)}"
 
     def _at_rest(self) -> bool:
-        """The arm has been still for rest_time of robot time in states received after the last command (call
-        under the lock)."""
+        """The arm has been still for rest_time of robot time in states received after the last command."""
         return self._rest.resting(self._param('rest_time'))
 
-    def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
-        """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed (under the lock).
+    async def _wait_robot(self, seconds: float, ready: Callable[[], bool] = lambda: False) -> bool:
+        """Wait until `ready()` or `seconds` of robot time (joint-state stamps) have passed.
 
         False when that much robot time did not pass within `timeout` wall seconds (the robot's joint states
         stopped), or on shutdown. A robot clock that jumps ends the wait (the time passed is not known).
         """
         begin, stream = self._robot_stamp, self._robot_streams
-        return self._sensed.wait_for(lambda: self._stopping or ready() or self._robot_stamp - begin >= seconds
-                                     or self._robot_streams != stream, self._param('timeout')) and not self._stopping
+        return await self._waits.until(lambda: self._stopping or ready() or self._robot_stamp - begin >= seconds
+                                       or self._robot_streams != stream, self._param('timeout')) and not self._stopping
 
-    def _release(self) -> None:
-        """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart (under the lock).
+    async def _release(self) -> None:
+        """Keep no push in the grasp after a motion: hold the arm, then again _RELEASE_PERIOD apart.
 
         The period is robot time in states received after the hold before (ArmRest), and rest is measured
         again from the last hold on: the arm may yield to it, and a state from before it would be planned from.
         """
         self._send(None)
         for _ in range(_RELEASE_HOLDS):
-            if not self._wait_robot(math.inf, lambda: self._rest.since_command >= _RELEASE_PERIOD):
+            if not await self._wait_robot(math.inf, lambda: self._rest.since_command >= _RELEASE_PERIOD):
                 if not self._stopping:
                     self.get_logger().warning(f'the arm was held but not released (robot time did not advance '
                                               f"{_RELEASE_PERIOD:g} s within {self._param('timeout'):g} s)")
@@ -368,23 +357,21 @@ class ArmMover(Node):
         self._trajectories.publish(message)
         self._rest.commanded(time.time_ns())
 
-    def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
-        with self._in_flight.track():
-            return self._move(handle)
-
-    def _prepare(self, handle: ServerGoalHandle, names: list[str],
+    async def _prepare(self, handle: ServerGoalHandle, names: list[str],
                  positions: list[float]) -> ArmTrajectory | tuple[MotionOutcome, str]:
         """The trajectory of an accepted goal, planned from rest once the goal before has ended and the inputs
-        have come; else the goal's outcome and why (under the lock)."""
+        have come; else the goal's outcome and why."""
         if self._motion is not None:          # the goal before is ending: wait for it
-            self._wait_robot(self._param('rest_wait'), lambda: self._motion is None)
+            await self._wait_robot(self._param('rest_wait'), lambda: self._motion is None)
             if self._motion is not None:
                 return MotionOutcome.TIMED_OUT, (f"the motion before did not end within "
                                                  f"{self._param('rest_wait'):g} s of robot time")
-        missing = self._wait_ready()
+        missing = await self._wait_ready()
         if missing is not None:
             return MotionOutcome.TIMED_OUT, missing
-        self._wait_robot(self._param('rest_wait'), lambda: self._at_rest() or handle.is_cancel_requested)
+        await self._wait_robot(self._param('rest_wait'), lambda: self._at_rest() or handle.is_cancel_requested)
+        if self._stopping:
+            return MotionOutcome.TIMED_OUT, _STOPPING
         if handle.is_cancel_requested:
             # cancelled before it started: a goal sent after it, waiting too, must not find it moving
             return MotionOutcome.CANCELLED, 'cancelled by the client before it started'
@@ -403,55 +390,51 @@ class ArmMover(Node):
         except KinematicsError as exc:
             return MotionOutcome.TIMED_OUT, f"out of the arm's reach: {exc}"
 
-    def _move(self, handle: ServerGoalHandle) -> MoveJoints.Result:
+    async def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
         names, positions = list(handle.request.names), [float(v) for v in handle.request.positions]
-        done = threading.Event()
-        with self._lock:
-            try:
-                prepared = self._prepare(handle, names, positions)
-            finally:
-                if self._preparing is handle:
-                    self._preparing = None
-            if isinstance(prepared, ArmTrajectory):
-                watch = MotionWatch(prepared, revolute=dict(zip(self._chain.names, self._chain.revolute)),
-                                    force_limit=self._param('force_limit'), torque_limit=self._param('torque_limit'),
-                                    linear_tolerance=self._param('linear_tolerance'),
-                                    angular_tolerance=self._param('angular_tolerance'),
-                                    settle_time=self._param('settle_time'), block_time=self._param('block_time'))
-                first = dict(zip(prepared.joints, prepared.positions[0].tolist()))
-                still = bool(abs(prepared.positions[-1] - prepared.positions[0]).max() < _STARTED)
-                self._motion = _Motion(watch, first, done, handle, self._robot_stamp if still else None)
-                self._send(prepared)
-            felt = dict(self._felt)
+        try:
+            prepared = await self._prepare(handle, names, positions)
+        finally:
+            if self._preparing is handle:
+                self._preparing = None
+        if isinstance(prepared, ArmTrajectory):
+            watch = MotionWatch(prepared, revolute=dict(zip(self._chain.names, self._chain.revolute)),
+                                force_limit=self._param('force_limit'), torque_limit=self._param('torque_limit'),
+                                linear_tolerance=self._param('linear_tolerance'),
+                                angular_tolerance=self._param('angular_tolerance'),
+                                settle_time=self._param('settle_time'), block_time=self._param('block_time'))
+            first = dict(zip(prepared.joints, prepared.positions[0].tolist()))
+            still = bool(abs(prepared.positions[-1] - prepared.positions[0]).max() < _STARTED)
+            moving = self._motion = _Motion(watch, first, False, handle, self._robot_stamp if still else None)
+            self._send(prepared)
+        felt = dict(self._felt)
         if not isinstance(prepared, ArmTrajectory):
             outcome, reason = prepared
             if outcome is not MotionOutcome.CANCELLED:
                 self.get_logger().warning(f'MoveJoints {dict(zip(names, positions))} not started: {reason}')
             return finish(handle, outcome, [felt.get(n, math.nan) for n in names], reason)
         cancelled = timed_out = False
-        waited = 0.0
         limit = self._param('timeout')
+        deadline = time.monotonic() + limit
         try:
-            while not done.wait(self._feedback_period):
-                waited += self._feedback_period
+            while not await self._waits.until(lambda: moving.done or handle.is_cancel_requested,
+                                              self._feedback_period) or not moving.done:
                 if handle.is_cancel_requested:
                     cancelled = True
                     break
-                if waited >= limit:
+                if time.monotonic() >= deadline:
                     timed_out = True
                     break
-                with self._lock:
-                    current = [self._felt.get(n, math.nan) for n in names]
+                current = [self._felt.get(n, math.nan) for n in names]
                 handle.publish_feedback(MoveJoints.Feedback(current=current))
         finally:
-            with self._lock:
-                motion = self._motion               # still set while releasing: other goals wait
-                if motion is not None:
-                    motion.ending = True
-                self._release()
-                self._motion = None
-                self._sensed.notify_all()
-                felt = dict(self._felt)
+            motion = self._motion               # still set while releasing: other goals wait
+            if motion is not None:
+                motion.ending = True
+            await self._release()
+            self._motion = None
+            self._waits.check()
+            felt = dict(self._felt)
         watch = motion.watch if motion is not None else None
         achieved = [felt.get(n, math.nan) for n in names]
         if cancelled:
@@ -463,19 +446,19 @@ class ArmMover(Node):
                                .rstrip())
         return finish(handle, _OUTCOMES[watch.status], achieved, watch.message)
 
-    def interrupt(self, timeout: float = 2.0) -> None:
-        """Stop a motion in progress (Ctrl-C): hold the arm (no release) and let the goal's result be sent."""
-        with self._lock:
-            self._stopping = True
-            self._sensed.notify_all()
-            if self._motion is not None:
-                self._motion.watch.status = ArmStatus.TIMED_OUT
-                self._motion.watch.message = 'arm_mover is shutting down'
-                self._motion.done.set()
-        self._in_flight.wait_idle(timeout)
+    async def stop(self) -> bool:
+        """A stop signal: end the motion in progress TIMED_OUT (the arm held, not released), and every goal
+        waiting to start; whether a goal was pending (its result is sent once this returns)."""
+        self._stopping = True
+        if self._motion is not None:
+            self._motion.watch.status = ArmStatus.TIMED_OUT
+            self._motion.watch.message = _STOPPING
+            self._motion.done = True
+        pending = self._accepted or self._preparing is not None or self._motion is not None
+        await self._waits.until(lambda: not (self._accepted or self._preparing is not None or self._motion is not None))
+        return pending
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the arm mover until Ctrl-C."""
-    return spin_node('arm_mover', ArmMover, args, threads=4,
-                     on_interrupt=lambda node: node.interrupt() if isinstance(node, ArmMover) else None)
+    return spin_node('arm_mover', ArmMover, args, on_stop=ArmMover.stop)

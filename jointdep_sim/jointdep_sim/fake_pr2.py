@@ -4,8 +4,9 @@ Physics runs in whole joint-state periods (ticks, see ticks.py) from a wall-cloc
 worth of simulated time per second of wall time (1 = real time, as on a robot; 10 = ten times faster),
 and /clock carries the simulated time, so every node started with `use_sim_time` runs on it. The
 wrench samples of every physics step are published, stamped with their own simulated time, whenever
-someone subscribes to the wrench topic. Goals and services run in a reentrant callback group on a
-multi-threaded executor; one lock guards the simulation, and motions start only between ticks.
+someone subscribes to the wrench topic. One single-threaded executor runs every callback, so motions
+start and queries are answered between physics batches; a goal's execute callback awaits the motion's
+end, which the physics timer notices (it also sends the feedback and carries out a cancel).
 
 MoveJoints (jointdep_node.moves): a goal that is malformed, outside the limits or sent while another
 motion is underway is rejected at the goal response, its reason published on the action's refusals
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -33,10 +33,10 @@ from geometry_msgs.msg import WrenchStamped
 from jointdep_core.explorer import MotionOutcome
 from jointdep_core.world import load_world
 from rclpy.action.server import ServerGoalHandle
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
@@ -107,6 +107,20 @@ PARAMETERS: dict[str, Spec] = {
 _NOISE = ('force_noise', 'torque_noise', 'force_bias', 'torque_bias')
 
 
+class _Motion:
+    """An accepted goal's motion: its goal, the joints it names, when feedback was last sent; `ended` ends with
+    whether it was cancelled."""
+
+    def __init__(self, goal: ServerGoalHandle, names: list[str], now: float) -> None:
+        self.goal, self.names, self.fed = goal, names, now
+        self.ended = Future()
+
+    def end(self, *, cancelled: bool) -> None:
+        """The motion is over (once)."""
+        if not self.ended.done():
+            self.ended.set_result(cancelled)
+
+
 class FakePr2(Node):
     """The simulated PR2 and furniture of one world, at `rate` times real time."""
 
@@ -118,11 +132,10 @@ class FakePr2(Node):
         world = load_world(values['world'])
         self._state_file = Path(values['state_file']).expanduser() if values['state_file'] else None
         start = self._restored(world.names)
-        self._lock = threading.Lock()
         self._pr2: Pr2Fake | None = None
         if values['robot'] == 'pr2':
             from jointdep_sim.pr2_fake import Pr2Fake   # the whole PR2 (pybullet's PR2, scipy): only when asked for
-            self._pr2 = Pr2Fake(self, world, values, self._lock, self._stamp, self.rejections, start)
+            self._pr2 = Pr2Fake(self, world, values, self._stamp, self.rejections, start)
         if self._pr2 is not None:
             self._sim, self._ticker = self._pr2.simulation, self._pr2.ticker   # type: ignore[assignment]
         else:
@@ -135,7 +148,7 @@ class FakePr2(Node):
         self._frame = values['wrench_frame']
         self._rate = float(values['rate'])
         self._feedback_period = 1.0 / float(values['feedback_rate'])
-        self._done: threading.Event | None = None
+        self._motion: _Motion | None = None     # the accepted goal's motion, until its end is noticed
         self._accepted = False     # a goal was accepted: others are refused busy until it has ended
         self._rules = GoalRules.of_world(world)
         self._epoch_ns = self.get_clock().now().nanoseconds   # simulated time 0 is the wall time at start
@@ -143,17 +156,15 @@ class FakePr2(Node):
         self._wrenches = self.create_publisher(WrenchStamped, values['wrench_topic'], WRENCH_DEPTH)
         self._clock_pub = self.create_publisher(ClockMsg, CLOCK, QoSProfile(depth=10,
                                                                           reliability=ReliabilityPolicy.BEST_EFFORT))
-        group = ReentrantCallbackGroup()
-        self._server = MoveServer(self, values['move_action'], self._execute, self._decide, callback_group=group)
+        self._server = MoveServer(self, values['move_action'], self._execute, self._decide)
         self.create_service(QueryLockingState, values['locking_state_service'], self._on_query,
-                            qos_profile=service_qos(), callback_group=group)
+                            qos_profile=service_qos())
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = time.monotonic()
         self._ticks = 0
         self._clock_period = float(values['clock_period'])
         self._clock_sent = -math.inf
-        self.create_timer(float(values['physics_period']), self._tick, callback_group=MutuallyExclusiveCallbackGroup(),
-                          clock=self._wall)
+        self.create_timer(float(values['physics_period']), self._tick, clock=self._wall)
         self._readiness = Readiness(self)      # the world is loaded and the servers are up: nothing to wait for
         self.get_logger().info(
             f"world {world.name} ({len(world.names)} joints) at {self._rate:g} x real time"
@@ -189,9 +200,8 @@ class FakePr2(Node):
         if noise and hasattr(self, '_sim'):
             current = {name: self.get_parameter(name).value for name in _NOISE}
             current.update(noise)
-            with self._lock:
-                self._sim.set_noise(**{name: (list(value) if name.endswith('bias') else float(value))
-                                       for name, value in current.items()})
+            self._sim.set_noise(**{name: (list(value) if name.endswith('bias') else float(value))
+                                   for name, value in current.items()})
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ physics and time
@@ -205,12 +215,10 @@ class FakePr2(Node):
             due = _MAX_TICKS
         wrench = self._wrenches.get_subscription_count() > 0
         for _ in range(due):
-            with self._lock:
-                if self._closed:
-                    return
-                tick = self._ticker.tick()
-                self._ticks += 1
-                finished = self._done is not None and not self._sim.moving
+            if self._closed:
+                return
+            tick = self._ticker.tick()
+            self._ticks += 1
             if wrench:
                 self._publish_wrenches(tick.wrench)
             if tick.publish:
@@ -222,14 +230,28 @@ class FakePr2(Node):
                 self._joint_states.publish(state)
                 if self._pr2 is not None:
                     self._pr2.topics.publish_truth(tick.t)
-            if finished and self._done is not None:
-                self._done.set()
         now = time.monotonic()
+        if self._motion is not None:
+            self._watch(self._motion, now)
         if due and now - self._clock_sent >= self._clock_period:
             self._clock_sent = now
             clock = ClockMsg()
             self._stamp(clock, self._sim.time)
             self._clock_pub.publish(clock)
+
+    def _watch(self, motion: _Motion, now: float) -> None:
+        """After a physics batch: end the motion if it stopped or its cancel was asked for, else send feedback."""
+        if motion.ended.done():
+            return
+        if motion.goal.is_cancel_requested:
+            self._sim.cancel_move('cancelled by the client')
+            motion.end(cancelled=True)
+        elif not self._sim.moving:
+            motion.end(cancelled=False)
+        elif now - motion.fed >= self._feedback_period:
+            motion.fed = now
+            config = self._sim.configuration()
+            motion.goal.publish_feedback(MoveJoints.Feedback(current=[config[n] for n in motion.names]))
 
     def _publish_wrenches(self, samples: WrenchSamples) -> None:
         """Publish every sample of the tick."""
@@ -253,41 +275,24 @@ class FakePr2(Node):
         """Why a goal is rejected (jointdep_node.moves.refusal), or None: then it is accepted and others are busy."""
         if self._pr2 is not None:
             return Refusal(MotionOutcome.REJECTED_INVALID, self._pr2.goal_problem())
-        with self._lock:
-            refused = refusal(goal, self._rules, busy=self._accepted)
-            if refused is None:
-                self._accepted = True
+        refused = refusal(goal, self._rules, busy=self._accepted)
+        if refused is None:
+            self._accepted = True
         return refused
 
-    def _execute(self, goal: ServerGoalHandle) -> MoveJoints.Result:
+    async def _execute(self, goal: ServerGoalHandle) -> MoveJoints.Result:
         """Carry out one accepted goal; see the module docstring for its outcomes."""
         request = goal.request
         names, positions = list(request.names), list(request.positions)
-        done = threading.Event()
-        cancelled = False
         try:
-            with self._lock:
-                self._sim.begin_move(dict(zip(names, positions, strict=True)),
-                                     max_velocity=request.max_velocity or None)
-                self._done = done
-                if not self._sim.moving:
-                    done.set()
-            while not done.wait(self._feedback_period):
-                if goal.is_cancel_requested:
-                    with self._lock:
-                        self._sim.cancel_move('cancelled by the client')
-                    cancelled = True
-                    break
-                with self._lock:
-                    config = self._sim.configuration()
-                goal.publish_feedback(MoveJoints.Feedback(current=[config[n] for n in names]))
-            with self._lock:
-                result = self._sim.result
-                config = self._sim.configuration()
+            self._sim.begin_move(dict(zip(names, positions, strict=True)), max_velocity=request.max_velocity or None)
+            self._motion = _Motion(goal, names, time.monotonic())
+            cancelled = await self._motion.ended
+            result = self._sim.result
+            config = self._sim.configuration()
         finally:
-            with self._lock:
-                self._done = None
-                self._accepted = False
+            self._motion = None
+            self._accepted = False
         self._save(config)
         reached = result is not None and result.reached
         message = result.message if result is not None else 'no result'
@@ -302,27 +307,25 @@ class FakePr2(Node):
     def _on_query(self, request: QueryLockingState.Request,
                   response: QueryLockingState.Response) -> QueryLockingState.Response:
         """Whether the joint is locked at the current configuration, with that configuration."""
-        with self._lock:
-            config = self._sim.configuration()
-            try:
-                response.locked = self._sim.locked(request.joint)
-                response.success = True
-            except SimulationError as exc:
-                response.success, response.message = False, str(exc)
+        config = self._sim.configuration()
+        try:
+            response.locked = self._sim.locked(request.joint)
+            response.success = True
+        except SimulationError as exc:
+            response.success, response.message = False, str(exc)
         if self._pr2 is None:      # robot pr2: only the locking state; the configuration is the robot's to feel
             response.names = list(config)
             response.positions = list(config.values())
         return response
 
     def destroy_node(self) -> None:
-        """Close the physics clients too, under the lock: a callback still running must not step a closed world."""
+        """Close the physics clients too; a physics batch still running stops at its next tick."""
         if hasattr(self, '_sim'):
-            with self._lock:
-                self._closed = True
-                self._sim.close()
+            self._closed = True
+            self._sim.close()
         super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C; a bad world file or parameter value is logged and the exit status is 2."""
-    return spin_node('fake_pr2', FakePr2, args, threads=4)
+    return spin_node('fake_pr2', FakePr2, args)

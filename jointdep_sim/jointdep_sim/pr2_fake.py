@@ -9,14 +9,13 @@ its `constraints.<joint>.trajectory` aborts the trajectory and the arm holds, wi
 furniture's true configuration goes only to `ground_truth_topic`, for tests; nothing in the
 exploration graph reads it.
 
-fake_pr2 keeps its clock, rate and lock: `Pr2Ticker` steps the Pr2World by joint-state periods as
+fake_pr2 keeps its clock and rate: `Pr2Ticker` steps the Pr2World by joint-state periods as
 ticks.Ticker does for the gripper, `Pr2Topics` adds the PR2's own topics to the node.
 """
 
 from __future__ import annotations
 
 import math
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -86,18 +85,16 @@ class Pr2Ticker:
 class Pr2Topics:
     """The PR2's robot_description, arm trajectory input and the ground-truth output, on `node`.
 
-    `lock` is the node's simulation lock: trajectories are handed to the simulation under it.
     `stamp(header, sim_time)` stamps messages with the node's time for a simulated time.
     """
 
-    def __init__(self, node: Node, simulation: Pr2World, lock: threading.Lock,
+    def __init__(self, node: Node, simulation: Pr2World,
                  stamp: Callable[[Any, float], None], rejections: Rejections, *,
                  trajectory_topic: str = PR2_TOPICS['trajectory_topic'][0],
                  robot_description_topic: str = PR2_TOPICS['robot_description_topic'][0],
                  ground_truth_topic: str = GROUND_TRUTH) -> None:
         self.node = node
         self.simulation = simulation
-        self.lock = lock
         self.stamp = stamp
         self.rejections = rejections
         self._description = node.create_publisher(String, robot_description_topic, description_qos())
@@ -117,15 +114,14 @@ class Pr2Topics:
             rejection = Rejection(RejectionKind.NON_FINITE, 'points[].positions holds NaN or infinity')
         else:
             try:
-                with self.lock:
-                    self.simulation.follow(names, times, positions)
+                self.simulation.follow(names, times, positions)
             except SimulationError as exc:
                 rejection = Rejection(RejectionKind.UNUSABLE, str(exc))
         if rejection is not None:
             self.rejections.reject(self._trajectories.topic_name, rejection)
 
     def publish_truth(self, sim_time: float) -> None:
-        """The furniture's true configuration at `sim_time` (call under the lock or right after a tick)."""
+        """The furniture's true configuration at `sim_time` (right after a tick)."""
         config = self.simulation.raw_configuration()
         state = JointState()
         self.stamp(state.header, sim_time)
@@ -137,7 +133,7 @@ class Pr2Topics:
 class Pr2Fake:
     """Everything fake_pr2 needs for `robot: pr2`: the simulation, its ticker and the PR2's topics on `node`."""
 
-    def __init__(self, node: Node, world: World, values: dict[str, Any], lock: threading.Lock,
+    def __init__(self, node: Node, world: World, values: dict[str, Any],
                  stamp: Callable[[Any, float], None], rejections: Rejections,
                  configuration: dict[str, float] | None = None) -> None:
         self.simulation = Pr2World(world, seed=int(values['seed']), force_noise=float(values['force_noise']),
@@ -147,7 +143,7 @@ class Pr2Fake:
                                                    for joint in ARM_JOINTS},
                                    on_abort=lambda abort: _log_abort(node, abort))
         self.ticker = Pr2Ticker(self.simulation)
-        self.topics = Pr2Topics(node, self.simulation, lock, stamp, rejections,
+        self.topics = Pr2Topics(node, self.simulation, stamp, rejections,
                                 trajectory_topic=values['trajectory_topic'],
                                 robot_description_topic=values['robot_description_topic'],
                                 ground_truth_topic=values['ground_truth_topic'])
