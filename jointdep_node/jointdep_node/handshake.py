@@ -1,8 +1,11 @@
 """Making sure a server's responses reach this client before a request that acts is sent.
 
 A Fast DDS server drops its response to a client whose response reader it has not matched yet
-("failed to send response (timeout)"), which the client's `server_is_ready` / `service_is_ready`
-cannot see: a fresh client's first request can be carried out with its answer lost. A request that
+("failed to send response ... (timeout): client will not receive response", ros2/rmw_fastrtps#706;
+the discovery race behind it: the server's response writer has not discovered the client's response
+reader when the request arrives, ros2/ros2#1253), which the client's `server_is_ready` /
+`service_is_ready` cannot see: a fresh client's first request can be carried out with its answer lost.
+Every client of a server that acts shakes hands here, the one place that knows the workaround. A request that
 acts (a goal that moves the furniture, a question a person or a probing push answers) must not be
 sent twice, so one the server refuses without acting on it is sent, again every `resend` seconds,
 until one is answered; from then on the server's responses reach this client. A MoveJoints server

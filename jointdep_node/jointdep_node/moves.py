@@ -15,7 +15,6 @@ servers end it with `finish`, clients read it with `ended`.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections import Counter, OrderedDict
 from collections.abc import Callable, Container, Mapping, Sequence
@@ -144,7 +143,7 @@ class MoveServer(ActionServer):
         self._decide = decide
         self._clock = node.get_clock()
         self._logger = node.get_logger()
-        self._taken = threading.local()      # the id of the goal request this thread is deciding
+        self._taken: Any = None              # the id of the goal request being decided
         self._refusals = node.create_publisher(GoalRefusal, refusals_of(name), state_qos(REFUSAL_HISTORY))
         super().__init__(node, MoveJoints, name, execute, goal_callback=self._on_goal,
                          cancel_callback=cancel_callback, handle_accepted_callback=handle_accepted_callback,
@@ -152,16 +151,16 @@ class MoveServer(ActionServer):
 
     async def execute(self, taken_data: Any) -> None:
         """ActionServer.execute, with the goal's id kept for the goal callback: rclpy hands that callback the goal
-        without its id, and calls it in this thread before anything is awaited."""
+        without its id, and calls it before anything is awaited."""
         if 'goal' in taken_data:
-            self._taken.goal_id = taken_data['goal'][1].goal_id
+            self._taken = taken_data['goal'][1].goal_id
         await super().execute(taken_data)
 
     def _on_goal(self, goal: Any) -> GoalResponse:
         refused = self._decide(goal)
         if refused is None:
             return GoalResponse.ACCEPT
-        message = GoalRefusal(goal_id=self._taken.goal_id, outcome=int(refused.outcome), message=refused.message)
+        message = GoalRefusal(goal_id=self._taken, outcome=int(refused.outcome), message=refused.message)
         message.header.stamp = self._clock.now().to_msg()
         self._refusals.publish(message)
         if is_refused_goal(goal):      # rclpy: one call site, one severity
@@ -213,7 +212,6 @@ class Refusals:
                  wait: float = REASON_WAIT) -> None:
         """Listens to `refusals_of(action)` (resolved in `node`'s namespace, as the action is)."""
         self._wait = wait
-        self._lock = threading.Lock()
         self._heard: OrderedDict[bytes, Refusal] = OrderedDict()     # the latest of every client's refusals
         self._asked: dict[bytes, float] = {}                          # goal id -> when `of` was first asked
         self.topic = node.create_subscription(GoalRefusal, refusals_of(action), self._on_refusal,
@@ -226,20 +224,18 @@ class Refusals:
             outcome = MotionOutcome.REJECTED_INVALID
         if outcome.moved:       # not a refusal's outcome: the goal was rejected all the same
             outcome = MotionOutcome.REJECTED_INVALID
-        with self._lock:
-            self._heard[bytes(message.goal_id.uuid)] = Refusal(outcome, str(message.message))
-            while len(self._heard) > 4 * REFUSAL_HISTORY:
-                self._heard.popitem(last=False)
+        self._heard[bytes(message.goal_id.uuid)] = Refusal(outcome, str(message.message))
+        while len(self._heard) > 4 * REFUSAL_HISTORY:
+            self._heard.popitem(last=False)
 
     def of(self, handle: ClientGoalHandle) -> Refusal | None:
         """Why the server rejected `handle`'s goal: its refusal once heard; None while it is awaited; after
         `wait` seconds (from the first call for this goal) unheard, a REJECTED_INVALID saying so."""
         goal_id = bytes(handle.goal_id.uuid)
-        with self._lock:
-            heard = self._heard.pop(goal_id, None)
-            asked = self._asked.setdefault(goal_id, time.monotonic())
-            if heard is None and time.monotonic() - asked < self._wait:
-                return None
-            del self._asked[goal_id]
+        heard = self._heard.pop(goal_id, None)
+        asked = self._asked.setdefault(goal_id, time.monotonic())
+        if heard is None and time.monotonic() - asked < self._wait:
+            return None
+        del self._asked[goal_id]
         return heard or Refusal(MotionOutcome.REJECTED_INVALID,
                                 f'rejected; no reason on {self.topic} within {self._wait:g} s')

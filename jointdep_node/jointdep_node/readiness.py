@@ -9,7 +9,6 @@ these topics (`ReadinessWatch`, `wait_ready`), never on a log line.
 from __future__ import annotations
 
 import functools
-import threading
 from collections.abc import Iterable, Mapping
 
 from rclpy.node import Node
@@ -28,45 +27,39 @@ class Readiness:
     """The readiness `node` publishes on `~/ready`: the conditions it waits for at its start, each `met` later.
 
     `conditions` map a key to what is waited for, as a person reads it (`robot='joint states on /joint_states'`,
-    later `met('robot')`); none: ready at once. Thread-safe: callbacks of any group may meet a condition.
+    later `met('robot')`); none: ready at once.
     """
 
     def __init__(self, node: Node, **conditions: str) -> None:
         self._node = node
-        self._lock = threading.Lock()
         self._waiting = dict(conditions)
         self._publisher = node.create_publisher(ReadinessMsg, READY, state_qos())
-        with self._lock:
-            self._publish()
+        self._publish()
 
     @property
     def ready(self) -> bool:
         """Nothing left to wait for."""
-        with self._lock:
-            return not self._waiting
+        return not self._waiting
 
     @property
     def waiting(self) -> list[str]:
         """What the node still waits for."""
-        with self._lock:
-            return list(self._waiting.values())
+        return list(self._waiting.values())
 
     def met(self, key: str) -> None:
         """Condition `key` holds from now on; published (and logged) if it was waited for."""
-        with self._lock:
-            if self._waiting.pop(key, None) is not None:
-                self._publish()
+        if self._waiting.pop(key, None) is not None:
+            self._publish()
 
     def waiting_for(self, conditions: Mapping[str, str]) -> None:
         """All the node waits for now (key -> text, as at the start), for a node that checks its conditions
         afresh; published if a condition or its text changed."""
-        with self._lock:
-            if dict(conditions) != self._waiting:
-                self._waiting = dict(conditions)
-                self._publish()
+        if dict(conditions) != self._waiting:
+            self._waiting = dict(conditions)
+            self._publish()
 
     def _publish(self) -> None:
-        """Publish the current state (under the lock)."""
+        """Publish the current state."""
         msg = ReadinessMsg(node=self._node.get_fully_qualified_name(), ready=not self._waiting,
                            waiting_for=list(self._waiting.values()))
         msg.header.stamp = self._node.get_clock().now().to_msg()

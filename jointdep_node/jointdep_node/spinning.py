@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import os
 import signal
-import sys
 import threading
 import time
-import traceback
-from collections.abc import Awaitable, Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Awaitable, Callable
 from typing import TypeVar
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
-from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Task
@@ -22,18 +19,15 @@ from rclpy.task import Task
 from jointdep_core.errors import JointdepError
 from jointdep_node.rejections import Rejections
 
-__all__ = ['STOP_SIGNALS', 'InFlight', 'StopNode', 'spin_node', 'stop_when_answered']
+__all__ = ['STOP_SIGNALS', 'StopNode', 'spin_node', 'stop_soon']
 
 SPIN_END_WAIT = 5.0          # [s] the longest wait, after the context is down, for the spin thread to end
-EXIT_WAIT = 5.0              # [s] the longest a stopped node's process may take to exit before it is ended
 SIGNAL_PERIOD = 0.1          # [s] the longest a stop signal waits for the main thread to run its handler
-ANSWER_WAIT = 5.0            # [s] the longest stop_when_answered waits for the running callbacks to return
-ANSWER_GRACE = 1.0           # [s] after they returned, for the executor to send their answers (a loaded machine)
+ANSWER_WAIT = 5.0            # [s] the longest a stop signal waits for a node's pending requests to be answered
+ANSWER_GRACE = 1.0           # [s] after they were answered, for the answers to leave (a loaded machine)
 N = TypeVar('N', bound=Node)
 # What stops a node cleanly: Ctrl-C (the terminal sends it to the whole foreground process group) and SIGTERM.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-# The spin of this process's node (spin_node runs one node per process): what stop_when_answered stops.
-_RUNNING: list[_SpinThread] = []
 
 
 def _log_rejections(name: str, node: Node) -> None:
@@ -52,16 +46,16 @@ class StopNode(Exception):
         self.code = code
 
 
-def stop_when_answered(in_flight: InFlight, code: int, reason: str) -> None:
-    """End the spin of this process's node with exit status `code` once the callbacks `in_flight` counts answered.
+def stop_soon(node: Node, code: int, reason: str) -> None:
+    """End the node's spin with exit status `code` ANSWER_GRACE seconds from now (StopNode from a timer).
 
     For a callback that must still answer (a service or a goal) when it finds the node cannot go on:
-    StopNode raised in it would end the spin without its answer (and a multi-threaded executor raises
-    a callback's exception only when another callback runs). The main thread waits for the callbacks,
-    then ANSWER_GRACE for the executor to send their answers, then stops as for StopNode.
+    StopNode raised in it would end the spin without its answer; this one returns its answer first.
     """
-    for spinner in _RUNNING:
-        spinner.request_stop(StopNode(code, reason), in_flight)
+    def stop() -> None:
+        raise StopNode(code, reason)
+
+    node.create_timer(ANSWER_GRACE, stop, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
 class _SpinThread:
@@ -73,14 +67,13 @@ class _SpinThread:
     down, exiting) ended in a traceback. The wait wakes every SIGNAL_PERIOD to look at the flag the
     handler sets: Python runs a signal's handler in the main thread only, and the kernel may deliver
     the signal to any thread (a DDS one), leaving a main thread blocked without a timeout asleep.
-    The executor's workers are daemon threads (they inherit it), so none keeps the process.
+    The spin thread is a daemon, so a callback that never returns does not keep the process.
     """
 
     def __init__(self) -> None:
-        self._wake = threading.Event()       # the spin ended or a stop was requested
+        self._wake = threading.Event()       # the spin ended
         self._spun = threading.Event()       # the spin ended
         self._raised: list[BaseException] = []
-        self._stop: tuple[StopNode, InFlight] | None = None
         self._started = False
         self.signalled = False
 
@@ -96,11 +89,6 @@ class _SpinThread:
         first one's handler while it holds that lock.
         """
         self.signalled = True
-
-    def request_stop(self, stop: StopNode, in_flight: InFlight) -> None:
-        """From any thread: end the wait, and raise `stop` once the callbacks `in_flight` counts have answered."""
-        self._stop = (stop, in_flight)
-        self._wake.set()
 
     def run(self, executor: Executor, answer: Callable[[], Task] | None = None) -> None:
         """Spin `executor` until it stops or a stop signal arrives; re-raise here what ended the spin.
@@ -121,10 +109,6 @@ class _SpinThread:
                 time.sleep(ANSWER_GRACE)
         if self._raised:
             raise self._raised[0]
-        if self._stop is not None and not self.signalled:
-            stop, in_flight = self._stop
-            in_flight.wait_idle(ANSWER_WAIT, ANSWER_GRACE)
-            raise stop
 
     def _spin(self, executor: Executor) -> None:
         try:
@@ -141,25 +125,22 @@ class _SpinThread:
             self._spun.wait(timeout)
 
 
-def spin_node(name: str, make_node: Callable[[], N], args: list[str] | None, *, threads: int = 1,
-              on_interrupt: Callable[[N], None] | None = None,
+def spin_node(name: str, make_node: Callable[[], N], args: list[str] | None, *,
               on_stop: Callable[[N], Awaitable[bool]] | None = None) -> int:
     """Run one node until a stop signal, external shutdown or StopNode; 0 on a clean stop, 2 if it could not start.
 
     The stop signals (STOP_SIGNALS) are handled here instead of by rclpy, whose handler shut the context
     down on a thread of its own, racing the teardown here; they stay handled until the process exits, so
-    one arriving late finds nothing to interrupt. `on_interrupt` runs after the spin ends and before the
-    node is destroyed (e.g. to answer a pending request with a failure); the executor's worker threads
-    are joined after it. `on_stop`, for a node whose callbacks await instead of blocking, runs on the
-    executor when a stop signal arrives, before the context goes down: it ends what is pending so the
-    answers are sent, and returns whether it answered anything (then ANSWER_GRACE lets them leave).
+    one arriving late finds nothing to interrupt. One single-threaded executor runs every callback (they
+    await, never block: jointdep_node.waits). `on_stop` runs on it when a stop signal arrives, before
+    the context goes down: it ends what is pending (a goal, a request) so the answers are sent, and
+    returns whether there was any (then ANSWER_GRACE lets them leave).
     """
     spinner = _SpinThread()
-    _RUNNING[:] = [spinner]
     for sig in STOP_SIGNALS:
         signal.signal(sig, spinner.on_signal)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
+    executor = SingleThreadedExecutor()
     node: N | None = None
     code = 0
     try:
@@ -177,67 +158,12 @@ def spin_node(name: str, make_node: Callable[[], N], args: list[str] | None, *, 
         code = 2
     finally:
         if not spinner.spun:
-            rclpy.try_shutdown()     # a signal or a stop request ended the wait: end the spin, as rclpy's handler did
+            rclpy.try_shutdown()     # a signal ended the wait: end the spin, as rclpy's handler did
         spinner.wait_ended(SPIN_END_WAIT)
-        if node is not None and on_interrupt is not None:
-            on_interrupt(node)
         if node is not None:
             _log_rejections(name, node)
         executor.shutdown(timeout_sec=5.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        _exit_within(EXIT_WAIT, name, code)
     return code
-
-
-def _exit_within(timeout: float, name: str, code: int) -> None:
-    """End the process with `code` if it has not exited `timeout` seconds from now, naming what held it.
-
-    Python's exit joins the executor's worker threads, so one callback that never returns (a wait
-    with no end) would keep a node that was told to stop running for ever.
-    """
-    def end() -> None:
-        time.sleep(timeout)
-        frames = sys._current_frames()
-        held = [f'thread {thread.name}:\n' + ''.join(traceback.format_stack(frames[thread.ident]))
-                for thread in threading.enumerate()
-                if thread is not threading.current_thread() and thread.ident in frames]
-        sys.stderr.write(f'[{name}] still running {timeout:g} s after it stopped; ending it. Threads:\n'
-                         + '\n'.join(held))
-        sys.stderr.flush()
-        os._exit(code)
-
-    threading.Thread(target=end, name='exit-watch', daemon=True).start()
-
-
-class InFlight:
-    """Counts callbacks still running, so a node can let them send their answer before it is destroyed.
-
-    (Jazzy's MultiThreadedExecutor.shutdown does not wait for running callbacks.)
-    """
-
-    def __init__(self) -> None:
-        self._count = 0
-        self._idle = threading.Condition()
-
-    @contextmanager
-    def track(self) -> Iterator[None]:
-        """Count the enclosed block as one running callback."""
-        with self._idle:
-            self._count += 1
-        try:
-            yield
-        finally:
-            with self._idle:
-                self._count -= 1
-                self._idle.notify_all()
-
-    def wait_idle(self, timeout: float, grace: float = 0.1) -> bool:
-        """Wait until no callback runs, then `grace` seconds for the executor to send their results."""
-        with self._idle:
-            idle = self._idle.wait_for(lambda: self._count == 0, timeout)
-        if idle:
-            time.sleep(grace)
-        return idle
-

@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import math
 import sys
-import threading
 
 from rclpy.action import CancelResponse
 from rclpy.action.server import ServerGoalHandle
-from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -29,7 +27,8 @@ from jointdep_node.parameters import Spec, at_least, declare_all, positive, topi
 from jointdep_node.qos import latest_qos
 from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
-from jointdep_node.spinning import InFlight, spin_node
+from jointdep_node.spinning import spin_node
+from jointdep_node.waits import Waits
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, stop_at_end_of_input
 from jointdep_ros.validation import JointRules, Rejection, validate_joint_state
 
@@ -72,19 +71,17 @@ class HumanMover(Node):
         self._goal_rules = GoalRules.of_world(world) if world is not None else GoalRules(None)
         self.rejections = Rejections.of(self)
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
-        group = ReentrantCallbackGroup()
-        self._lock = threading.Lock()
         self._state: dict[str, float] = {}
         self._active: tuple[ServerGoalHandle, list[str]] | None = None
         self._accepted = False     # a goal was accepted: others are refused busy until it has ended
-        self._terminal = Terminal(sys.stdin, sys.stdout)
-        self._in_flight = InFlight()
+        self._waits = Waits(self)
+        self._terminal = Terminal(sys.stdin, sys.stdout, self._waits)
         self._readiness = Readiness(self, states=f'joint states on {self._states_topic}')
         self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
-                                 latest_qos(), callback_group=group)
+                                 latest_qos())
         self._server = MoveServer(self, params['action_name'], self._execute, self._decide,
-                                  cancel_callback=self._on_cancel, callback_group=group)
-        self.create_timer(params['feedback_period'], self._send_feedback, callback_group=group)
+                                  cancel_callback=self._on_cancel)
+        self.create_timer(params['feedback_period'], self._send_feedback)
         self.get_logger().info(
             f"serving {self.resolve_topic_name(params['action_name'])} with joint states from "
             f"{self.resolve_topic_name(params['joint_states_topic'])}; the person at this terminal moves the joints")
@@ -94,16 +91,15 @@ class HumanMover(Node):
         if isinstance(sample, Rejection):
             self.rejections.reject(self._states_topic, sample)
             return
-        with self._lock:
-            self._state.update(sample.as_dict())
+        self._state.update(sample.as_dict())
         self._readiness.met('states')
 
     def _decide(self, goal: MoveJoints.Goal) -> Refusal | None:
         """Why a goal cannot be given to the person (jointdep_node.moves.refusal), or None: then it is accepted."""
-        with self._lock:       # the person must be told where the joints are now
-            refused = refusal(goal, self._goal_rules, busy=self._accepted, heard=self._state)
-            if refused is None:
-                self._accepted = True
+        # the person must be told where the joints are now
+        refused = refusal(goal, self._goal_rules, busy=self._accepted, heard=self._state)
+        if refused is None:
+            self._accepted = True
         return refused
 
     def _on_cancel(self, _goal: ServerGoalHandle) -> CancelResponse:
@@ -111,39 +107,31 @@ class HumanMover(Node):
         return CancelResponse.ACCEPT
 
     def _current(self, names: list[str]) -> list[float]:
-        with self._lock:
-            return [self._state.get(n, math.nan) for n in names]
+        return [self._state.get(n, math.nan) for n in names]
 
     def _send_feedback(self) -> None:
-        with self._lock:
-            active = self._active
+        active = self._active
         if active is not None:
             active[0].publish_feedback(MoveJoints.Feedback(current=self._current(active[1])))
 
-    def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
-        with self._in_flight.track():
-            return self._move(handle)
-
-    def _move(self, handle: ServerGoalHandle) -> MoveJoints.Result:
+    async def _execute(self, handle: ServerGoalHandle) -> MoveJoints.Result:
         goal: MoveJoints.Goal = handle.request
         names = list(goal.names)
-        with self._lock:
-            self._active = (handle, names)
+        self._active = (handle, names)
         try:
             now = self._current(names)
             lines = [f"  move '{n}' to {t:.4f} (now {c:.4f})" for n, t, c in zip(names, goal.positions, now)]
-            answer = self._terminal.ask(
+            answer = await self._terminal.ask(
                 'human_mover: please move the furniture:\n' + '\n'.join(lines)
                 + "\npress Enter when done, or type 'fail' if it does not move:",
                 parse_confirmation, "please press Enter (done) or type 'fail':")
         finally:
-            with self._lock:
-                self._active = None
-                self._accepted = False
+            self._active = None
+            self._accepted = False
         achieved = self._current(names)
         if answer is None:
             reason = END_OF_INPUT if self._terminal.ended else 'interrupted'
-            stop_at_end_of_input(self, self._terminal, self._in_flight, 'motions can be confirmed')
+            stop_at_end_of_input(self, self._terminal, 'motions can be confirmed')
             outcome = MotionOutcome.CANCELLED if handle.is_cancel_requested else MotionOutcome.TIMED_OUT
             return finish(handle, outcome, achieved, f'no confirmation: {reason}')
         tolerance = float(self.get_parameter('tolerance').value)
@@ -161,15 +149,15 @@ class HumanMover(Node):
                    MotionOutcome.BLOCKED if answer == 'failed' else MotionOutcome.TIMED_OUT)
         return finish(handle, outcome, achieved, message)
 
-    def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:
-        """Give up a pending confirmation (Ctrl-C) and let its result be sent (`grace` s after it returns)."""
-        with self._lock:
-            active = self._active is not None
+    async def stop(self) -> bool:
+        """A stop signal: give up a pending confirmation; whether one was pending (its result is sent once this
+        returns)."""
+        pending = self._accepted
         self._terminal.interrupt()
-        self._in_flight.wait_idle(timeout, grace if active else 0.0)
+        await self._waits.until(lambda: not self._accepted)
+        return pending
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the human mover until Ctrl-C."""
-    return spin_node('human_mover', HumanMover, args, threads=4,
-                     on_interrupt=lambda node: node.interrupt() if isinstance(node, HumanMover) else None)
+    return spin_node('human_mover', HumanMover, args, on_stop=HumanMover.stop)

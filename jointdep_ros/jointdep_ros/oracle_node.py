@@ -1,16 +1,16 @@
 """The locking-state oracle `jointdep/oracle/query`: the simulator's ground truth, the person at the terminal, or touch.
 
-No request holds executor threads hostage. Backend `sim` serves each request with a coroutine that
-awaits the simulator's answer (and a steady-clock timer for the timeout), so any number can be
-pending while joint states, timers and the answers themselves still find a thread. Backend
-`human` asks one question at a time (a person answers one at a time): the service runs in a
-mutually exclusive callback group of its own, so it blocks at most one thread, and later requests
-wait in the executor until the person has answered the current one; once its input has ended (a
-pipe of answers used up, Ctrl-D), the node answers failure, says so once and stops with exit status
-1, as nobody is left to answer. Backend `probe` finds out by
-touch (probe_backend.py, jointdep_core.probe): a small force-limited push of the joint through
-MoveJoints, watched on the joint states, and back; like the person, the probe (one arm) answers one
-request at a time in a mutually exclusive group of its own, waiting on events, never polling.
+No request blocks the one executor thread: every request is served by a coroutine that awaits
+(jointdep_node.waits). Backend `sim` awaits the simulator's answer, at most `timeout`, so any number
+can be pending. Backend `human` asks one question at a time (a person answers one at a time): the
+service is in a mutually exclusive callback group of its own, which rclpy holds until the coroutine
+returns, so later requests wait in the executor until the person has answered the current one; once
+its input has ended (a pipe of answers used up, Ctrl-D), the node answers failure, says so once and
+stops with exit status 1, as nobody is left to answer. Backend `probe` finds out by touch
+(probe_backend.py, jointdep_core.probe): a small force-limited push of the joint through MoveJoints,
+watched on the joint states, and back; like the person, the probe (one arm) answers one request at a
+time in a mutually exclusive group of its own. A stop signal answers a pending request with a failure
+before the node goes.
 
 Every answer carries `p_wrong`, its probability of being wrong: 0 from the simulator, the parameter
 `human_p_wrong` from a person, the probe's own calibrated value from a probe.
@@ -20,14 +20,11 @@ from __future__ import annotations
 
 import math
 import sys
-import threading
 import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from jointdep_core.probe import ProbeDecision, ProbeError, ProbeSettings
@@ -39,7 +36,8 @@ from jointdep_node.parameters import Spec, at_least, declare_all, one_of, positi
 from jointdep_node.qos import latest_qos, service_qos
 from jointdep_node.readiness import Readiness
 from jointdep_node.rejections import WARN_PERIOD, Rejections
-from jointdep_node.spinning import InFlight, spin_node
+from jointdep_node.spinning import spin_node
+from jointdep_node.waits import Waits
 from jointdep_ros.probe_backend import ProbeBackend, probe_qos
 from jointdep_ros.terminal import END_OF_INPUT, Terminal, parse_locking_answer, stop_at_end_of_input
 from jointdep_ros.validation import JointRules, JointStateSample, Rejection, validate_joint_name, validate_joint_state
@@ -48,8 +46,6 @@ __all__ = ['NO_JOINT_STATES', 'PARAMETERS', 'OracleNode', 'main']
 
 # The start of the failure message of a human oracle that has not seen a configuration yet.
 NO_JOINT_STATES = 'no joint states yet'
-# How often a request polls for the simulator's service to appear [s].
-DISCOVERY_POLL = 0.05
 
 
 def _p_wrong(value: object) -> str | None:
@@ -116,15 +112,13 @@ class OracleNode(Node):
                        else JointRules(tolerance=float(params['limit_tolerance'])))
         self._world_names = world.names if world is not None else None
         self._group = ReentrantCallbackGroup()
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._state_lock = threading.Lock()
         self._state: dict[str, float] = {}
         self.rejections = Rejections.of(self)
         self._states_topic = self.resolve_topic_name(params['joint_states_topic'])
-        self._stopping = threading.Event()
+        self._stopping = False
+        self._waits = Waits(self)
         self._terminal: Terminal | None = None
-        self._in_flight = InFlight()
-        self._asking = threading.Event()
+        self._pending = 0                  # requests being answered
         self._probe: ProbeBackend | None = None
         # the sim backend needs nothing at its start (the simulator is waited for per query); the others the joints
         self._readiness = (Readiness(self) if self.backend == 'sim' else
@@ -135,7 +129,8 @@ class OracleNode(Node):
                                  'limits decide each push)')
             settings = ProbeSettings(**{name: float(params[f'probe_{name}']) for name in _PROBE_TEXT})
             self._probe = ProbeBackend(self, world, settings, move_action=params['move_action'],
-                                       timeout=float(params['timeout']), group=self._group, stopping=self._stopping)
+                                       timeout=float(params['timeout']), group=self._group,
+                                       stopping=lambda: self._stopping, waits=self._waits)
             self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                      probe_qos(), callback_group=self._group)
             self.create_service(QueryLockingState, ORACLE, self._on_probe_query, qos_profile=service_qos(),
@@ -147,7 +142,7 @@ class OracleNode(Node):
             self.create_service(QueryLockingState, ORACLE, self._on_sim_query, qos_profile=service_qos(),
                                 callback_group=self._group)
         else:
-            self._terminal = Terminal(sys.stdin, sys.stdout)
+            self._terminal = Terminal(sys.stdin, sys.stdout, self._waits)
             self.create_subscription(JointState, params['joint_states_topic'], self._on_joint_state,
                                      latest_qos(), callback_group=self._group)
             self.create_service(QueryLockingState, ORACLE, self._on_human_query, qos_profile=service_qos(),
@@ -168,54 +163,51 @@ class OracleNode(Node):
     def _remember(self, sample: JointStateSample) -> None:
         if self._probe is not None:
             self._probe.on_joint_state(sample)
-        with self._state_lock:
-            self._state.update(sample.as_dict())
+        self._state.update(sample.as_dict())
         self._readiness.met('states')
 
     def _configuration(self) -> tuple[list[str], list[float]]:
         """The last known position of every joint (world order with a world, else first-seen order)."""
-        with self._state_lock:
-            state = dict(self._state)
+        state = self._state
         names = [n for n in self._world_names if n in state] if self._world_names is not None else list(state)
         return names, [state[n] for n in names]
 
     # --- requests --------------------------------------------------------------------------------
     async def _on_sim_query(self, request: QueryLockingState.Request,
                             response: QueryLockingState.Response) -> QueryLockingState.Response:
-        problem = self._check_request(request.joint)
-        answer = _failure(problem) if problem is not None else await self._ask_sim(request.joint)
-        return self._report(request.joint, answer)
+        return await self._answer(request.joint, self._ask_sim)
 
-    def _on_probe_query(self, request: QueryLockingState.Request,
-                        response: QueryLockingState.Response) -> QueryLockingState.Response:
-        with self._in_flight.track():
-            problem = self._check_request(request.joint)
-            answer = _failure(problem) if problem is not None else self._ask_probe(request.joint)
-        return self._report(request.joint, answer)
+    async def _on_probe_query(self, request: QueryLockingState.Request,
+                              response: QueryLockingState.Response) -> QueryLockingState.Response:
+        return await self._answer(request.joint, self._ask_probe)
 
-    def _ask_probe(self, joint: str) -> QueryLockingState.Response:
+    async def _on_human_query(self, request: QueryLockingState.Request,
+                              response: QueryLockingState.Response) -> QueryLockingState.Response:
+        return await self._answer(request.joint, self._ask_person)
+
+    async def _answer(self, joint: str, ask: Callable[[str], Awaitable[QueryLockingState.Response]]
+                      ) -> QueryLockingState.Response:
+        """The answer to a request for `joint`: a failure if it cannot be asked, else what `ask` says; reported."""
+        self._pending += 1
+        try:
+            problem = self._check_request(joint)
+            answer = _failure(problem) if problem is not None else await ask(joint)
+        finally:
+            self._pending -= 1
+        return self._report(joint, answer)
+
+    async def _ask_probe(self, joint: str) -> QueryLockingState.Response:
         if self._probe is None:
             return _failure('no probe')
-        if self._stopping.is_set():
+        if self._stopping:
             return _failure('the oracle is shutting down')
-        outcome = self._probe.probe(joint)
+        outcome = await self._probe.probe(joint)
         if not isinstance(outcome, ProbeDecision):
             return _failure(outcome.describe())
         self.get_logger().info(f'probe of {outcome.describe()}')
         names, positions = self._probe.configuration()
         return QueryLockingState.Response(success=True, locked=outcome.locked, names=names, positions=positions,
                                           p_wrong=outcome.p_wrong)
-
-    def _on_human_query(self, request: QueryLockingState.Request,
-                        response: QueryLockingState.Response) -> QueryLockingState.Response:
-        with self._in_flight.track():
-            self._asking.set()
-            try:
-                problem = self._check_request(request.joint)
-                answer = _failure(problem) if problem is not None else self._ask_person(request.joint)
-            finally:
-                self._asking.clear()
-        return self._report(request.joint, answer)
 
     def _report(self, joint: str, answer: QueryLockingState.Response) -> QueryLockingState.Response:
         """Log the answer (a long joint name shortened) and return it."""
@@ -243,94 +235,59 @@ class OracleNode(Node):
         checked = validate_joint_name(joint, known, 'joint')
         return checked.reason if isinstance(checked, Rejection) else None
 
-    def _after(self, seconds: float, on_expiry: Callable[[], None]) -> Callable[[], None]:
-        """Run `on_expiry` once after `seconds` (steady time); returns the function that cancels it."""
-        timer = None
-        fired = threading.Event()
-
-        def fire() -> None:
-            if timer is not None:
-                timer.cancel()
-            if not fired.is_set():
-                fired.set()
-                on_expiry()
-
-        timer = self.create_timer(max(seconds, 1e-3), fire, callback_group=self._group, clock=self._steady)
-        return lambda: self.destroy_timer(timer)
-
-    async def _pause(self, seconds: float) -> None:
-        """Let `seconds` pass without holding an executor thread."""
-        done = Future()
-        cancel = self._after(seconds, lambda: done.set_result(True))
-        try:
-            await done
-        finally:
-            cancel()
-
     async def _ask_sim(self, joint: str) -> QueryLockingState.Response:
         timeout = float(self.get_parameter('timeout').value)
         deadline = time.monotonic() + timeout
         name = self._sim_name
-        while not self._client.service_is_ready():
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0:
-                return _failure(f'{name} not available after {timeout:g} s')
-            await self._pause(min(DISCOVERY_POLL, remaining))
+        if not await self._waits.until(lambda: self._stopping or self._client.service_is_ready(), timeout) \
+                or self._stopping:
+            return _failure(f'{name} not available after {timeout:g} s')
         future = self._client.call_async(QueryLockingState.Request(joint=joint))
-
-        def expire() -> None:
-            if not future.done():
-                self._client.remove_pending_request(future)
-                future.cancel()
-
-        cancel = self._after(max(deadline - time.monotonic(), 0.0), expire)
-        try:
-            result = await future
-        finally:
-            cancel()
-        if future.cancelled() or result is None:
-            return _failure(f'{name} did not answer within {timeout:g} s')
+        await self._waits.until(lambda: self._stopping or future.done(), max(deadline - time.monotonic(), 0.0))
+        result = future.result() if future.done() else None
+        if result is None:
+            self._client.remove_pending_request(future)
+            future.cancel()
+            return _failure('the oracle is shutting down' if self._stopping else
+                            f'{name} did not answer within {timeout:g} s')
         if len(result.names) != len(result.positions):
             return _failure(f'{name} answered with {len(result.names)} names but {len(result.positions)} positions')
         if not all(math.isfinite(p) for p in result.positions):
             return _failure(f'{name} answered with a non-finite position')
         return result
 
-    def _ask_person(self, joint: str) -> QueryLockingState.Response:
+    async def _ask_person(self, joint: str) -> QueryLockingState.Response:
         if self._terminal is None:
             return _failure('no terminal')
-        if self._stopping.is_set():
+        if self._stopping:
             return _failure('interrupted at the terminal')
         names, positions = self._configuration()
         shown = ', '.join(f'{n}={p:.4f}' for n, p in zip(names, positions))
-        locked = self._terminal.ask(
+        locked = await self._terminal.ask(
             f"oracle: is joint '{joint}' locked? configuration: {shown}\n"
             "answer locked (l) or unlocked (u):",
             parse_locking_answer, "please answer exactly 'locked', 'l', 'unlocked' or 'u':")
         if locked is None:
             if not self._terminal.ended:
                 return _failure('interrupted at the terminal')
-            stop_at_end_of_input(self, self._terminal, self._in_flight, 'questions can be answered')
+            stop_at_end_of_input(self, self._terminal, 'questions can be answered')
             return _failure(END_OF_INPUT)
         names, positions = self._configuration()
         return QueryLockingState.Response(success=True, locked=locked, names=names, positions=positions,
                                           p_wrong=float(self.get_parameter('human_p_wrong').value))
 
     # --- shutdown --------------------------------------------------------------------------------
-    def interrupt(self, timeout: float = 2.0, grace: float = 1.0) -> None:
-        """Answer a pending human question with a failure (Ctrl-C) and wait until it has been sent.
-
-        The executor sends the answer after the callback returns, so when a question was pending the
-        node waits `grace` seconds more before it is destroyed (a loaded machine needs them).
-        """
-        self._stopping.set()
-        asking = self._asking.is_set()
+    async def stop(self) -> bool:
+        """A stop signal: answer the pending requests with a failure (a question at the terminal is given up, a
+        probe stops); whether one was pending (its answer is sent once this returns)."""
+        self._stopping = True
+        pending = self._pending > 0
         if self._terminal is not None:
             self._terminal.interrupt()
-        self._in_flight.wait_idle(timeout, grace if asking else 0.0)
+        await self._waits.until(lambda: self._pending == 0)
+        return pending
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run the oracle node until Ctrl-C; a pending human question is answered `success: false`."""
-    return spin_node('oracle_node', OracleNode, args, threads=4,
-                     on_interrupt=lambda node: node.interrupt() if isinstance(node, OracleNode) else None)
+    """Run the oracle node until Ctrl-C; a pending request is answered `success: false`."""
+    return spin_node('oracle_node', OracleNode, args, on_stop=OracleNode.stop)

@@ -1,4 +1,8 @@
-"""Questions for the person at a node's terminal: a reader thread, explicit answers only, EOF and interrupt."""
+"""Questions for the person at a node's terminal: a reader thread, explicit answers only, EOF and interrupt.
+
+A question is awaited (jointdep_node.waits), so the node's one executor thread serves its other
+callbacks while the person thinks.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,8 @@ from typing import TextIO, TypeVar
 
 from rclpy.node import Node
 
-from jointdep_node.spinning import InFlight, stop_when_answered
+from jointdep_node.spinning import stop_soon
+from jointdep_node.waits import Waits
 
 __all__ = ['END_OF_INPUT', 'Terminal', 'parse_locking_answer', 'stop_at_end_of_input']
 
@@ -32,19 +37,20 @@ class Terminal:
     From a pipe or a file every line is an answer, in order, typed ahead or not (a script of answers:
     `printf 'l\\nu\\n' | ...`). At a terminal, lines typed while no question is pending are dropped
     (counted), so a stray Enter never confirms a question not yet shown. `ask` returns None once the
-    source has ended and its lines are used up (`ended`), or when `interrupt` was called.
+    source has ended and its lines are used up (`ended`), or when `interrupt` was called. Its callers
+    ask one question at a time (one goal, or a service in a mutually exclusive callback group).
     """
 
-    def __init__(self, source: TextIO, sink: TextIO) -> None:
+    def __init__(self, source: TextIO, sink: TextIO, waits: Waits) -> None:
         self._source = source
         self._sink = sink
+        self._waits = waits
         self._typed_ahead = not _is_terminal(source)
         self._lines: queue.Queue[str] = queue.Queue()
         self._asking = threading.Event()
-        self._interrupted = threading.Event()
+        self._interrupted = False
         self._source_ended = threading.Event()
-        self._one_question = threading.Lock()
-        self._end_said = threading.Lock()
+        self._end_said = False
         self.ignored_lines = 0
         threading.Thread(target=self._read, name='terminal-reader', daemon=True).start()
 
@@ -55,7 +61,10 @@ class Terminal:
 
     def say_end_once(self) -> bool:
         """True the first time it is asked after the input ended (whoever asks then says so), False after."""
-        return self.ended and self._end_said.acquire(blocking=False)
+        if not self.ended or self._end_said:
+            return False
+        self._end_said = True
+        return True
 
     def _read(self) -> None:
         try:
@@ -73,47 +82,45 @@ class Terminal:
         self._sink.write(text + '\n')
         self._sink.flush()
 
-    def ask(self, question: str, parse: Callable[[str], T | None], again: str) -> T | None:
+    async def ask(self, question: str, parse: Callable[[str], T | None], again: str) -> T | None:
         """Print `question`, read lines until `parse` accepts one (printing `again` otherwise).
 
         Returns the parsed answer, or None once the source has ended or on interrupt.
         """
-        with self._one_question:
-            if self.ended:
-                return None
-            self._interrupted.clear()
-            self._asking.set()
-            self.say(question)
-            try:
-                while True:
-                    try:
-                        line = self._lines.get(timeout=0.05)
-                    except queue.Empty:
-                        if self._interrupted.is_set() or self.ended:
-                            return None
-                        continue
-                    answer = parse(line)
-                    if answer is not None:
-                        return answer
-                    self.say(again)
-            finally:
-                self._asking.clear()
+        if self.ended:
+            return None
+        self._interrupted = False
+        self._asking.set()
+        self.say(question)
+        try:
+            while True:
+                await self._waits.until(lambda: not self._lines.empty() or self._interrupted or self.ended)
+                try:
+                    line = self._lines.get_nowait()
+                except queue.Empty:
+                    return None        # interrupted, or the input ended
+                answer = parse(line)
+                if answer is not None:
+                    return answer
+                self.say(again)
+        finally:
+            self._asking.clear()
 
     def interrupt(self) -> None:
         """Make a pending `ask` return None (Ctrl-C at the terminal)."""
-        self._interrupted.set()
+        self._interrupted = True
 
 
-def stop_at_end_of_input(node: Node, terminal: Terminal, in_flight: InFlight, what: str) -> None:
+def stop_at_end_of_input(node: Node, terminal: Terminal, what: str) -> None:
     """When `terminal`'s input has ended: say once that no more `what` (e.g. 'questions can be answered'), and stop.
 
-    The node ends with exit status 1 once the callbacks `in_flight` counts have sent their answers (the
-    caller's, a failure, among them): nobody is left to answer, and a node that stayed would fail
-    every later request without saying why a person did not answer.
+    The node ends with exit status 1 soon after the caller has returned its answer (a failure): nobody
+    is left to answer, and a node that stayed would fail every later request without saying why a
+    person did not answer.
     """
     if terminal.say_end_once():
         node.get_logger().error(f'{END_OF_INPUT}: no more {what}; stopping (exit status 1)')
-        stop_when_answered(in_flight, 1, END_OF_INPUT)
+        stop_soon(node, 1, END_OF_INPUT)
 
 
 def _is_terminal(source: TextIO) -> bool:

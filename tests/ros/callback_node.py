@@ -1,6 +1,6 @@
 """A node run by spin_node whose one callback is slow or never returns: what Ctrl-C does to it.
 
-`python callback_node.py THREADS finish|hang`: a timer's first call prints 'callback started', then
+`python callback_node.py finish|hang`: a timer's first call prints 'callback started', then
 either works 1 s and prints 'callback finished', or waits forever.
 """
 
@@ -41,5 +41,4 @@ class CallbackNode(Node):
 
 
 if __name__ == '__main__':
-    threads, mode = int(sys.argv[1]), sys.argv[2]
-    sys.exit(spin_node('callback_node', lambda: CallbackNode(mode == 'finish'), None, threads=threads))
+    sys.exit(spin_node('callback_node', lambda: CallbackNode(sys.argv[1] == 'finish'), None))

@@ -6,7 +6,6 @@ import signal
 import sys
 from pathlib import Path
 
-import pytest
 
 from support import wait_until
 from waits import wait_for_log
@@ -15,9 +14,9 @@ NODE = Path(__file__).with_name('callback_node.py')
 EXIT_WAIT = 30.0     # [s] at most, for the node to exit after SIGINT (the endless callback never returns)
 
 
-def _interrupted(processes, threads: int, mode: str) -> str:
+def _interrupted(processes, mode: str) -> str:
     """Start callback_node, SIGINT it once its callback runs, and return its output once it exited 0."""
-    proc = processes.start([sys.executable, str(NODE), str(threads), mode], name='callback_node')
+    proc = processes.start([sys.executable, str(NODE), mode], name='callback_node')
     wait_for_log(lambda: processes.output(proc), 'callback started')
     proc.send_signal(signal.SIGINT)
     assert wait_until(lambda: proc.poll() is not None, EXIT_WAIT), processes.output(proc)
@@ -25,11 +24,9 @@ def _interrupted(processes, threads: int, mode: str) -> str:
     return processes.output(proc)
 
 
-@pytest.mark.parametrize('threads', [1, 4])
-def test_ctrl_c_lets_a_running_callback_finish(threads: int, processes) -> None:
-    assert 'callback finished' in _interrupted(processes, threads, 'finish')
+def test_ctrl_c_lets_a_running_callback_finish(processes) -> None:
+    assert 'callback finished' in _interrupted(processes, 'finish')
 
 
-@pytest.mark.parametrize('threads', [1, 4])
-def test_ctrl_c_stops_a_node_whose_callback_never_returns(threads: int, processes) -> None:
-    _interrupted(processes, threads, 'hang')
+def test_ctrl_c_stops_a_node_whose_callback_never_returns(processes) -> None:
+    _interrupted(processes, 'hang')
