@@ -71,7 +71,6 @@ class _SpinThread:
     """
 
     def __init__(self) -> None:
-        self._wake = threading.Event()       # the spin ended
         self._spun = threading.Event()       # the spin ended
         self._raised: list[BaseException] = []
         self._started = False
@@ -99,7 +98,7 @@ class _SpinThread:
             return          # signalled while the node was being built
         self._started = True
         threading.Thread(target=self._spin, args=(executor,), name='spin', daemon=True).start()
-        while not self._wake.wait(SIGNAL_PERIOD) and not self.signalled:
+        while not self._spun.wait(SIGNAL_PERIOD) and not self.signalled:
             pass
         if self.signalled and answer is not None and not self.spun:
             task, deadline = answer(), time.monotonic() + ANSWER_WAIT
@@ -117,7 +116,6 @@ class _SpinThread:
             self._raised.append(exc)
         finally:
             self._spun.set()
-            self._wake.set()
 
     def wait_ended(self, timeout: float) -> None:
         """Wait at most `timeout` [s] for a started spin to end (the context is down: it ends by itself)."""
