@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ExplorationProgress.msg"
   "msg/SegmentBorders.msg"
   "msg/Readiness.msg"
+  "msg/HeardJoints.msg"
   "srv/QueryLockingState.srv"
   "srv/GetBeliefState.srv"
   "action/MoveJoints.action"

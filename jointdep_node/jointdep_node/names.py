@@ -7,15 +7,16 @@ default.
 
 from __future__ import annotations
 
-__all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_LATEST', 'BELIEF_MARKERS', 'BELIEF_STATE', 'CLOCK',
-           'FELT', 'GROUND_TRUTH', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE', 'PROGRESS', 'READY',
-           'RESET', 'ROBOT_DESCRIPTION', 'SEGMENTS', 'SEGMENTS_LATEST', 'SIM_LOCKING_STATE', 'SIM_MOVE', 'WRENCH',
-           'readiness_of', 'refusals_of']
+__all__ = ['ACTION', 'ARM_MOVE', 'ARM_TRAJECTORY', 'BELIEF', 'BELIEF_LATEST', 'BELIEF_MARKERS', 'BELIEF_STATE',
+           'CLOCK', 'FELT', 'GROUND_TRUTH', 'HEARD', 'HUMAN_MOVE', 'JOINT_STATES', 'OBSERVATIONS', 'ORACLE',
+           'PROGRESS', 'READY', 'RESET', 'ROBOT_DESCRIPTION', 'SEGMENTS', 'SEGMENTS_LATEST', 'SIM_LOCKING_STATE',
+           'SIM_MOVE', 'WRENCH', 'readiness_of', 'refusals_of']
 
 # jointdep's own graph
 OBSERVATIONS = 'jointdep/observations'     # LockingObservation: maxce_node -> belief_node
 SEGMENTS = 'jointdep/segments'             # JointSegmentation: cpd_node -> belief_node, maxce_node
 SEGMENTS_LATEST = 'jointdep/segments/latest'  # SegmentBorders of every joint, the latest only (latched, keep-last 1)
+HEARD = 'jointdep/segments/heard'          # HeardJoints: what cpd_node has heard of the joint states (latched)
 BELIEF = 'jointdep/belief'                 # DependencyBelief, every revision, latched (BELIEF_HISTORY of them)
 BELIEF_LATEST = 'jointdep/belief/latest'   # DependencyBelief, the latest revision only (latched, keep-last 1)
 BELIEF_MARKERS = 'jointdep/belief_markers'  # MarkerArray of the belief, latched

@@ -18,7 +18,6 @@ maxce_node:
     observers: 1                       # subscribers of jointdep/observations to wait for (2 with jointdep explore)
     server_wait: 60.0                  # [s] for the action server, the oracle, belief_node and joint states
     learn_timeout: 300.0               # [s] for cpd_node's borders of a motion
-    rejoin_wait: 10.0                  # [s, wall] for cpd_node, back in the graph, to count a motion; then it is made again
     exit_when_done: true
     initial_sweep: true                # sweep every joint (upper limit, lower limit, back) before the first action
     source: sim                        # written into every observation

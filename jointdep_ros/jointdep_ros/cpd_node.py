@@ -8,7 +8,10 @@ planner can wait for the borders of the motion it just made. The first segmentat
 when the first joint state arrives: a planner that sees them knows no motion will go unseen. With
 them, every joint's latest segmentation goes out at once on jointdep/segments/latest (SegmentBorders,
 latched, keep-last 1), under a revision that increases with every change (from the wall clock: across
-restarts, too): a node that joins late has all borders at once.
+restarts, too): a node that joins late has all borders at once. What it has heard of the stream (where
+each joint was last heard, its motion count, whether a motion is in progress) goes out on
+jointdep/segments/heard (HeardJoints, latched) every HEARD_PERIOD while joint states come: a planner tells
+from it a motion whose joint states never reached this node (the joint heard elsewhere, uncounted).
 
 The applied force along the joint (`force_mode`): `effort`, the effort of the moving joint on
 joint_states (the wrist wrench projected on the joint by the robot side: fake_pr2, or the
@@ -31,8 +34,8 @@ from jointdep_core.changepoint.journal import EntryKind, JournalEntry, MotionJou
 from jointdep_core.changepoint.stream import BorderLearning, LearnedMotion, tracked
 from jointdep_core.revisions import Revisions
 from jointdep_core.world import World, load_world
-from jointdep_msgs.msg import JointSegmentation, SegmentBorders
-from jointdep_node.names import JOINT_STATES, SEGMENTS, SEGMENTS_LATEST, WRENCH
+from jointdep_msgs.msg import HeardJoints, JointSegmentation, SegmentBorders
+from jointdep_node.names import HEARD, JOINT_STATES, SEGMENTS, SEGMENTS_LATEST, WRENCH
 from jointdep_node.parameters import Spec, declare_all, integer_at_least, non_empty, one_of, positive, topic_name
 from jointdep_node.qos import JOINT_STATE_DEPTH, WRENCH_DEPTH, sensor_qos, state_qos
 from jointdep_node.readiness import Readiness
@@ -44,8 +47,7 @@ from jointdep_ros.validation import (JointRules, Rejection, StampVerdict, Stream
 
 __all__ = ['PARAMETERS', 'CpdNode', 'main']
 
-# Subscription history: 20 s of a 1 kHz F/T stream, so that a detection run or a burst of replayed
-# samples never pushes unread samples out of the queue (a few MB at most).
+HEARD_PERIOD = 0.2     # [s, wall] between two HeardJoints while the stream goes on
 
 # Every parameter of the node, with its default and check (config/*.yaml and the launch file use these).
 PARAMETERS: dict[str, Spec] = {
@@ -104,10 +106,14 @@ class CpdNode(Node):
         self._wrenches: deque[tuple[float, float]] = deque(maxlen=WRENCH_DEPTH)  # (stamp, summed components)
         self._wrench_last = 0.0
         self._last_known: dict[str, float] = {}     # each joint's position when the journal ends
+        self._fed: tuple[float, list[float]] | None = None     # the last joint state given to the tracker
+        self._fed_said: float | None = None                    # its stamp when HeardJoints last went out
         if self._journal is not None:
             self._replay()
         self._pub = self.create_publisher(JointSegmentation, SEGMENTS, state_qos(max(64, len(self.world.names))))
         self._borders_pub = self.create_publisher(SegmentBorders, SEGMENTS_LATEST, state_qos())
+        self._heard_pub = self.create_publisher(HeardJoints, HEARD, state_qos())
+        self.create_timer(HEARD_PERIOD, self._say_heard)
         if self._mode == 'sum':
             self.create_subscription(WrenchStamped, params['wrench_topic'], self._on_wrench,
                                      sensor_qos(WRENCH_DEPTH))
@@ -282,6 +288,7 @@ class CpdNode(Node):
                     self._wrench_last = total / count
                 effort = [self._wrench_last] * len(effort)
             self._held.popleft()
+            self._fed = (t, position)
             for motion in self._learning.tracker.add(t, position, velocity, effort):
                 self._write(JournalEntry(EntryKind.MOTION, motion.joint, motion))
                 self._moving = None
@@ -295,6 +302,18 @@ class CpdNode(Node):
         else:
             self.get_logger().info(f'motion {count} of {learned.joint} not learned from: {learned.reason}')
         self._publish(learned.joint)
+
+    def _say_heard(self) -> None:
+        """HeardJoints, when joint states were given to the tracker since it last went out."""
+        if self._fed is None or self._fed[0] == self._fed_said:
+            return
+        t, positions = self._fed
+        self._fed_said = t
+        msg = HeardJoints(idle=self._learning.tracker.moving is None, names=list(self._names),
+                          positions=[float(q) for q in positions],
+                          motions=[int(self._learning.motions[name]) for name in self._names])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+        self._heard_pub.publish(msg)
 
     def _publish(self, *joints: str) -> None:
         """The segmentation of each of `joints` on jointdep/segments, then (if any) every joint's as new borders."""

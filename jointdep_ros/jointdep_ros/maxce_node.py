@@ -9,8 +9,9 @@ accepted one's outcome from its GoalStatus and result (jointdep_node.moves; a go
 `motion_timeout` of ROS time is cancelled: TIMED_OUT; where no result gives the positions it ended at,
 the configuration is read again from the joint states, once two in a row agree, before anything is
 observed at it), `Learn` by waiting until belief_node holds the
-new segmentation of each moved joint (MISSED when cpd_node, back in the graph after it had left it,
-does not count the motion within `rejoin_wait`: it never heard it, and the explorer makes it again),
+new segmentation of each moved joint (MISSED when cpd_node says, on jointdep/segments/heard, that it has
+heard the joint at rest where the motion took it and not counted the motion: its joint states never
+reached cpd_node, and the explorer makes it again),
 `Query` through the oracle service, `Record` by publishing the
 observations and waiting until belief_node's state holds them (republished if belief_node restarted
 without them; a reset of the log, seen as a new epoch, ends the wait).
@@ -46,6 +47,7 @@ from sensor_msgs.msg import JointState
 from jointdep_core.allocator import keep_freed_memory
 from jointdep_core.belief import Belief
 from jointdep_core.changepoint.learner import default_bin_width
+from jointdep_core.changepoint.stream import tracked
 from jointdep_core.revisions import Revisions
 from jointdep_core.observations import Identity, Observation, format_identity, observation_identity, resume_point
 from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, ExplorerSettings, Learn, LearnOutcome,
@@ -53,12 +55,12 @@ from jointdep_core.explorer import (REPEATS, Chosen, Command, Decide, Explorer, 
 from jointdep_core.strategies import OBJECTIVES, STRATEGIES
 from jointdep_core.world import World, load_world
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import DependencyBelief, ExplorationAction, ExplorationProgress, LockingObservation
+from jointdep_msgs.msg import DependencyBelief, ExplorationAction, ExplorationProgress, HeardJoints, LockingObservation
 from jointdep_msgs.srv import GetBeliefState, QueryLockingState
 from jointdep_node.handshake import Handshake
 from jointdep_node.moves import Refusal, Refusals, ended
-from jointdep_node.names import (ACTION, BELIEF_LATEST, BELIEF_STATE, JOINT_STATES, OBSERVATIONS, ORACLE, PROGRESS,
-                                 SEGMENTS, SIM_MOVE)
+from jointdep_node.names import (ACTION, BELIEF_LATEST, BELIEF_STATE, HEARD, JOINT_STATES, OBSERVATIONS, ORACLE,
+                                 PROGRESS, SEGMENTS, SIM_MOVE)
 from jointdep_node.parameters import (Spec, at_least, declare_all, integer_at_least, non_empty, one_of, positive,
                                       topic_name)
 from jointdep_node.qos import ACTION_HISTORY, latest_qos, observation_qos, state_qos
@@ -115,9 +117,6 @@ PARAMETERS: dict[str, Spec] = {
     'learn_timeout': Spec(300.0, 'seconds to wait for the borders of a motion before going on without them (a '
                           'slow cpd_node is waited for: every choice must see the borders of the motions before it)',
                           positive),
-    'rejoin_wait': Spec(10.0, 'time [s, wall] cpd_node gets to count a motion once it is back in the graph after it '
-                        'left it (stopped or hung past its DDS lease); not counted by then, the motion went unheard '
-                        f'and is made again (at most {REPEATS} times)', positive),
     'exit_when_done': Spec(True, 'stop the node after the last step'),
     'initial_sweep': Spec(True, 'before the first action, sweep every joint (upper limit, lower limit, back)',
                           read_only=True),
@@ -151,7 +150,6 @@ class _Waiting:
     outcome: MotionOutcome = MotionOutcome.TIMED_OUT    # what the motion counts as once the configuration is read
     notice: float = LEARN_NOTICE        # wait [s] after which a late answer of cpd_node is said next
     gone: float | None = None           # when cpd_node was seen to leave the graph during the wait [s, monotonic]
-    back: float | None = None           # when it was seen back after that [s, monotonic]
 
 
 class MaxceNode(Node):
@@ -184,7 +182,10 @@ class MaxceNode(Node):
         self._state_future: Future | None = None
         self._state_sent = 0.0       # when the request in flight was sent
         self._revision_seen = -1
-        self._before: dict[str, int] = {}
+        self._before: dict[str, int] = {}        # belief_node's motion counts before the motion in flight
+        self._config_before: dict[str, float] = {}   # the configuration before it
+        self._heard: HeardJoints | None = None  # cpd_node's latest HeardJoints
+        self._bin_width = {joint.name: default_bin_width(joint) for joint in self.world.joints}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
         self._handshake = Handshake.for_goals(self._move)    # before the first real goal
@@ -204,6 +205,7 @@ class MaxceNode(Node):
         self._joint_states: Any = None
         self._listen_to_joint_states()
         self.create_subscription(DependencyBelief, BELIEF_LATEST, self._on_belief, state_qos())
+        self.create_subscription(HeardJoints, HEARD, self._on_heard, state_qos())
         self.create_timer(float(params['tick']), self._advance, clock=self._wall)
         self._crowding = Crowding(self, any_graph_names(self._move_name), settle=float(params['crowding_wait']))
         self.create_timer(CROWDING_PERIOD, self._check_alone, clock=self._wall)
@@ -253,6 +255,13 @@ class MaxceNode(Node):
                 RejectionKind.UNKNOWN_NAME, f'joints names {len(names)} joints, not those of {self.world.name}'))
             return
         self._revision_seen = int(msg.revision)
+
+    def _on_heard(self, msg: HeardJoints) -> None:
+        if not len(msg.names) == len(msg.positions) == len(msg.motions):
+            self.rejections.reject(HEARD, Rejection(RejectionKind.LENGTH_MISMATCH, f'{len(msg.names)} names, '
+                                                    f'{len(msg.positions)} positions, {len(msg.motions)} motions'))
+            return
+        self._heard = msg
 
     def _check_alone(self) -> None:
         """Stop (StopNode) when another graph is on this one's names (see jointdep_ros.crowding)."""
@@ -406,6 +415,7 @@ class MaxceNode(Node):
         if isinstance(command, Move):
             state = self._state
             self._before = {m.joint: int(m.motions) for m in state.segmentations} if state is not None else {}
+            self._config_before = dict(self._config)
             goal = MoveJoints.Goal(names=list(command.targets), positions=list(command.targets.values()),
                                    max_velocity=float(self._param('max_velocity')))
             waiting.future = self._move.send_goal_async(goal)
@@ -538,13 +548,14 @@ class MaxceNode(Node):
         return MoveResult(outcome, self._configuration(), message)
 
     def _learned(self, waiting: _Waiting, command: Learn, state: GetBeliefState.Response) -> object:
-        """LEARNED once belief_node holds a new motion count of every joint of `command`; MISSED once cpd_node, back
-        in the graph after it left it, has not counted them within rejoin_wait; TIMED_OUT after learn_timeout.
+        """LEARNED once belief_node holds a new motion count of every joint of `command`; MISSED once cpd_node has
+        heard one of them where the motion took it without counting the motion (`_unheard`); TIMED_OUT after
+        learn_timeout.
 
-        A cpd_node stopped for less than its DDS lease keeps its place in the graph and gets the joint states it
-        missed from the publisher's history (JOINT_STATE_DEPTH): it counts the motion late, so it is waited for.
-        One stopped longer is dropped from the graph, and the joint states of that time are lost to it; back, it
-        counts at once what it heard of the motion (the motion in progress when it stopped), or never counts it.
+        A cpd_node that is slow or stopped for a while gets the joint states it missed from the publisher's
+        history (JOINT_STATE_DEPTH) and counts the motion late, so it is waited for. Joint states lost to it (it
+        was dropped from the graph past its DDS lease, or a queue overflowed) leave it hearing the joint at rest
+        elsewhere with the count unchanged: nothing more will come of that motion.
         """
         if not state.use_changepoints:
             return LearnOutcome.LEARNED
@@ -558,12 +569,14 @@ class MaxceNode(Node):
                                        f'{", ".join(command.joints)} learned')
             return LearnOutcome.LEARNED
         self._watch_cpd_node(waiting, now)
-        rejoin_wait = float(self._param('rejoin_wait'))
-        if waiting.back is not None and now - waiting.back > rejoin_wait:
+        unheard = self._unheard(missing)
+        if unheard:
             then = ('the motion is made again' if command.repeat < REPEATS
                     else f'going on without its borders (made again {REPEATS} times)')
-            self.get_logger().error(f'cpd_node missed the motion of {", ".join(missing)}: back in the graph for '
-                                    f'{now - waiting.back:.0f} s and not counted it (rejoin_wait {rejoin_wait:g} s); '
+            self.get_logger().error(f'cpd_node missed the motion of {", ".join(unheard)}: it hears '
+                                    + ', '.join(f'{j} at {self._heard_at(j):.4g}, not at {self._config_before[j]:.4g}'
+                                                for j in unheard)
+                                    + f' any more, and has not counted a motion (its joint states were lost to it); '
                                     f'{then}')
             return LearnOutcome.MISSED
         if waited > waiting.notice:
@@ -577,18 +590,41 @@ class MaxceNode(Node):
             return LearnOutcome.TIMED_OUT
         return _PENDING
 
+    def _unheard(self, missing: list[str]) -> list[str]:
+        """Of `missing`, the joints cpd_node has heard at rest nearer the motion's end than its start (and further
+        than a counted motion from the start), with a motion count not above the one before the motion."""
+        heard = self._heard
+        if heard is None or not heard.idle:
+            return []
+        counts = dict(zip(heard.names, heard.motions))
+        unheard = []
+        for joint in missing:
+            start, end, at = self._config_before.get(joint), self._config.get(joint), self._heard_at(joint)
+            if start is None or end is None or counts.get(joint, 0) > self._before.get(joint, 0):
+                continue
+            if tracked(self._bin_width[joint], start, at) and abs(at - end) < abs(at - start):     # False for NaN
+                unheard.append(joint)
+        return unheard
+
+    def _heard_at(self, joint: str) -> float:
+        """Where cpd_node last heard `joint` (NaN if it has not said)."""
+        heard = self._heard
+        if heard is None or joint not in heard.names:
+            return math.nan
+        return float(heard.positions[list(heard.names).index(joint)])
+
     def _watch_cpd_node(self, waiting: _Waiting, now: float) -> None:
-        """Note when cpd_node leaves the graph (no publisher of its segmentations: its DDS lease ran out, or it died)
+        """Say when cpd_node leaves the graph (no publisher of its segmentations: its DDS lease ran out, or it died)
         and when it is back."""
         present = self.count_publishers(SEGMENTS) > 0
-        if not present and (waiting.gone is None or waiting.back is not None):
-            waiting.gone, waiting.back = now, None
+        if not present and waiting.gone is None:
+            waiting.gone = now
             self.get_logger().error(f'cpd_node has left the graph ({self.resolve_topic_name(SEGMENTS)} has no '
                                     f'publisher): stopped, or its host hung, for longer than its DDS lease; the '
                                     'motions made meanwhile go unheard')
-        elif present and waiting.gone is not None and waiting.back is None:
-            waiting.back = now
+        elif present and waiting.gone is not None:
             self.get_logger().info(f'cpd_node is back in the graph after {now - waiting.gone:.0f} s')
+            waiting.gone = None
 
     def _querying(self, waiting: _Waiting, command: Query) -> object:
         now = time.monotonic()

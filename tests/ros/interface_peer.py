@@ -16,8 +16,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from jointdep_msgs.action import MoveJoints
-from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, ExplorationProgress, GoalRefusal, JointDependency,
-                               JointSegmentation, LockingObservation, SegmentBorders)
+from jointdep_msgs.msg import (DependencyBelief, ExplorationAction, ExplorationProgress, GoalRefusal, HeardJoints,
+                               JointDependency, JointSegmentation, LockingObservation, SegmentBorders)
 from jointdep_msgs.srv import QueryLockingState
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -48,9 +48,11 @@ def samples() -> dict[str, object]:
     borders.header.stamp.sec = 6
     progress = ExplorationProgress(revision=4, explorer='/cabinet1/maxce_node', exploration='e1',
                                    phase=ExplorationProgress.FINISHED, step=30, steps=30, belief_revision=77)
+    heard = HeardJoints(idle=True, names=['drawer', 'key'], positions=[0.125, 1.5], motions=[2, 5])
+    heard.header.stamp.sec, heard.header.stamp.nanosec = 8, 5000
     return {'JointSegmentation': seg, 'LockingObservation': obs, 'JointDependency': dep,
             'DependencyBelief': belief, 'ExplorationAction': action, 'GoalRefusal': refusal,
-            'SegmentBorders': borders, 'ExplorationProgress': progress}
+            'SegmentBorders': borders, 'ExplorationProgress': progress, 'HeardJoints': heard}
 
 
 def answer(joint: str) -> QueryLockingState.Response:

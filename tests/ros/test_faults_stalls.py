@@ -146,8 +146,9 @@ def test_a_cpd_node_stopped_past_its_dds_lease_has_the_motion_it_missed_made_aga
         processes, tmp_path: Path) -> None:
     # stopped past the DDS lease, cpd_node leaves the graph, and once every node sending to it has dropped it (the
     # wait for the 40 s notice: at least 20 s past the lease) the joint states of that time are lost to it: the
-    # motion made meanwhile is never counted, so maxce_node says so once cpd_node is back, and the explorer makes it
-    # again (SIGCONT just after the lease, the publisher's history can still bring it the motion, counted late)
+    # motion made meanwhile is never counted. Back, cpd_node hears the joint where it went without a count, and the
+    # explorer makes the motion again (SIGCONT just after the lease, the publisher's history can still bring it the
+    # motion, counted late)
     log, record_path = tmp_path / 'obs.jsonl', tmp_path / 'record.json'
     cpd_log = tmp_path / 'run' / 'cpd_node.log'
     proc = processes.start(_explore(tmp_path, log, record_path), name='explore')
@@ -165,8 +166,8 @@ def test_a_cpd_node_stopped_past_its_dds_lease_has_the_motion_it_missed_made_aga
     assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
     output = processes.output(proc)
     assert proc.returncode == 0, output
-    missed = re.search(r'error      maxce_node: cpd_node missed the motion of (\w+): back in the graph for \d+ s and '
-                       r'not counted it \(rejoin_wait 10 s\); the motion is made again', output)
+    missed = re.search(r'error      maxce_node: cpd_node missed the motion of (\w+): it hears \1 at [-\d.e]+, not at '
+                       r'[-\d.e]+ any more, and has not counted a motion .*; the motion is made again', output)
     assert missed is not None, output
     # the motion made again (back to where it started, then forth) is counted and learned from by cpd_node
     learned = re.findall(rf'motion (\d+) of {missed.group(1)}: \d+ samples', cpd_log.read_text()[heard_before:])

@@ -99,6 +99,11 @@ class MotionTracker:
         """Forget the motion in progress (a new stream: the clock jumped back)."""
         self._motion = None
 
+    @property
+    def moving(self) -> str | None:
+        """The joint of the motion in progress; None while idle (every motion so far is finished)."""
+        return self._motion.joint if self._motion is not None else None
+
     def add(self, t: float, position: Sequence[float], velocity: Sequence[float],
             force: Sequence[float]) -> list[TrackedMotion]:
         """One sample of every joint; returns the motions this sample finished (at most two).
