@@ -185,6 +185,7 @@ class MaxceNode(Node):
         self._before: dict[str, int] = {}        # belief_node's motion counts before the motion in flight
         self._config_before: dict[str, float] = {}   # the configuration before it
         self._heard: HeardJoints | None = None  # cpd_node's latest HeardJoints
+        self._cpd_seen = False                  # whether cpd_node's segmentations publisher was ever discovered
         self._bin_width = {joint.name: default_bin_width(joint) for joint in self.world.joints}
         self._move_name = str(params['move_action'])
         self._move = ActionClient(self, MoveJoints, self._move_name)
@@ -614,10 +615,11 @@ class MaxceNode(Node):
         return float(heard.positions[list(heard.names).index(joint)])
 
     def _watch_cpd_node(self, waiting: _Waiting, now: float) -> None:
-        """Say when cpd_node leaves the graph (no publisher of its segmentations: its DDS lease ran out, or it died)
-        and when it is back."""
+        """Say when cpd_node leaves the graph (no publisher of its segmentations any more: its DDS lease ran out, or
+        it died) and when it is back; a publisher not discovered yet is no departure."""
         present = self.count_publishers(SEGMENTS) > 0
-        if not present and waiting.gone is None:
+        self._cpd_seen = self._cpd_seen or present
+        if not present and self._cpd_seen and waiting.gone is None:
             waiting.gone = now
             self.get_logger().error(f'cpd_node has left the graph ({self.resolve_topic_name(SEGMENTS)} has no '
                                     f'publisher): stopped, or its host hung, for longer than its DDS lease; the '
