@@ -9,13 +9,14 @@ from pathlib import Path
 
 import pytest
 
+from jointdep_node.processes import TRANSPORTS, restartable
 from support import ProcessGroup, RosProbe, claim_domain, graph_namespace
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture
-def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
+def ros_env(monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest) -> Iterator[dict[str, str]]:
     """A ROS_DOMAIN_ID on loopback that no other test on this machine holds (claim_domain), and a ROS_NAMESPACE
     no other graph uses (graph_namespace), also set here.
 
@@ -25,6 +26,8 @@ def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
 
     Every process a test starts also prints the Python stack of each thread if it dies of a fatal
     signal (PYTHONFAULTHANDLER): one cpd_node stopped by SIGINT died of SIGSEGV once in 25 suites.
+    A test marked `restarts` kills nodes and starts them again: its graph gets the transports that
+    `jointdep explore --respawn` gives (processes.restartable).
     """
     domain, lock = claim_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
@@ -32,6 +35,8 @@ def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
     monkeypatch.setenv('ROS_NAMESPACE', graph_namespace())
     monkeypatch.setenv('PYTHONUNBUFFERED', '1')
     monkeypatch.setenv('PYTHONFAULTHANDLER', '1')
+    if request.node.get_closest_marker('restarts') is not None:
+        monkeypatch.setenv(TRANSPORTS, restartable(os.environ)[TRANSPORTS])
     try:
         yield dict(os.environ)
     finally:

@@ -22,9 +22,21 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from jointdep_node.interrupts import held
 
-__all__ = ['Child', 'ProcessGroup', 'executables', 'find_executable', 'ros_arguments']
+__all__ = ['Child', 'ProcessGroup', 'executables', 'find_executable', 'restartable', 'ros_arguments']
 
 _PR_SET_PDEATHSIG = 1
+TRANSPORTS = 'FASTDDS_BUILTIN_TRANSPORTS'   # Fast DDS: which built-in transports a participant uses
+RESTARTABLE_TRANSPORTS = 'UDPv4'            # no shared memory for a graph whose nodes may be killed and restarted
+
+
+def restartable(env: Mapping[str, str]) -> dict[str, str]:
+    """`env` for a graph whose nodes may be killed (or stopped) and run again: Fast DDS over UDP only.
+
+    Over shared memory, a publisher whose queue to a killed or stopped subscriber filled up may stay unable
+    to reach the node that takes that subscriber's place (eProsima/Fast-DDS#5053, #5469): the restarted node
+    discovers everyone and hears nothing from that publisher. A transport the environment chose is kept.
+    """
+    return {TRANSPORTS: RESTARTABLE_TRANSPORTS} | dict(env)
 
 
 def executables(package: str) -> list[str]:

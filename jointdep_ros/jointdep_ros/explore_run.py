@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ from jointdep_msgs.msg import DependencyBelief, ExplorationAction, JointSegmenta
 from jointdep_node.context import PrivateNode
 from jointdep_node.interrupts import held
 from jointdep_node.names import ACTION, BELIEF, CLOCK, OBSERVATIONS, SEGMENTS
-from jointdep_node.processes import Child, ProcessGroup
+from jointdep_node.processes import Child, ProcessGroup, restartable
 from jointdep_node.qos import ACTION_HISTORY, BELIEF_HISTORY, observation_qos, state_qos
 from jointdep_node.readiness import ReadinessWatch
 from jointdep_node.rejections import read_exit_line
@@ -246,7 +247,7 @@ class Exploration:
         self.settings = settings
         self.out = out
         self.truth = world.truth_labels()
-        self.graph = ProcessGroup(settings.run_dir)
+        self.graph = ProcessGroup(settings.run_dir, restartable(os.environ) if settings.respawn else None)
         self._monitor: ExploreMonitor | None = None
         self._crowding: Crowding | None = None
         self._readiness: ReadinessWatch | None = None

@@ -334,9 +334,10 @@ class MaxceNode(Node):
             ('move', f'action server {self._move_name} to answer a goal', self._handshake.answered()),
             ('oracle', f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
             ('belief_service', f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
-            ('states', 'joint states of ' + ', '.join(n for n in self.world.names if n not in self._config),
-             all(n in self._config for n in self.world.names)),
-            ('clock', 'the clock (/clock, use_sim_time)', self.get_clock().now().nanoseconds > 0),
+            ('states', 'joint states of ' + ', '.join(n for n in self.world.names if n not in self._config)
+             + f' ({self._discovered(self._joint_states_topic)})', all(n in self._config for n in self.world.names)),
+            ('clock', f'the clock (use_sim_time; {self._discovered("/clock")})',
+             self.get_clock().now().nanoseconds > 0),
             ('observers', f'{self._observers} subscribers of {self._observation_pub.topic_name} (has '
              f'{self._observation_pub.get_subscription_count()})',
              self._observation_pub.get_subscription_count() >= self._observers),
@@ -367,7 +368,15 @@ class MaxceNode(Node):
             return
         waited = time.monotonic() - self._started
         if waited > float(self._param('server_wait')):
-            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing)}')
+            raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing.values())}')
+
+    def _discovered(self, topic: str) -> str:
+        """The publishers of `topic` (remapped) that are discovered: a node deaf to one is told from one missing."""
+        name = self.resolve_topic_name(topic)
+        count = self.count_publishers(name)
+        if not count:
+            return f'no publisher of {name}'
+        return f'{count} publisher{"s" * (count != 1)} of {name}, nothing heard yet'
 
     def _configuration(self) -> dict[str, float]:
         return {name: self._config[name] for name in self.world.names}

@@ -21,17 +21,18 @@ import os
 from pathlib import Path
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
 from launch.conditions import IfCondition
 from launch.launch_context import LaunchContext
 from launch.substitution import Substitution
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.substitutions import EnvironmentVariable, LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch.utilities import perform_substitutions
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 from jointdep_core.run_logs import choose_log
+from jointdep_node.processes import RESTARTABLE_TRANSPORTS, TRANSPORTS
 from jointdep_ros.robots import ROBOT_NODES, Robot, wiring, wiring_choices
 
 RESPAWN_DELAY = 1.0   # [s] before a node that died is started again (respawn:=true)
@@ -122,6 +123,8 @@ def generate_launch_description() -> LaunchDescription:
                                           'motion journal, fake_pr2 from its state_file'),
         DeclareLaunchArgument('exploration', default_value='', description='exploration id (belief_node takes only '
                                                                            'its observations)'),
+        SetEnvironmentVariable(TRANSPORTS, EnvironmentVariable(TRANSPORTS, default_value=RESTARTABLE_TRANSPORTS),
+                               condition=IfCondition(respawn)),   # as jointdep explore --respawn: processes.restartable
         Node(**restart, package='jointdep_sim', executable='fake_pr2', condition=IfCondition(sim),
              parameters=[PathJoinSubstitution([FindPackageShare('jointdep_sim'), 'config', 'fake_pr2.yaml']),
                          {'world': world, 'rate': LaunchConfiguration('rate')}, _wired('fake_pr2', robot)]),

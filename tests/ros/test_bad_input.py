@@ -266,7 +266,7 @@ def test_maxce_node_ignores_bad_joint_states_and_beliefs(processes, ros_probe) -
     # every bad state named the key with a good position: none was taken, so the key is still missing
     drawer_only = JointState(name=['drawer', 'r_elbow_flex_joint'], position=[0.1, 0.3])
     publish_until(ros_probe, lambda: states.publish(drawer_only),
-                  lambda: 'joint states of key' in readiness.waiting().get('maxce_node', ()))
+                  lambda: any(w.startswith('joint states of key (') for w in readiness.waiting().get('maxce_node', ())))
     assert proc.poll() is None
 
 

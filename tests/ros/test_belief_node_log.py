@@ -99,6 +99,7 @@ def test_bad_observations_are_rejected_and_leave_the_belief_alone(processes, ros
     assert proc.poll() is None
 
 
+@pytest.mark.restarts
 def test_restarted_belief_node_republishes_the_same_belief_and_logs_nothing_twice(
         processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'

@@ -6,6 +6,7 @@ from __future__ import annotations
 import signal
 
 import numpy as np
+import pytest
 from std_srvs.srv import Trigger
 
 from jointdep_core.belief import Belief
@@ -39,6 +40,7 @@ def _maxce_args() -> list[str]:
     return [_exe('jointdep_ros', 'maxce_node'), '--ros-args', '-p', f'max_actions:={ACTIONS}', *SIM_TIME]
 
 
+@pytest.mark.restarts
 def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'
     beliefs: list[DependencyBelief] = []
@@ -77,6 +79,7 @@ def test_killed_belief_node_restarts_on_its_log_and_the_exploration_completes(pr
     assert queries == list(range(1, ACTIONS + 1))
 
 
+@pytest.mark.restarts
 def test_maxce_node_started_after_a_reset_continues_after_the_cleared_steps(processes, ros_probe, tmp_path) -> None:
     log = tmp_path / 'obs.jsonl'
     beliefs: list[DependencyBelief] = []

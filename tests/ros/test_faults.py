@@ -20,6 +20,7 @@ from jointdep_core.belief import Belief
 from jointdep_core.observations import MOTION_SOURCES, SWEEP, observation_identity, read_observation_log
 from jointdep_core.segments import Segmentation
 from jointdep_core.world import load_world
+from jointdep_node.processes import TRANSPORTS, restartable
 from support import wait_until
 
 ACTIONS = 10
@@ -101,6 +102,8 @@ def test_a_node_killed_mid_exploration_is_respawned_and_the_exploration_complete
     assert proc.poll() is None, processes.output(proc)
     victims = [pid for pid, name in _nodes_of(run_dir).items() if name == node]
     assert len(victims) == 1, _nodes_of(run_dir)
+    environ = Path(f'/proc/{victims[0]}/environ').read_bytes().split(b'\0')
+    assert f'{TRANSPORTS}={restartable(os.environ)[TRANSPORTS]}'.encode() in environ   # no shared memory to go deaf
     os.kill(victims[0], signal.SIGKILL)
     assert wait_until(lambda: proc.poll() is not None, RUN_LIMIT), processes.output(proc)
     output = processes.output(proc)
@@ -128,3 +131,8 @@ def test_no_node_outlives_a_sigkilled_jointdep_explore(processes, tmp_path: Path
     assert wait_until(lambda: proc.poll() is not None, 10.0)
     assert wait_until(lambda: not any(_alive(pid) for pid in nodes), 30.0), \
         {pid: name for pid, name in nodes.items() if _alive(pid)}
+
+
+def test_a_respawning_graph_keeps_the_transports_the_environment_chose() -> None:
+    assert restartable({})[TRANSPORTS] == 'UDPv4'
+    assert restartable({TRANSPORTS: 'SHM'})[TRANSPORTS] == 'SHM'

@@ -8,6 +8,7 @@ import signal
 from pathlib import Path
 from typing import Any
 
+import pytest
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
@@ -41,6 +42,7 @@ def _motions(borders: SegmentBorders) -> dict[str, int]:
     return {m.joint: int(m.motions) for m in borders.joints}
 
 
+@pytest.mark.restarts
 def test_a_late_joiner_gets_the_latest_belief_at_once_and_a_restart_does_not_go_back(
         processes, ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
     log = tmp_path / 'obs.jsonl'
@@ -67,6 +69,7 @@ def test_a_late_joiner_gets_the_latest_belief_at_once_and_a_restart_does_not_go_
     assert restarted[0].revision > latest.revision
 
 
+@pytest.mark.restarts
 def test_a_late_joiner_gets_every_joints_latest_borders_at_once_and_a_restart_does_not_go_back(
         processes, ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
     journal = tmp_path / 'motions.jsonl'
@@ -108,6 +111,7 @@ def test_a_late_joiner_gets_every_joints_latest_borders_at_once_and_a_restart_do
     assert again[0].revision == followed[-1].revision and _motions(again[0]) == _motions(followed[-1])
 
 
+@pytest.mark.restarts
 def test_a_late_joiner_gets_the_explorers_progress_at_once_and_a_restart_does_not_go_back(
         processes, ros_namespace: str) -> None:
     start = [MAXCE, '--ros-args', '-p', 'server_wait:=600.0', '-p', 'max_actions:=7', '-p', 'exploration:=e1']

@@ -56,3 +56,21 @@ def test_waiting_for_nodes_not_ready_names_each_and_what_it_waits_for(processes,
                 f'nobody: {NOT_HEARD}')
     with pytest.raises(TimeoutError, match=f'^{expected.replace("(", "[(]").replace(")", "[)]")}$'):
         wait_ready(ros_probe, ['oracle_node', 'nobody'], 10.0)
+
+
+def test_maxce_node_tells_a_silent_publisher_of_its_joint_states_from_a_missing_one(
+        processes, ros_probe, ros_namespace) -> None:
+    maxce = str(find_executable('jointdep_ros', 'maxce_node'))
+    processes.start([maxce, '--ros-args', '-p', 'server_wait:=600.0'], name='maxce_node')
+    watch = ReadinessWatch(ros_probe.node, ['maxce_node'])
+    topic = f'{ros_namespace}/{JOINT_STATES}'
+
+    def states() -> list[str]:
+        return [w for w in watch.waiting().get('maxce_node', []) if w.startswith('joint states of')]
+
+    assert ros_probe.spin_until(lambda: states() == [f'joint states of drawer, key (no publisher of {topic})'],
+                                DEFAULT_TIMEOUT), watch.waiting()
+    ros_probe.node.create_publisher(JointState, JOINT_STATES, 10)      # discovered, and never publishes
+    assert ros_probe.spin_until(
+        lambda: states() == [f'joint states of drawer, key (1 publisher of {topic}, nothing heard yet)'],
+        DEFAULT_TIMEOUT), watch.waiting()
