@@ -330,14 +330,15 @@ class MaxceNode(Node):
                 self._next(answer)
 
     def _start(self) -> None:
+        unheard = [n for n in self.world.names if n not in self._config]
+        clock_ready = self.get_clock().now().nanoseconds > 0
         missing = {key: what for key, what, ready in (
             ('move', f'action server {self._move_name} to answer a goal', self._handshake.answered()),
             ('oracle', f'service {self._oracle.srv_name}', self._oracle.service_is_ready()),
             ('belief_service', f'service {self._belief_state.srv_name}', self._belief_state.service_is_ready()),
-            ('states', 'joint states of ' + ', '.join(n for n in self.world.names if n not in self._config)
-             + f' ({self._discovered(self._joint_states_topic)})', all(n in self._config for n in self.world.names)),
-            ('clock', f'the clock (use_sim_time; {self._discovered("/clock")})',
-             self.get_clock().now().nanoseconds > 0),
+            ('states', f'joint states of {", ".join(unheard)} ({self._discovered(self._joint_states_topic)})'
+             if unheard else '', not unheard),
+            ('clock', '' if clock_ready else f'the clock (use_sim_time; {self._discovered("/clock")})', clock_ready),
             ('observers', f'{self._observers} subscribers of {self._observation_pub.topic_name} (has '
              f'{self._observation_pub.get_subscription_count()})',
              self._observation_pub.get_subscription_count() >= self._observers),
@@ -371,7 +372,8 @@ class MaxceNode(Node):
             raise StopNode(1, f'gave up after {waited:.0f} s waiting for {"; ".join(missing.values())}')
 
     def _discovered(self, topic: str) -> str:
-        """The publishers of `topic` (remapped) that are discovered: a node deaf to one is told from one missing."""
+        """The publishers of `topic` (remapped) that are discovered: a node deaf to one is told from one missing.
+        Asked only while the input is missing (the start runs every tick)."""
         name = self.resolve_topic_name(topic)
         count = self.count_publishers(name)
         if not count:
