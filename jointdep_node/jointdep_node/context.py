@@ -11,7 +11,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from jointdep_node.interrupts import held
+from jointdep_node.interrupts import deferred, held, undeferred
 
 __all__ = ['PrivateNode']
 
@@ -21,13 +21,15 @@ class PrivateNode:
 
     rclpy's signal handlers are left alone (`SignalHandlerOptions.NO`), so Ctrl-C stays a
     KeyboardInterrupt of the caller, which can stop its children in order; in a command
-    (jointdep_node.interrupts) it is raised between two rclpy calls of this class, never inside one.
+    (jointdep_node.interrupts) it is raised where this class spins or closes, never inside an rclpy call,
+    neither of this class nor of the caller (creating a subscription on `node`).
     """
 
     def __init__(self, name: str, *, domain_id: int | None = None, namespace: str | None = None,
                  args: list[str] | None = None, **node_options: Any) -> None:
         """`node_options` go to rclpy.create_node (e.g. enable_rosout=False for a recorder)."""
         self.context = rclpy.Context()
+        self._deferred = deferred()
         kwargs: dict[str, Any] = {'context': self.context, 'signal_handler_options': SignalHandlerOptions.NO,
                                   'args': args}
         if domain_id is not None:
@@ -41,6 +43,7 @@ class PrivateNode:
                 self.executor.add_node(self.node)
         except BaseException:
             self.context.try_shutdown()
+            self._undefer()
             raise
 
     def __enter__(self) -> PrivateNode:
@@ -81,8 +84,17 @@ class PrivateNode:
 
     def close(self) -> None:
         """Destroy the node and shut the private context down (safe to call twice)."""
-        with held():
-            if self.context.ok():
-                self.executor.shutdown()
-                self.node.destroy_node()
-            self.context.try_shutdown()
+        try:
+            with held():
+                if self.context.ok():
+                    self.executor.shutdown()
+                    self.node.destroy_node()
+                self.context.try_shutdown()
+        finally:
+            self._undefer()
+
+    def _undefer(self) -> None:
+        """End the deferral of Ctrl-C this node began, once."""
+        if self._deferred:
+            self._deferred = False
+            undeferred()

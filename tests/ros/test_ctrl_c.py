@@ -16,6 +16,8 @@ from typing import Any
 import pytest
 
 from jointdep_msgs.msg import DependencyBelief, JointDependency
+from jointdep_node import interrupts
+from jointdep_node.context import PrivateNode
 from jointdep_node.names import BELIEF_LATEST
 from jointdep_node.qos import state_qos
 from support import wait_until
@@ -98,3 +100,25 @@ def test_ctrl_c_while_a_verb_takes_messages_ends_it_quietly(processes, ros_probe
         output = processes.output(proc)
         assert proc.returncode in (0, 130), f'press {press + 1}: exit status {proc.returncode}\n{output}'
         assert 'Traceback' not in output and 'RuntimeError' not in output, f'press {press + 1}:\n{output}'
+
+
+def test_a_ctrl_c_while_a_commands_node_lives_waits_for_its_next_spin() -> None:
+    """A Ctrl-C just before the command creates a subscription (rclpy's Python code, two lists updated in
+    turn) is raised by the next spin, not inside the creation: the node is then destroyed without error."""
+    previous = signal.getsignal(signal.SIGINT)
+    interrupts.install()            # what `jointdep VERB` does first
+    try:
+        with PrivateNode('ctrl_c_probe') as probe:
+            try:
+                signal.raise_signal(signal.SIGINT)      # handled at the next bytecode, before the creation below
+                subscription = probe.node.create_subscription(DependencyBelief, BELIEF_LATEST, lambda _: None,
+                                                              state_qos())
+            except KeyboardInterrupt:
+                pytest.fail('the Ctrl-C was raised before the node spun')
+            assert subscription in probe.node.subscriptions
+            with pytest.raises(KeyboardInterrupt):
+                probe.spin(0.0)
+        with pytest.raises(KeyboardInterrupt):      # with no node of the command left, at once
+            signal.raise_signal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, previous)
