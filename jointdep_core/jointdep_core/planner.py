@@ -12,6 +12,11 @@ locked through the sweep) looks like one segment, so moving it promises nothing.
   the same one. The move is scored as that mixture instead of at the averaged weight w.
 - **What a motion tells.** A one-joint motion is an observation of its joint (it ran or was stopped,
   see jointdep_core.explorer), counted with the query of another joint.
+- **Opening.** A joint never seen free (no free answer, no motion of it that ran) hides its borders
+  and every lock it holds, which no hypothesis of the current belief can price: only once it moves
+  can its slaves be found. Querying such a joint is credited OPENING nats times the belief's
+  P(free) there, in single steps and in every motion of a plan, so that the explorer opens the
+  structure instead of re-asking what it has opened.
 - **No motion known to be blocked.** A joint found locked before with every joint in the same
   believed segments is not moved (the furniture is deterministic), nor one believed locked with 0.99.
   Trying a joint believed locked but never tried where the furniture stands is a second test in the
@@ -36,7 +41,7 @@ from jointdep_core.belief import Belief
 from jointdep_core.candidates import candidate_configurations
 from jointdep_core.segments import AMBIGUOUS_BORDER
 from jointdep_core.strategies import (answered, expect_motion_failures, motion_failure_probability,
-                                      objective_from_locked, score_candidates)
+                                      objective_from_locked, scores_and_predictive)
 
 __all__ = ['DEFAULT_HORIZON', 'PlannedChoice', 'plan_choice', 'representative_targets']
 
@@ -46,6 +51,7 @@ BLOCKED = 0.99          # ... nor tried at all from this probability on
 MAX_TARGETS = 5         # representative targets per joint
 MAX_NODES = 256         # plan nodes scored per motion of the horizon
 MIN_SEGMENT_BINS = 3    # narrower believed segments are no targets (a border bin's neighbours)
+OPENING = 2.0           # nats credited per unit P(free) to a query of a joint never seen free
 _TIE = 1e-9             # relative score difference below which two choices count as equal
 
 
@@ -109,8 +115,8 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
     for row, (joint, target) in enumerate(representatives):
         extra[row, joint] = target
     configs = np.concatenate([configs, extra])
-    scores = _foreseen(belief, configs, score_candidates(belief, configs, objective=objective, p_wrong=p_wrong),
-                       objective=objective, p_wrong=p_wrong)
+    raw, predicted = scores_and_predictive(belief, configs, objective=objective, p_wrong=p_wrong)
+    scores = _with_opening(belief, _foreseen(belief, configs, raw, objective=objective, p_wrong=p_wrong), predicted)
     single = expect_motion_failures(belief, configs, scores) + _motion_information(configs, scores)
     # a motion the belief predicts blocked, or that was blocked here before, is not made: it would tell nothing new
     moved = configs != current[None, :]
@@ -203,6 +209,16 @@ def _same_segment(belief: Belief, joint: int, start: float, targets: NDArray[np.
     return np.exp(-np.abs(cost[segmentation.bin_of(targets)] - cost[segmentation.bin_of(start)]))
 
 
+def _with_opening(belief: Belief, scores: NDArray[np.float64], predicted: NDArray[np.float64]) -> NDArray[np.float64]:
+    """`scores` (K, N) plus the opening value of every joint never seen free: OPENING times the chance its
+    answer is "free", `predicted` being P(answer locked) at the same configurations (see the module docstring)."""
+    never = np.ones(len(belief.names), dtype=bool)
+    for observation in belief.observations:
+        if not observation.locked:
+            never[belief.index(observation.joint)] = False
+    return scores + OPENING * (1.0 - predicted) * never[None, :]
+
+
 def _locked(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:
     """P(joint locked) at every configuration, (K, N), mixed over the posterior."""
     return np.einsum('kjh,jh->kj', belief.hypothesis_locked(configs), belief.posterior_matrix())
@@ -246,13 +262,14 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
             break
         children, parents = children[:MAX_NODES], parents[:MAX_NODES]
         stacked = np.array([child.config for child in children])
-        raw = score_candidates(belief, stacked, objective=objective, p_wrong=p_wrong)
+        raw, predicted = scores_and_predictive(belief, stacked, objective=objective, p_wrong=p_wrong)
         locked = _locked(belief, stacked)
         foreseen = np.empty_like(raw)
         starts = [index for index in range(len(children)) if index == 0 or parents[index] is not parents[index - 1]]
         for start, stop in zip(starts, [*starts[1:], len(children)]):   # once per parent: its children share a base
             foreseen[start:stop] = _foreseen(belief, stacked[start:stop], raw[start:stop], objective=objective,
                                              p_wrong=p_wrong, base=parents[start].config)
+        foreseen = _with_opening(belief, foreseen, predicted)
         for index, child in enumerate(children):
             child_scores = foreseen[index]
             last = child.moves[-1][0]

@@ -15,7 +15,7 @@ from jointdep_core.errors import JointdepError
 __all__ = ['COUNTS_REACHED_MOTIONS', 'DEFAULT_CANDIDATES', 'OBJECTIVES', 'STRATEGIES', 'Action', 'StrategyError',
            'choose_action',
            'answered', 'expect_motion_failures', 'motion_failure_probability', 'objective_from_locked',
-           'score_candidates']
+           'score_candidates', 'scores_and_predictive']
 
 # maxce is the paper's one-step MaxCE; maxce-plan plans short sequences of motions (planner.py)
 STRATEGIES = ('maxce', 'entropy', 'random', 'maxce-plan')
@@ -59,6 +59,12 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
     once per bin its target falls in (`Belief.moved_locked`); the result is the same up to rounding
     (measured <= 5e-16).
     """
+    return scores_and_predictive(belief, configs, objective=objective, p_wrong=p_wrong)[0]
+
+
+def scores_and_predictive(belief: Belief, configs: NDArray[np.float64], *, objective: str,
+                          p_wrong: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """`score_candidates`' (K, N) scores and the predictive P(answer locked) (K, N) they were computed from."""
     if objective not in (*OBJECTIVES, 'expected_entropy'):
         raise StrategyError(f"objective: {objective!r} is not one of {', '.join(OBJECTIVES)}, expected_entropy")
     if not 0.0 <= p_wrong < 0.5:
@@ -68,8 +74,8 @@ def score_candidates(belief: Belief, configs: NDArray[np.float64], *, objective:
         moved = configs != configs[0]
         if np.all(moved.sum(axis=1) <= 1):
             return _score_one_joint_moves(belief, configs, moved, objective=objective, p_wrong=p_wrong)
-    return objective_from_locked(answered(belief.hypothesis_locked(configs), p_wrong), belief.posterior_matrix(),
-                                 objective)
+    locked, posterior = answered(belief.hypothesis_locked(configs), p_wrong), belief.posterior_matrix()
+    return objective_from_locked(locked, posterior, objective), np.einsum('kjh,jh->kj', locked, posterior)
 
 
 def objective_from_locked(locked: NDArray[np.float64], posterior: NDArray[np.float64],
@@ -112,8 +118,8 @@ def _first_of_each(values: NDArray[np.intp], size: int) -> tuple[NDArray[np.intp
 
 
 def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: NDArray[np.bool_], *,
-                           objective: str, p_wrong: float) -> NDArray[np.float64]:
-    """`score_candidates` for rows that move at most one joint from row 0.
+                           objective: str, p_wrong: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """`scores_and_predictive` for rows that move at most one joint from row 0.
 
     The posterior-weighted sums over hypotheses (predictive, expected log-likelihoods, expected
     noise entropy) are split into the columns without the moved joint m, whose values are those of
@@ -156,7 +162,7 @@ def _score_one_joint_moves(belief: Belief, configs: NDArray[np.float64], moved: 
     else:
         kl = -predictive_entropy - (outcome * totals[1:3]).sum(axis=0)
         scores = kl + prior_entropy if objective == 'cross_entropy' else kl
-    return scores[group_of_row]
+    return scores[group_of_row], totals[0][group_of_row]
 
 
 def motion_failure_probability(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:

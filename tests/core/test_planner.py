@@ -111,3 +111,19 @@ def test_a_profile_never_learned_from_plans_as_the_baseline() -> None:
     learned = Segmentation(**{**vars(learning.segmentation('bolt0')), 'samples': 1})
     given.set_segmentation(learned)          # borders of the baseline, but learned from a motion
     assert given.learned('bolt0')
+
+
+def test_a_query_of_a_joint_never_seen_free_is_credited_its_chance_to_open() -> None:
+    from jointdep_core.planner import OPENING, _locked, _with_opening
+    belief = _known_borders_belief()
+    names = list(belief.names)
+    configs = np.zeros((2, len(names)))
+    configs[1, [names.index('bolt0'), names.index('bolt1')]] = 3.0     # bolt0 and bolt1 in their windows
+    locked = _locked(belief, configs)
+    credited = _with_opening(belief, np.zeros_like(locked), locked)
+    seen_free = [names.index('bolt0'), names.index('bolt1')]           # free in the sweep, answered free
+    assert credited[:, seen_free].tolist() == [[0.0, 0.0], [0.0, 0.0]]
+    never = [names.index(name) for name in ('bolt2', 'bolt3', 'bolt4')]
+    assert credited[:, never] == pytest.approx(OPENING * (1.0 - locked[:, never]))
+    bolt2 = names.index('bolt2')
+    assert credited[1, bolt2] > 0.1 > credited[0, bolt2]                # bolt1 open: bolt2 may be free
