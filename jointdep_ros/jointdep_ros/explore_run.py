@@ -146,9 +146,10 @@ class ExploreMonitor(PrivateNode):
     does, and counts the others in `foreign`, per topic in `foreign_topics` (another graph on the same topics).
     """
 
-    def __init__(self, namespace: str, exploration: str = '') -> None:
+    def __init__(self, namespace: str, exploration: str = '', *, base: int | None = None) -> None:
         super().__init__('jointdep_explore_monitor', namespace=namespace)
         self.exploration = exploration
+        self._base = base          # observations belief_node holds before this run's first, None: not known yet
         self.foreign = 0
         self.foreign_topics: dict[str, int] = {}
         self.actions: dict[int, ExplorationAction] = {}
@@ -178,12 +179,21 @@ class ExploreMonitor(PrivateNode):
 
     @property
     def base(self) -> int:
-        """Observations belief_node held before this run's first one (a resumed log), 0 for a new log."""
+        """Observations belief_node held before this run's first one: 0 for a new log, else (a resumed log) the
+        fewest any belief held."""
+        if self._base is not None:
+            return self._base
         return min(self.beliefs) if self.beliefs else 0
 
     def after(self, index: int) -> DependencyBelief | None:
-        """The first belief that holds this run's observations up to `index` (0-based) included."""
-        return self.beliefs.get(self.base + index + 1)
+        """The first belief that holds this run's observations up to `index` (0-based) included: the one after
+        exactly that many, or the first later one when a belief_node died before this monitor heard the ones
+        in between (they will never come: its restart publishes only from the count it reloads)."""
+        wanted = self.base + index + 1
+        if wanted in self.beliefs:
+            return self.beliefs[wanted]
+        later = [count for count in self.beliefs if count > wanted]
+        return self.beliefs[min(later)] if later else None
 
     def _on_belief(self, msg: DependencyBelief) -> None:
         """Keep the first belief after each observation count (the one the next step saw) and the latest."""
@@ -253,6 +263,7 @@ class Exploration:
         self._readiness: ReadinessWatch | None = None
         self._readiness_shown: dict[str, tuple[bool, tuple[str, ...]]] = {}
         self._printed = 0
+        self._lost_shown = False       # the warning that beliefs of a dead belief_node were never heard, once
         self._errors_printed = 0
         self.restarts: list[dict[str, Any]] = []
         self._ended: list[Child] = []       # runs of respawned nodes: their logs hold their rejection counts
@@ -299,7 +310,8 @@ class Exploration:
             raise ExploreError(f'{self.settings.log}: the observation log already holds observations; '
                                'choose a new --log, or --resume to continue the exploration it holds')
         remove_stale_journal(self.settings.log)
-        self._monitor = ExploreMonitor(self.settings.namespace, self.settings.exploration)
+        self._monitor = ExploreMonitor(self.settings.namespace, self.settings.exploration,
+                                       base=None if self.settings.resume else 0)
         self._crowding = Crowding(self._monitor.node, owned_names(self.settings.robot,
                                                                   use_changepoints=self.settings.use_changepoints))
         self._started = time.monotonic()
@@ -472,6 +484,12 @@ class Exploration:
             if belief_msg is None:
                 return
             observation = monitor.observations[self._printed]
+            wanted = monitor.base + self._printed + 1
+            if not monitor.reset_seen and belief_msg.observations > wanted and not self._lost_shown:
+                self._lost_shown = True
+                self.out.write(f'warning    the beliefs after observations {wanted}-{belief_msg.observations - 1} '
+                               'were never received (belief_node died before this monitor heard them): those '
+                               f'steps show the belief after {belief_msg.observations}\n')
             if observation.source == SWEEP:
                 self.out.write(f'sweep      {observation.joint} '
                                f'{"is locked" if observation.locked else "moves"} at the start\n')
@@ -571,7 +589,7 @@ class Exploration:
                 entry['latency_s'] = _seconds(observation.header.stamp) - _seconds(action.header.stamp)
                 latencies.append(entry['latency_s'])
             steps.append(entry)
-        initial_msg = monitor.beliefs.get(monitor.base + swept)
+        initial_msg = monitor.after(swept - 1)
         if initial_msg is None:
             raise ExploreError(f'no belief after the {swept} observations of the initial sweep was published')
         initial = belief_from_msg(initial_msg)

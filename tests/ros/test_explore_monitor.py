@@ -16,7 +16,7 @@ import pytest
 from jointdep_core.belief import Belief
 from jointdep_core.observation_log import append_observations
 from jointdep_core.observations import Observation
-from jointdep_core.world import load_world
+from jointdep_core.world import World, load_world
 from jointdep_msgs.msg import DependencyBelief, LockingObservation
 from jointdep_node.processes import find_executable
 from jointdep_node.qos import BELIEF_HISTORY, observation_qos, state_qos
@@ -32,6 +32,18 @@ NAMESPACE = 'monitored'
 def _observation(step: int, locked: bool) -> Observation:
     return Observation(step=step, joint='drawer', locked=locked, positions={'drawer': 0.0, 'key': 0.1 * step},
                        source='sim', exploration='e1')
+
+
+def _exploration_on(world: World, logged: list[Observation], tmp_path: Path,
+                     namespace: str) -> tuple[Exploration, io.StringIO]:
+    """An exploration of `world` whose log already holds `logged`, printing to the returned buffer."""
+    log = tmp_path / 'obs.jsonl'
+    append_observations(log, logged)
+    settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=len(logged), seed=0,
+                               candidates=10, oracle='sim', log=log, run_dir=tmp_path, timeout=60.0,
+                               namespace=namespace)
+    out = io.StringIO()
+    return Exploration(world, settings, out=out), out
 
 
 def test_observations_the_monitor_never_received_are_taken_from_the_log_in_its_order(
@@ -67,13 +79,7 @@ def test_steps_published_before_the_monitor_matched_are_taken_from_the_log_and_p
         ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
     world = load_world('pr2_cabinet')
     logged = [_observation(1, True), _observation(2, False), _observation(3, True)]
-    log = tmp_path / 'obs.jsonl'
-    append_observations(log, logged)
-    settings = ExploreSettings(strategy='maxce', objective='kl', use_changepoints=False, actions=3, seed=0,
-                               candidates=10, oracle='sim', log=log, run_dir=tmp_path, timeout=60.0,
-                               namespace=f'{ros_namespace}/late')
-    out = io.StringIO()
-    exploration = Exploration(world, settings, out=out)
+    exploration, out = _exploration_on(world, logged, tmp_path, f'{ros_namespace}/late')
     monitor = exploration._monitor = ExploreMonitor(f'{ros_namespace}/late')
     try:
         publisher = ros_probe.node.create_publisher(DependencyBelief, 'late/jointdep/belief',
@@ -100,6 +106,45 @@ def test_steps_published_before_the_monitor_matched_are_taken_from_the_log_and_p
         assert last is not None and f'entropy {last.entropy_sum:.3f}' in steps[-1]
         exploration._catch_up()              # complete: nothing more is taken or printed
         assert out.getvalue().splitlines() == lines
+    finally:
+        monitor.close()
+
+
+
+def test_beliefs_lost_with_a_belief_node_killed_before_the_monitor_heard_it_are_named_not_shifted(
+        ros_probe: RosProbe, ros_namespace: str, tmp_path: Path) -> None:
+    """A belief_node SIGKILLed before the monitor matched it takes its beliefs along; the restarted one publishes
+    from the count it reloads. The monitor of a new log must keep counting from 0 and say what is missing."""
+    world = load_world('pr2_cabinet')
+    logged = [_observation(1, True), _observation(2, False), _observation(3, True)]
+    exploration, out = _exploration_on(world, logged, tmp_path, f'{ros_namespace}/restarted')
+    monitor = exploration._monitor = ExploreMonitor(f'{ros_namespace}/restarted', base=0)
+    try:
+        publisher = ros_probe.node.create_publisher(DependencyBelief, 'restarted/jointdep/belief',
+                                                    state_qos(BELIEF_HISTORY))
+        belief = Belief(world)
+        published = {}
+        for count, observation in enumerate(logged, start=1):
+            belief.extend([observation])
+            if count >= 2:                   # the beliefs after 0 and 1 died with the first belief_node
+                published[count] = belief_to_msg(belief)
+                publisher.publish(published[count])
+
+        def holds_the_last_belief() -> bool:
+            monitor.spin(0.05)
+            return monitor.latest is not None and monitor.latest.observations == len(logged)
+
+        assert ros_probe.spin_until(holds_the_last_belief, 30.0)
+        assert monitor.base == 0
+        exploration._catch_up()
+        exploration._print_progress()
+        lines = out.getvalue().splitlines()
+        assert any(line.startswith('warning    the beliefs after observations 1-1 were never received')
+                   for line in lines), lines
+        steps = [line for line in lines if line.startswith('step')]
+        assert [line.split()[1] for line in steps] == ['1/3', '2/3', '3/3']
+        for line, count in zip(steps, (2, 2, 3)):
+            assert f'entropy {published[count].entropy_sum:.3f}' in line, (line, count)
     finally:
         monitor.close()
 
