@@ -41,7 +41,7 @@ from jointdep_core.belief import Belief
 from jointdep_core.candidates import candidate_configurations
 from jointdep_core.segments import AMBIGUOUS_BORDER
 from jointdep_core.strategies import (answered, expect_motion_failures, motion_failure_probability,
-                                      objective_from_locked, scores_and_predictive)
+                                      objective_from_locked, scores_and_predictive, truly_locked)
 
 __all__ = ['DEFAULT_HORIZON', 'PlannedChoice', 'plan_choice', 'representative_targets']
 
@@ -116,7 +116,8 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
         extra[row, joint] = target
     configs = np.concatenate([configs, extra])
     raw, predicted = scores_and_predictive(belief, configs, objective=objective, p_wrong=p_wrong)
-    scores = _with_opening(belief, _foreseen(belief, configs, raw, objective=objective, p_wrong=p_wrong), predicted)
+    never_free = _never_free(belief)
+    scores = _with_opening(_foreseen(belief, configs, raw, objective=objective, p_wrong=p_wrong), predicted, never_free)
     single = expect_motion_failures(belief, configs, scores) + _motion_information(configs, scores)
     # a motion the belief predicts blocked, or that was blocked here before, is not made: it would tell nothing new
     moved = configs != current[None, :]
@@ -128,7 +129,8 @@ def plan_choice(belief: Belief, current: NDArray[np.float64], *, rng: np.random.
     choice = PlannedChoice(configs[int(flat_row)], int(flat_column), best, ())
     if horizon < 2:
         return choice
-    plan = _best_plan(belief, current, configs, scores, len(configs) - len(representatives), representatives,
+    plan = _best_plan(belief, configs, scores, truly_locked(predicted, p_wrong), never_free,
+                      len(configs) - len(representatives), representatives,
                       objective=objective, horizon=horizon, p_wrong=p_wrong)
     if plan is None or plan[0] <= best + _tolerance(best):
         return choice
@@ -209,31 +211,36 @@ def _same_segment(belief: Belief, joint: int, start: float, targets: NDArray[np.
     return np.exp(-np.abs(cost[segmentation.bin_of(targets)] - cost[segmentation.bin_of(start)]))
 
 
-def _with_opening(belief: Belief, scores: NDArray[np.float64], predicted: NDArray[np.float64]) -> NDArray[np.float64]:
-    """`scores` (K, N) plus the opening value of every joint never seen free: OPENING times the chance its
-    answer is "free", `predicted` being P(answer locked) at the same configurations (see the module docstring)."""
+def _never_free(belief: Belief) -> NDArray[np.bool_]:
+    """(N,): whether each joint has no "free" observation yet."""
     never = np.ones(len(belief.names), dtype=bool)
     for observation in belief.observations:
         if not observation.locked:
             never[belief.index(observation.joint)] = False
-    return scores + OPENING * (1.0 - predicted) * never[None, :]
+    return never
 
 
-def _locked(belief: Belief, configs: NDArray[np.float64]) -> NDArray[np.float64]:
-    """P(joint locked) at every configuration, (K, N), mixed over the posterior."""
-    return np.einsum('kjh,jh->kj', belief.hypothesis_locked(configs), belief.posterior_matrix())
+def _with_opening(scores: NDArray[np.float64], predicted: NDArray[np.float64],
+                  never_free: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """`scores` (K, N) plus the opening value of every joint never seen free: OPENING times the chance its
+    answer is "free", `predicted` being P(answer locked) at the same configurations (see the module docstring)."""
+    return scores + OPENING * (1.0 - predicted) * never_free[None, :]
 
 
-def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np.float64],
-               scores: NDArray[np.float64], offset: int, representatives: list[tuple[int, float]], *,
+def _best_plan(belief: Belief, configs: NDArray[np.float64], scores: NDArray[np.float64],
+               locked: NDArray[np.float64], never_free: NDArray[np.bool_], offset: int,
+               representatives: list[tuple[int, float]], *,
                objective: str, horizon: int, p_wrong: float) -> tuple[float, _Node] | None:
-    """The plan of two or more motions with the highest information per motion, and that rate."""
-    locked_now = _locked(belief, current[None, :])[0]
+    """The plan of two or more motions with the highest information per motion, and that rate.
+
+    `configs` are plan_choice's, row 0 the current one, with their `scores` and P(truly locked) `locked`.
+    """
+    locked_now = locked[0]
     first = [row for row, (joint, _) in enumerate(representatives) if locked_now[joint] < LOCKED]
     if not first:
         return None
     first_configs = configs[offset + np.array(first)]
-    first_locked = _locked(belief, first_configs)
+    first_locked = locked[offset + np.array(first)]
     frontier = []
     for index, row in enumerate(first):
         joint, target = representatives[row]
@@ -263,18 +270,18 @@ def _best_plan(belief: Belief, current: NDArray[np.float64], configs: NDArray[np
         children, parents = children[:MAX_NODES], parents[:MAX_NODES]
         stacked = np.array([child.config for child in children])
         raw, predicted = scores_and_predictive(belief, stacked, objective=objective, p_wrong=p_wrong)
-        locked = _locked(belief, stacked)
         foreseen = np.empty_like(raw)
         starts = [index for index in range(len(children)) if index == 0 or parents[index] is not parents[index - 1]]
         for start, stop in zip(starts, [*starts[1:], len(children)]):   # once per parent: its children share a base
             foreseen[start:stop] = _foreseen(belief, stacked[start:stop], raw[start:stop], objective=objective,
                                              p_wrong=p_wrong, base=parents[start].config)
-        foreseen = _with_opening(belief, foreseen, predicted)
+        foreseen = _with_opening(foreseen, predicted, never_free)
+        children_locked = truly_locked(predicted, p_wrong)
         for index, child in enumerate(children):
             child_scores = foreseen[index]
             last = child.moves[-1][0]
             child.value += child.probability * float(np.delete(child_scores, last).max())
-            child.locked = locked[index]
+            child.locked = children_locked[index]
             child.scores = child_scores
             rate = child.value / depth
             if best is None or rate > best[0] + _tolerance(best[0]):

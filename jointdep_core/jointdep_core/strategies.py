@@ -99,6 +99,11 @@ def answered(locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64]
     return locked if p_wrong == 0.0 else (1.0 - p_wrong) * locked + p_wrong * (1.0 - locked)
 
 
+def truly_locked(answer_locked: NDArray[np.float64], p_wrong: float) -> NDArray[np.float64]:
+    """P(truly locked) from P(answer locked): the inverse of `answered`."""
+    return answer_locked if p_wrong == 0.0 else (answer_locked - p_wrong) / (1.0 - 2.0 * p_wrong)
+
+
 def _moments(locked: NDArray[np.float64]) -> NDArray[np.float64]:
     """P(locked), log P(unlocked), log P(locked) and the binary entropy, stacked on a new first axis of length 4."""
     log_unlocked, log_locked = np.log(1.0 - locked), np.log(locked)

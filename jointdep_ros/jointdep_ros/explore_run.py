@@ -185,11 +185,15 @@ class ExploreMonitor(PrivateNode):
             return self._base
         return min(self.beliefs) if self.beliefs else 0
 
+    def count_after(self, index: int) -> int:
+        """The observation count of the belief that holds this run's observations up to `index` (0-based)."""
+        return self.base + index + 1
+
     def after(self, index: int) -> DependencyBelief | None:
         """The first belief that holds this run's observations up to `index` (0-based) included: the one after
         exactly that many, or the first later one when a belief_node died before this monitor heard the ones
         in between (they will never come: its restart publishes only from the count it reloads)."""
-        wanted = self.base + index + 1
+        wanted = self.count_after(index)
         if wanted in self.beliefs:
             return self.beliefs[wanted]
         later = [count for count in self.beliefs if count > wanted]
@@ -484,7 +488,7 @@ class Exploration:
             if belief_msg is None:
                 return
             observation = monitor.observations[self._printed]
-            wanted = monitor.base + self._printed + 1
+            wanted = monitor.count_after(self._printed)
             if not monitor.reset_seen and belief_msg.observations > wanted and not self._lost_shown:
                 self._lost_shown = True
                 self.out.write(f'warning    the beliefs after observations {wanted}-{belief_msg.observations - 1} '

@@ -114,13 +114,14 @@ def test_a_profile_never_learned_from_plans_as_the_baseline() -> None:
 
 
 def test_a_query_of_a_joint_never_seen_free_is_credited_its_chance_to_open() -> None:
-    from jointdep_core.planner import OPENING, _locked, _with_opening
+    from jointdep_core.planner import OPENING, _never_free, _with_opening
+    from jointdep_core.strategies import scores_and_predictive
     belief = _known_borders_belief()
     names = list(belief.names)
     configs = np.zeros((2, len(names)))
     configs[1, [names.index('bolt0'), names.index('bolt1')]] = 3.0     # bolt0 and bolt1 in their windows
-    locked = _locked(belief, configs)
-    credited = _with_opening(belief, np.zeros_like(locked), locked)
+    locked = scores_and_predictive(belief, configs, objective='cross_entropy')[1]
+    credited = _with_opening(np.zeros_like(locked), locked, _never_free(belief))
     seen_free = [names.index('bolt0'), names.index('bolt1')]           # free in the sweep, answered free
     assert credited[:, seen_free].tolist() == [[0.0, 0.0], [0.0, 0.0]]
     never = [names.index(name) for name in ('bolt2', 'bolt3', 'bolt4')]
