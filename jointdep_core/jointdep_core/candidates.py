@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from jointdep_core.belief import Belief, BeliefError
-from jointdep_core.segments import AMBIGUOUS_BORDER
+from jointdep_core.segments import AMBIGUOUS_BORDER, is_motion
 
 __all__ = ['candidate_configurations']
 
@@ -21,7 +21,8 @@ def candidate_configurations(belief: Belief, current: NDArray[np.float64], *, co
                              rng: np.random.Generator) -> NDArray[np.float64]:
     """`count` configurations of shape (count, N): row 0 is `current` itself, every other row moves one joint.
 
-    Targets inside a bin that probably holds a border are replaced by the current position.
+    Targets inside a bin that probably holds a border, and targets too near to be a motion (`is_motion`), are
+    replaced by the current position.
     """
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise BeliefError(f'candidates: need a positive integer count, got {count!r}')
@@ -51,7 +52,8 @@ def candidate_configurations(belief: Belief, current: NDArray[np.float64], *, co
         rows = np.flatnonzero(moved == column)
         segmentation = belief.segmentation(joint.name)
         ambiguous = segmentation.border_probability[segmentation.bin_of(targets[rows])] > AMBIGUOUS_BORDER
-        targets[rows[ambiguous]] = start[column]
+        still = ~is_motion(segmentation.bin_width, start[column], targets[rows])
+        targets[rows[ambiguous | still]] = start[column]
     configs = np.tile(start, (count, 1))
     configs[np.arange(1, count), moved] = targets
     return configs

@@ -23,7 +23,7 @@ belief_node). Every rule of the loop lives here, so both give the same actions f
   locked there; REACHED, it was free (recorded for the strategies of COUNTS_REACHED_MOTIONS, and only
   when the step queries another joint, since the query would tell the same again; the paper's
   protocol counts queries and blocked motions only); rejected, cancelled and timed-out motions add
-  nothing and are reported;
+  nothing and are reported. Strategies never choose a target too near to be a motion (`is_motion`);
 - the queried joint's answer is an observation at the configuration the oracle reports;
 - the observations of a step are numbered (`index`, 0, 1, ... in the order the step made them) when
   it records them, so each has its own identity (exploration, step, index).
@@ -43,6 +43,7 @@ from jointdep_core.changepoint.stream import tracked
 from jointdep_core.errors import JointdepError
 from jointdep_core.observations import (Observation, failed_motion_observation, reached_motion_observation,
                                         sweep_observation)
+from jointdep_core.segments import is_motion
 from jointdep_core.strategies import (COUNTS_REACHED_MOTIONS, DEFAULT_CANDIDATES, OBJECTIVES, STRATEGIES, Action,
                                      choose_action)
 from jointdep_core.world_types import World
@@ -340,8 +341,8 @@ class Explorer:
         return MoveResult(result.outcome, after, result.message), learned
 
     def _apart(self, joint: str, position: float, target: float) -> bool:
-        """Whether moving `joint` from `position` to `target` is a motion (more than half a bin)."""
-        return abs(target - position) > 0.5 * self._bin_width[joint]
+        """Whether moving `joint` from `position` to `target` is a motion (`is_motion`)."""
+        return bool(is_motion(self._bin_width[joint], position, target))
 
     def _stamped(self, observation: Observation) -> Observation:
         """The observation with this exploration's id and the simulator's certainty."""

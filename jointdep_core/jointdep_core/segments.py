@@ -106,6 +106,16 @@ class Segmentation:
 SLIVER = 0.05
 
 
+# A change of position of at most this fraction of a bin is no motion: the model cannot tell it from standing,
+# and a motion to it reaches its target without the joint having to be free.
+STILL_BINS = 0.5
+
+
+def is_motion(bin_width: float, position: Any, target: Any) -> Any:
+    """Whether going from `position` to `target` (floats or arrays) is a motion, more than STILL_BINS bins."""
+    return np.abs(np.asarray(target) - np.asarray(position)) > STILL_BINS * bin_width
+
+
 def bin_count(lower: float, upper: float, bin_width: float) -> int:
     """Number of bins of width `bin_width` covering [lower, upper]; the last may be up to 5 % wider."""
     return max(1, math.ceil((upper - lower) / bin_width - SLIVER))

@@ -105,6 +105,18 @@ def test_candidates_start_at_the_current_configuration_and_move_one_joint_within
                                                                     rng=np.random.default_rng(0)))
 
 
+def test_no_candidate_moves_a_joint_by_half_a_bin_or_less() -> None:
+    # a joint a hair below its upper limit: a target at the limit would "reach" without the joint being free
+    world = load_world('cupboard_with_lock')
+    belief = Belief(world)
+    width = np.array([belief.segmentation(name).bin_width for name in belief.names])
+    current = world.upper - 1e-7
+    configs = candidate_configurations(belief, current, count=4000, rng=np.random.default_rng(3))
+    step = np.abs(configs - current)
+    assert np.all((step == 0.0) | (step > 0.5 * width))
+    assert np.any(step > 0.5 * width)
+
+
 def test_candidates_crowd_around_high_border_probability() -> None:
     world = load_world('pr2_cabinet')
     bins = Segmentation.constant('key', 0.0, 3.1416, np.radians(1.0), 0.0).bins
